@@ -14,7 +14,9 @@ corridor axis angle in the robot frame. Linearised about the centre line this is
 ``y'' + k_angle y' + v k_offset y = 0``: stable for positive gains; with the defaults at
 0.4 m/s its poles are -0.6 and -1.0 per second, so an offset decays in a few seconds without
 overshoot. Where one side is open (a door, a side corridor) the centre line
-is unknown, so the robot holds the corridor heading it last measured.
+is unknown, so the robot holds the corridor heading it last measured; until it has measured one
+(put down beside an open side, its own heading may be well off the corridor's), it keeps
+parallel to the one wall it sees.
 """
 
 from __future__ import annotations
@@ -66,9 +68,11 @@ class MoveForwardParams:
 
 @dataclass(frozen=True, slots=True)
 class HeadingHold:
-    """The corridor axis in the heading frame (DMU yaw, else odometry), ``None`` if unknown."""
+    """The corridor axis in the heading frame (DMU yaw, else odometry), ``None`` if unknown;
+    ``known``: measured from walls or learned, not merely the heading the robot started at."""
 
     heading: float | None = None
+    known: bool = True
 
 
 @dataclass(frozen=True, slots=True)
@@ -124,14 +128,20 @@ def move_forward(
     """Drive ahead at ``params.v`` keeping to the corridor's centre line."""
     heading = perception.heading
     if state is None:
-        state = HeadingHold(heading)
+        state = HeadingHold(heading, known=False)
     left, right = corridor_walls(perception, params)
+    one = left if right is None else right if left is None else None
     if left is not None and right is not None:
         y_centre = 0.5 * (left.offset + right.offset)
         alpha = math.atan(0.5 * (left.slope + right.slope))
         omega = params.k_offset * y_centre + params.k_angle * alpha
         if heading is not None:
             state = HeadingHold(wrap(heading + alpha))
+    elif one is not None and not state.known:  # no axis measured yet: the wall's is the best
+        alpha = math.atan(one.slope)
+        omega = params.k_angle * alpha
+        if heading is not None:
+            state = HeadingHold(wrap(heading + alpha), known=False)
     elif state.heading is not None and heading is not None:
         omega = params.k_heading * wrap(state.heading - heading)
     elif left is not None or right is not None:  # no heading sensor: stay parallel to the wall

@@ -80,6 +80,21 @@ def test_heading_is_held_past_an_open_side() -> None:
     assert np.max(np.abs(run.poses[passing, 2])) < 0.02
 
 
+def test_put_down_askew_beside_an_open_side_it_turns_parallel_to_the_one_wall() -> None:
+    # only the right wall for the first 6 m (a lounge opens on the left), then both
+    world = World(box(-2.0, -1.4, 30.0, -1.2) + box(6.0, 1.2, 30.0, 1.4))
+    state = [None]
+
+    def ctl(p: Perception) -> Command:
+        cmd, state[0] = move_forward(p, MoveForwardParams(), state[0])
+        return cmd
+
+    run = drive(world, (0.0, 0.0, -0.2), ctl, 60)  # 11 degrees towards the wall, 2.4 m
+    assert abs(run.poses[-1, 2]) < 0.03  # along the wall, not holding the error
+    assert run.min_clearance > 0.8  # held off the wall it was heading for
+    assert state[0].heading == pytest.approx(0.0, abs=0.03) and not state[0].known
+
+
 def test_turn_and_stop() -> None:
     p = Perception()
     assert turn(p, TurnParams(omega=-0.4), None) == (Command(0.0, -0.4), None)
