@@ -10,11 +10,14 @@ mean command of the exemplar over the episode.
 Per episode, duration and distance travelled (mean, std, max over trials) bound the watchdog and
 end the final episode; distance is the path length of ``odom`` [x, y] (``pose`` when there is no
 odometry, the integral of |v| otherwise). The signature is the exemplar's mean of the salient
-features over the episode, for starting anywhere; relative features (odometry, integrated DMU:
-zero wherever the robot was put down) are left out of it, since their value says nothing about
-where on the route the robot is. A boundary's guards vote with weights
-proportional to their detectors' consistency across trials (see :mod:`sequencer.select`),
-normalised to sum to one.
+features over the episode; the profile samples the same features at :data:`PROFILE_POINTS`
+places along it. Starting anywhere matches the live features to the profiles, which says both
+the state and how far along it the robot stands: the end of a turn and the start of the straight
+after it look alike, and only the profile tells them apart from the straight's later views.
+Relative features (odometry, integrated DMU: zero wherever the robot was put down) are left out
+of both, since their value says nothing about where on the route the robot is. A boundary's
+guards vote with weights proportional to their detectors' consistency across trials (see
+:mod:`sequencer.select`), normalised to sum to one.
 
 A straight episode also gets the compass heading the trials held over it, where the compass was
 steady and the trials agree (:mod:`sequencer.heading`): without walls to centre on, that is what
@@ -34,6 +37,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from itertools import pairwise
 
 import numpy as np
 
@@ -48,6 +52,7 @@ BEHAVIOR_OF = {"straight": "move_forward", "left": "turn", "right": "turn", "sto
 ARM_STD = 3.0  # demonstrations' s.d. of the distance in the state
 ARM_FRACTION = 0.2  # of the mean distance in the state
 ARM_MIN = 0.5  # m
+PROFILE_POINTS = 8  # places along an episode where its profile samples the exemplar
 
 
 @dataclass(frozen=True)
@@ -77,6 +82,33 @@ class EpisodeNode:
     responses: list[str] = field(default_factory=list)
     ends_on: list[str] = field(default_factory=list)
     heading: LearnedHeading | None = None
+    profile: Profile | None = None
+
+
+@dataclass(frozen=True)
+class Profile:
+    """The exemplar's features at fractions ``at`` of an episode (bin means, circular where the
+    feature is)."""
+
+    at: tuple[float, ...]
+    values: dict[str, tuple[float, ...]]
+
+
+def episode_profile(
+    mean: np.ndarray, periods: np.ndarray, columns: Mapping[str, int], points: int = PROFILE_POINTS
+) -> Profile:
+    """The profile of one episode's exemplar ``mean`` (n, F): ``points`` equal bins (fewer when
+    the episode is shorter), each feature's mean over each bin."""
+    n = len(mean)
+    k = max(1, min(points, n))
+    edges = np.linspace(0, n, k + 1).round().astype(int)
+    values: dict[str, tuple[float, ...]] = {}
+    for f, j in columns.items():
+        p = float(periods[j])
+        bins = [mean[a:b, j] for a, b in pairwise(edges)]
+        values[f] = tuple(float(circular_mean(x, p) if np.isfinite(p) else x.mean()) for x in bins)
+    at = tuple(float((a + b) / 2 / n) for a, b in pairwise(edges))
+    return Profile(at, values)
 
 
 @dataclass
@@ -157,6 +189,7 @@ def build_chain(
             heading = learned_heading(
                 [trials[t].signals["compass"][slice(*eps[k])] for t, eps in episodes.items()]
             )
+        columns = {f: nz.column(f) for f in watched}
         nodes.append(
             EpisodeNode(
                 k + 1,
@@ -168,6 +201,7 @@ def build_chain(
                 Stats.of(distances),
                 sig,
                 heading=heading,
+                profile=episode_profile(ex.mean[off : off + n], nz.periods, columns),
             )
         )
     links = []

@@ -15,6 +15,8 @@ Schema, version 1 (every key required unless marked optional; no other keys allo
         distance: {mean: <m>, max: <m>, std: <m, optional>}
         signature: {<candidate feature>: <mean value over the episode>}
         heading: {compass: <deg [0, 360)>, spread: <deg >= 0>}   # optional: heading to hold
+        profile: {at: [<fraction of the episode, ascending in [0, 1]>, ...],   # optional
+                  features: {<candidate feature>: [<value at each fraction>, ...]}}
     transitions:                  # delta: one per boundary
       - {source: <state>, dest: <state>, boundary: <int >= 1>, vote: <(0, 1]>, guards: [<guard>],
          arm_distance: <m >= 0, optional>, max_distance: <m > 0, optional>}
@@ -26,7 +28,9 @@ Schema, version 1 (every key required unless marked optional; no other keys allo
 
 ``arm_distance``: the guards are fed only once the robot has travelled that far in the source
 state (when it was entered by a transition); ``max_distance``: the transition fires on distance
-alone if its guards have not fired by then. See :mod:`sequencer.runtime`.
+alone if its guards have not fired by then. ``profile``: the features along the episode, with
+which starting anywhere finds both the state and how far along it the robot is (without it, the
+signature gives the state alone). See :mod:`sequencer.runtime`.
 
 Names are looked up in registries, never imported: a behaviour must be in
 ``behaviors.registry.BEHAVIORS`` (its params are checked by its parameter class), a feature in the
@@ -38,6 +42,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -78,6 +83,13 @@ class StateSpec:
     distance: dict[str, float]
     signature: dict[str, float]
     heading: dict[str, float] | None = None
+    profile: ProfileSpec | None = None
+
+
+@dataclass(frozen=True)
+class ProfileSpec:
+    at: tuple[float, ...]
+    features: dict[str, tuple[float, ...]]
 
 
 @dataclass(frozen=True)
@@ -165,6 +177,18 @@ def compile_chain(chain: Chain) -> dict[str, Any]:
                 **(
                     {"heading": {"compass": _r(n.heading.compass), "spread": _r(n.heading.spread)}}
                     if n.heading is not None
+                    else {}
+                ),
+                **(
+                    {
+                        "profile": {
+                            "at": [_r(a) for a in n.profile.at],
+                            "features": {
+                                f: [_r(v) for v in vs] for f, vs in n.profile.values.items()
+                            },
+                        }
+                    }
+                    if n.profile is not None
                     else {}
                 ),
             }
@@ -350,7 +374,11 @@ def _stats(doc: _Doc, value: Any, key: str) -> dict[str, float]:
 
 def _state(doc: _Doc, value: Any, key: str) -> StateSpec:
     s = _mapping(
-        doc, value, key, ("name", "behavior", "duration", "distance", "signature"), ("heading",)
+        doc,
+        value,
+        key,
+        ("name", "behavior", "duration", "distance", "signature"),
+        ("heading", "profile"),
     )
     b = _mapping(doc, s["behavior"], f"{key}.behavior", ("name", "params"))
     bname = _text(doc, b["name"], f"{key}.behavior.name")
@@ -386,7 +414,35 @@ def _state(doc: _Doc, value: Any, key: str) -> StateSpec:
         _stats(doc, s["distance"], f"{key}.distance"),
         signature,
         heading,
+        _profile(doc, s["profile"], f"{key}.profile") if "profile" in s else None,
     )
+
+
+def _numbers(
+    doc: _Doc, value: Any, key: str, lo: float = -math.inf, hi: float = math.inf
+) -> tuple[float, ...]:
+    if not isinstance(value, list) or not value:
+        raise doc.error(key, "expected a non-empty list of numbers")
+    return tuple(_number(doc, v, f"{key}[{i}]", lo, hi) for i, v in enumerate(value))
+
+
+def _profile(doc: _Doc, value: Any, key: str) -> ProfileSpec:
+    m = _mapping(doc, value, key, ("at", "features"))
+    at = _numbers(doc, m["at"], f"{key}.at", 0.0, 1.0)
+    if any(b <= a for a, b in pairwise(at)):
+        raise doc.error(f"{key}.at", "fractions must be strictly ascending")
+    feats = m["features"] if m["features"] is not None else {}
+    if not isinstance(feats, dict):
+        raise doc.error(f"{key}.features", "expected a mapping of feature value lists")
+    out = {}
+    for f, vs in feats.items():
+        k = f"{key}.features.{f}"
+        name = _feature(doc, f, k)
+        values = _numbers(doc, vs, k)
+        if len(values) != len(at):
+            raise doc.error(k, f"{len(values)} values for {len(at)} fractions in '{key}.at'")
+        out[name] = values
+    return ProfileSpec(at, out)
 
 
 def parse_fsm(text: str, file: str | Path | None = None) -> FsmSpec:

@@ -22,7 +22,9 @@ entered by a transition, its guards are fed only once the robot has travelled ``
 in it (fresh, so a level detector must still see the before side), and it fires on distance
 alone (kind ``"distance"``) at ``max_distance`` if the guards have not. The state the run
 *started* in has neither: the robot was put down somewhere along it, so the distance since
-entry says nothing about where the boundary is.
+entry says nothing about where the boundary is. Started anywhere, a state with a profile is
+also credited with the distance and time the profile places the robot at
+(:meth:`FsmRuntime.locate`), so the final state ends at the target, not a whole episode on.
 
 A state with a learned ``heading`` (a straight driven at a steady compass heading) is held at
 that heading: :meth:`FsmRuntime.heading_setpoint` turns it into a yaw set point for
@@ -199,6 +201,7 @@ class FsmRuntime:
         self._entry_time = 0.0
         self._entry_distance = 0.0
         self._bounded = False  # entered by a transition: distance bounds its links
+        self._credit = 0.0  # fraction of the started state already behind the robot
         self._forced: _Link | None = None
         self._scales = self._signature_scales()
 
@@ -228,9 +231,12 @@ class FsmRuntime:
         return self.time - self._entry_time, self.distance - self._entry_distance
 
     # --- starting ---------------------------------------------------------------------------
-    def start(self, state: str | None = None) -> None:
-        """(Re)start in ``state`` (the initial state by default); the next sample is its entry."""
+    def start(self, state: str | None = None, progress: float = 0.0) -> None:
+        """(Re)start in ``state`` (the initial state by default); the next sample is its entry.
+        ``progress``: the fraction of the state already behind the robot (see :meth:`locate`)."""
         state = state or self.spec.initial
+        if not 0.0 <= progress <= 1.0:
+            raise ImaError(f"progress must be in [0, 1], got {progress}", key="progress")
         if state not in self._links:
             raise ImaError(
                 f"no state '{state}' in the FSM",
@@ -242,6 +248,7 @@ class FsmRuntime:
         self.failure = None
         self._pending_entry = True
         self._bounded = False
+        self._credit = progress
 
     def heading_setpoint(self, yaw: float | None, compass_deg: float | None) -> float | None:
         """The yaw to hold in the current state (its learned compass heading seen from the
@@ -253,29 +260,53 @@ class FsmRuntime:
             return None
         return heading_setpoint(yaw, compass_deg, h["compass"])
 
-    def signature_distances(self, features: Mapping[str, float]) -> dict[str, float]:
-        """Per state, the RMS distance of the live features from its learned signature, each
-        feature scaled by its spread across the states' signatures (relative features and
-        those missing live are left out)."""
-        out: dict[str, float] = {}
+    def _distance(self, features: Mapping[str, float], learned: Mapping[str, float]) -> float:
+        """RMS distance of the live features from learned values, each feature scaled by its
+        spread across the states' signatures (relative features and those missing live are
+        left out); inf when nothing is comparable."""
+        total, n = 0.0, 0
+        for f, mean in learned.items():
+            scale = self._scales.get(f)
+            x = features.get(f)
+            if scale is None or x is None or not math.isfinite(x):
+                continue
+            total += (_wrapped(float(x) - mean, period_of(f)) / scale) ** 2
+            n += 1
+        return math.sqrt(total / n) if n else math.inf
+
+    def _placed(self, features: Mapping[str, float]) -> dict[str, tuple[float, float]]:
+        """Per state, (distance, fraction): the closest point of its profile, or its signature
+        at fraction 0 when it has no profile."""
+        out: dict[str, tuple[float, float]] = {}
         for s in self.spec.states:
-            total, n = 0.0, 0
-            for f, mean in s.signature.items():
-                scale = self._scales.get(f)
-                x = features.get(f)
-                if scale is None or x is None or not math.isfinite(x):
-                    continue
-                total += (_wrapped(float(x) - mean, period_of(f)) / scale) ** 2
-                n += 1
-            out[s.name] = math.sqrt(total / n) if n else math.inf
+            if s.profile is None:
+                out[s.name] = (self._distance(features, s.signature), 0.0)
+                continue
+            fs = s.profile.features
+            points = [
+                (self._distance(features, {f: vs[i] for f, vs in fs.items()}), a)
+                for i, a in enumerate(s.profile.at)
+            ]
+            out[s.name] = min(points, key=lambda p: p[0])
         return out
 
+    def signature_distances(self, features: Mapping[str, float]) -> dict[str, float]:
+        """Per state, how far the live features are from it: from the closest point of its
+        profile, or from its signature when it has none."""
+        return {name: d for name, (d, _) in self._placed(features).items()}
+
+    def locate(self, features: Mapping[str, float]) -> tuple[str, float]:
+        """Where on the route ``features`` were seen: the best-matching state and the fraction
+        of it behind the robot (the initial state at 0 when no signature feature is live)."""
+        placed = self._placed(features)
+        best = min(placed, key=lambda n: placed[n][0])
+        if not math.isfinite(placed[best][0]):
+            return self.spec.initial, 0.0
+        return best, placed[best][1]
+
     def start_anywhere(self, features: Mapping[str, float]) -> str:
-        """The state whose learned signature matches ``features`` best (the initial state when
-        no signature feature is live)."""
-        d = self.signature_distances(features)
-        best = min(d, key=lambda n: d[n])
-        return best if math.isfinite(d[best]) else self.spec.initial
+        """The state whose learned profile or signature matches ``features`` best."""
+        return self.locate(features)[0]
 
     def _signature_scales(self) -> dict[str, float]:
         values: dict[str, list[float]] = {}
@@ -352,13 +383,16 @@ class FsmRuntime:
         return link is self._forced or _score(link.detectors) >= link.spec.vote - 1e-9
 
     def _entered(self) -> None:  # transitions' after_state_change: a new state begins
+        self._credit = 0.0
         self._enter()
         self._bounded = True
 
     def _enter(self) -> None:
         self._pending_entry = False
-        self._entry_time = self.time
-        self._entry_distance = self.distance
+        s = self.spec.state(self.state)
+        self._entry_time = self.time - self._credit * s.duration["mean"]
+        self._entry_distance = self.distance - self._credit * s.distance["mean"]
+        self._credit = 0.0
         dets = [d for link in self._links[self.state] for d in link.detectors]
         if self.state == self.spec.end.state:
             dets += self._end

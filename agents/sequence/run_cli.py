@@ -220,7 +220,7 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--start-state",
         default="initial",
-        help="initial | auto (best-matching signature) | a state name",
+        help="initial | auto (where the live features best match the learned ones) | a state name",
     )
     p.add_argument("--inline", action="store_true", help="all agents in one process")
     p.add_argument("--time-limit", type=float, default=None, help="graph seconds before giving up")

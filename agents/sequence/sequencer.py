@@ -9,7 +9,8 @@ transition with the evidence that fired it; a watchdog failure also goes out on 
 
 At the end of the route (or on a failure) the agent sends one stop and asks the graph to stop;
 it never drives on after either. ``start`` picks the first state: ``initial``, ``auto`` (the
-state whose learned signature matches the first features best) or a state's name. Another FSM
+state, and the place along it, whose learned profile matches the first features best: see
+:meth:`FsmRuntime.locate`) or a state's name. Another FSM
 file is loaded into the running graph with the ``load_fsm`` service (``Status`` with
 ``data: {path, start}``), which restarts the route from that file.
 
@@ -200,18 +201,20 @@ class SequencerAgent(Agent):
 
     def _begin(self, sample: dict[str, float]) -> None:
         rt = self.runtime
+        progress = 0.0
         if self.start == "auto":
             self.start_scores = rt.signature_distances(sample)
-            first = rt.start_anywhere(sample)
+            first, progress = rt.locate(sample)
         elif self.start == "initial":
             first = rt.spec.initial
         else:
             first = self.start
-        rt.start(first)
+        rt.start(first, progress)
         self.started = True
         evidence: dict[str, Any] = {"start": self.start, "fsm": self.fsm_path}
         if self.start_scores:
             evidence["signature_distance"] = {k: round(v, 4) for k, v in self.start_scores.items()}
+            evidence["progress"] = round(progress, 4)
         msg = StateEvent(state=first, trigger="start", evidence=evidence)
         self.publish("state", msg)
         self.log.info("%s", describe(msg))
@@ -272,7 +275,9 @@ def describe(msg: StateEvent) -> str | None:
         return None
     t = f"t={msg.header.stamp:7.1f} s"
     if msg.trigger == "start":
-        how = "best signature" if ev.get("start") == "auto" else str(ev.get("start"))
+        how = str(ev.get("start"))
+        if ev.get("start") == "auto":
+            how = f"best match, {100 * float(ev.get('progress', 0.0)):.0f}% along it"
         return f"{t}  start in {msg.state} ({how})"
     if msg.trigger == "failure":
         return f"{t}  FAILURE in {msg.state}: {ev.get('reason', '')}"

@@ -240,6 +240,7 @@ def test_the_learned_route1_fsm_drives_inline_to_the_target(route_models):
     [
         ((5.5, 25.1, math.pi + 0.1), "e1"),  # 2.5 m along the first corridor, heading off
         ((0.0, 24.0, -math.pi / 2), "e3"),  # round the corner, facing the elevator area
+        ((0.0, 21.0, -math.pi / 2), "e3"),  # half way there: it drives the rest, not 6 m
     ],
 )
 def test_put_down_on_the_route_it_starts_in_the_matching_state_and_reaches_the_target(

@@ -31,6 +31,15 @@ def test_round_trip(data, tmp_path):
     assert spec.tau == pytest.approx(1 / 3, abs=1e-6)
     again = parse_fsm(_text(data))
     assert again == spec
+    profile = spec.states[0].profile
+    assert profile is not None and len(profile.at) == 8 and profile.at[0] < profile.at[-1]
+    assert set(profile.features) == set(spec.states[0].signature)
+    assert all(len(v) == len(profile.at) for v in profile.features.values())
+
+
+def test_a_state_without_a_profile_still_loads(data):
+    bare = _mutate(data, ("states", 0, "profile"), KeyError)
+    assert parse_fsm(_text(bare)).states[0].profile is None
 
 
 def _mutate(data, path, value):
@@ -74,6 +83,10 @@ CASES = [
     (("end", "distance", "mean"), KeyError, "missing key 'mean'", "end.distance"),
     (("states", 1, "behavior", "params"), {"omega": "fast"}, "omega", None),
     (("world",), KeyError, "missing key 'world'", None),
+    (("states", 0, "profile", "at"), [0.5, 0.25], "strictly ascending", "states[0].profile.at"),
+    (("states", 0, "profile", "at"), [0.5, 1.5], "out of range", "states[0].profile.at[1]"),
+    (("states", 0, "profile", "features"), {"os.system": [1.0]}, "unknown feature", None),
+    (("states", 0, "profile", "features"), {"laser.front": [1.0]}, "1 values for", None),
 ]
 
 

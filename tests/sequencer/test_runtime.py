@@ -12,7 +12,14 @@ from hypothesis import strategies as st
 
 from ima.errors import ImaError
 from sequencer.detectors import DetectorSpec
-from sequencer.fsm_file import BehaviorRef, EndSpec, FsmSpec, StateSpec, TransitionSpec
+from sequencer.fsm_file import (
+    BehaviorRef,
+    EndSpec,
+    FsmSpec,
+    ProfileSpec,
+    StateSpec,
+    TransitionSpec,
+)
 from sequencer.runtime import FsmRuntime
 
 FRONT = DetectorSpec("laser.front", "level", 4.0, "falling", 8.0, 2.0, 0.2, 3, 2, 1.0)
@@ -194,6 +201,36 @@ def test_start_anywhere_picks_the_state_whose_signature_matches():
     assert rt.state == "e3"
     with pytest.raises(ImaError, match="no state 'e9'"):
         rt.start("e9")
+
+
+def test_start_anywhere_places_the_robot_along_a_state_by_its_profile():
+    """The end of a turn looks like the start of the straight after it, so the signatures (means)
+    would pick the turn; the straight's profile holds the same view at its start and says how
+    far along it the robot is."""
+    turn = replace(
+        state("e1", "turn", {"v": 0.1, "omega": 0.5}, laser_front=4.0),
+        profile=ProfileSpec((0.25, 0.75), {"laser.front": (1.0, 7.0)}),
+    )
+    straight = replace(
+        state("e2", laser_front=3.0),
+        profile=ProfileSpec((0.125, 0.375, 0.625, 0.875), {"laser.front": (7.0, 4.0, 2.0, 0.0)}),
+    )
+    rt = FsmRuntime(fsm(states=(turn, straight)))
+    assert rt.locate({"laser.front": 3.9}) == ("e2", 0.375)
+    assert rt.locate({"laser.front": 1.2}) == ("e1", 0.25)
+    assert rt.locate({}) == ("e1", 0.0)
+    plain = FsmRuntime(fsm(states=(replace(turn, profile=None), replace(straight, profile=None))))
+    assert plain.locate({"laser.front": 3.9}) == ("e1", 0.0)  # the means alone say the turn
+
+
+def test_a_final_state_started_part_way_along_ends_after_the_rest_of_its_distance():
+    final = replace(state("e1"), distance={"mean": 3.0, "max": 3.5})
+    rt = FsmRuntime(fsm(guards=(), states=(final,)))
+    rt.start("e1", progress=0.75)
+    fired = run(rt, [{}] * 40, speed=0.3)  # 0.1 m per sample; 3 m demonstrated
+    assert [(i, t.kind) for i, t in fired] == [(8, "end-distance")]  # 0.75 m, not 3 m
+    with pytest.raises(ImaError, match="progress"):
+        rt.start("e1", progress=1.5)
 
 
 def test_relative_features_are_left_out_of_the_signature():
