@@ -1,9 +1,10 @@
 # Second floor of Featheringill Hall: laid out like the third floor, not identical.
 # The loop is smaller (centre lines x in [0, 36], y in [0, 22]) and narrower (2.2 m); walls
 # are a cooler paint, the floor darker, doors sit elsewhere, and the corner at 200 carries blue
-# panels where the third floor has red; the west corridor widens into an elevator lobby as
-# upstairs. Route 1's counterpart runs from outside room 202,
-# turns left at the north-west corner and ends in the elevator area on the west corridor.
+# panels where the third floor has red; as upstairs, the west corridor widens into an elevator
+# lobby and the corner room of the core is an open lounge (x 1.1-5.0, y 17.0-20.9). Route 1's
+# counterpart runs from outside room 202, turns left at the north-west corner and ends in the
+# elevator area on the west corridor.
 name: fgh2
 description: Featheringill Hall, second floor (route 1's counterpart)
 indoor: true
@@ -47,16 +48,16 @@ walls:
       - {at: 7.0, width: 1.0}
       - {at: 30.0, width: 0.9, closed: true}
       - {at: 60.0, width: 1.0}
-  - label: inner walls
-    points: [[1.1, 1.1], [34.9, 1.1], [34.9, 20.9], [1.1, 20.9], [1.1, 1.1]]
+  - label: inner walls, round the core from the lounge's south-west corner
+    points: [[1.1, 17.0], [1.1, 1.1], [34.9, 1.1], [34.9, 20.9], [5.0, 20.9], [5.0, 17.0]]
     colour: [190, 198, 204]
     openings:
-      - {at: 45.0, width: 1.0}
-      - {at: 52.0, width: 0.9, closed: true}
-      - {at: 60.0, width: 1.0}
-      - {at: 66.5, width: 1.0}
-      - {at: 72.0, width: 1.0}
-      - {at: 80.0, width: 1.0}
+      - {at: 60.9, width: 1.0}
+      - {at: 67.9, width: 0.9, closed: true}
+      - {at: 75.9, width: 1.0}
+      - {at: 82.4, width: 1.0}
+      - {at: 87.9, width: 1.0}
+      - {at: 95.9, width: 1.0}
   - label: north rooms, back
     points: [[-6.5, 23.1], [-6.5, 27.0], [36.0, 27.0], [36.0, 23.1]]
   - {label: partition, points: [[-0.5, 23.1], [-0.5, 27.0]]}

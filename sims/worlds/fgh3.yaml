@@ -2,7 +2,8 @@
 # A corridor loop around a core of rooms, centre lines x in [0, 40], y in [0, 25], 2.4 m wide.
 # North is +y. Corner "300" is the north-west corner (0, 25): a stub runs west to room 300 and
 # its walls carry red panels; the west corridor widens into an elevator lobby (x from -2.0)
-# between the stub and the alcove, which opens off it at y = 18.
+# between the stub and the alcove, which opens off it at y = 18, and across from the lobby the
+# corner room of the core is an open lounge (x 1.2-5.2, y 19.8-23.8) off both corridors.
 # Corner "341" is the north-east corner (40, 25): the north wall there is one big window and
 # a passage runs east towards the next building. Doors along the corridors open onto rooms.
 name: fgh3
@@ -69,17 +70,16 @@ walls:
     material: door
   # --- the core: inner corridor walls -----------------------------------------------------
   - label: inner north wall
-    points: [[1.2, 23.8], [38.8, 23.8]]
+    points: [[5.2, 23.8], [38.8, 23.8]]
     openings:
-      - {at: 1.8, width: 1.0}
-      - {at: 6.8, width: 1.0}
-      - {at: 12.8, width: 1.0}
-      - {at: 18.8, width: 0.9, closed: true}
-      - {at: 24.8, width: 1.0}
-      - {at: 30.8, width: 0.9, closed: true}
-      - {at: 35.3, width: 1.0}
+      - {at: 2.8, width: 1.0}
+      - {at: 8.8, width: 1.0}
+      - {at: 14.8, width: 0.9, closed: true}
+      - {at: 20.8, width: 1.0}
+      - {at: 26.8, width: 0.9, closed: true}
+      - {at: 31.3, width: 1.0}
   - label: inner west wall
-    points: [[1.2, 1.2], [1.2, 23.8]]
+    points: [[1.2, 1.2], [1.2, 19.8]]
     openings:
       - {at: 3.8, width: 1.0}
       - {at: 9.8, width: 1.0}

@@ -55,12 +55,7 @@ def test_route1_longest_laser_segment_salient_where_the_lobby_opens(route1):
     assert "laser.longest_segment" in route1.selection.salient[1]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="at the end of the turn the run of beams down the west corridor equals the run "
-    "seen during the turn (~65 beams), so the feature does not change at boundary 2",
-)
-def test_route1_longest_laser_segment_salient_at_the_end_of_the_turn(route1):
+def test_route1_longest_laser_segment_salient_as_the_turn_faces_the_lounge(route1):
     assert "laser.longest_segment" in route1.selection.salient[2]
 
 
