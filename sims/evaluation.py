@@ -216,7 +216,7 @@ class _Watch:
 
     def event(self, msg: Message) -> None:
         if isinstance(msg, StateEvent):
-            if msg.state:
+            if msg.state and (msg.trigger or msg.state != self.state):  # not a heartbeat
                 self.state = msg.state
                 self.events.append(
                     f"{msg.header.stamp:.1f} s {msg.previous or '-'} -> {msg.state}"
