@@ -15,8 +15,8 @@ corridor axis angle in the robot frame. Linearised about the centre line this is
 0.4 m/s its poles are -0.6 and -1.0 per second, so an offset decays in a few seconds without
 overshoot. Where one side is open (a door, a side corridor) the centre line
 is unknown, so the robot holds the corridor heading it last measured; until it has measured one
-(put down beside an open side, its own heading may be well off the corridor's), it keeps
-parallel to the one wall it sees.
+(at the start of a straight, put down or just out of a turn, beside an open side, its own
+heading may be well off the corridor's), it keeps parallel to the one wall it sees.
 """
 
 from __future__ import annotations

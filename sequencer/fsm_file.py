@@ -431,9 +431,9 @@ def _profile(doc: _Doc, value: Any, key: str) -> ProfileSpec:
     at = _numbers(doc, m["at"], f"{key}.at", 0.0, 1.0)
     if any(b <= a for a, b in pairwise(at)):
         raise doc.error(f"{key}.at", "fractions must be strictly ascending")
-    feats = m["features"] if m["features"] is not None else {}
-    if not isinstance(feats, dict):
-        raise doc.error(f"{key}.features", "expected a mapping of feature value lists")
+    feats = m["features"]
+    if not isinstance(feats, dict) or not feats:
+        raise doc.error(f"{key}.features", "expected a non-empty mapping of feature value lists")
     out = {}
     for f, vs in feats.items():
         k = f"{key}.features.{f}"

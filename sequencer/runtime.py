@@ -159,6 +159,14 @@ class FsmRuntime:
             for f in s.signature:
                 if not is_candidate(f):
                     raise ImaError(f"{key}: unknown signature feature '{f}'", key=key)
+            if s.profile is not None:
+                for f, vs in s.profile.features.items():
+                    if not is_candidate(f) or len(vs) != len(s.profile.at):
+                        raise ImaError(
+                            f"{key}: profile feature '{f}' is unknown or has {len(vs)} values "
+                            f"for {len(s.profile.at)} places",
+                            key=f"{key}.profile",
+                        )
         for ref in (spec.initial, spec.end.state, *spec.accepting):
             if ref not in names:
                 raise ImaError(f"unknown state '{ref}'", hint=f"states: {', '.join(names)}")
@@ -276,18 +284,20 @@ class FsmRuntime:
 
     def _placed(self, features: Mapping[str, float]) -> dict[str, tuple[float, float]]:
         """Per state, (distance, fraction): the closest point of its profile, or its signature
-        at fraction 0 when it has no profile."""
+        at fraction 0 when it has no profile (or none of the profile's features is comparable)."""
         out: dict[str, tuple[float, float]] = {}
         for s in self.spec.states:
-            if s.profile is None:
-                out[s.name] = (self._distance(features, s.signature), 0.0)
-                continue
-            fs = s.profile.features
-            points = [
-                (self._distance(features, {f: vs[i] for f, vs in fs.items()}), a)
-                for i, a in enumerate(s.profile.at)
-            ]
-            out[s.name] = min(points, key=lambda p: p[0])
+            best = (math.inf, 0.0)
+            if s.profile is not None:
+                fs = s.profile.features
+                points = [
+                    (self._distance(features, {f: vs[i] for f, vs in fs.items()}), a)
+                    for i, a in enumerate(s.profile.at)
+                ]
+                best = min(points, key=lambda p: p[0])
+            if not math.isfinite(best[0]):
+                best = (self._distance(features, s.signature), 0.0)
+            out[s.name] = best
         return out
 
     def signature_distances(self, features: Mapping[str, float]) -> dict[str, float]:
@@ -297,7 +307,7 @@ class FsmRuntime:
 
     def locate(self, features: Mapping[str, float]) -> tuple[str, float]:
         """Where on the route ``features`` were seen: the best-matching state and the fraction
-        of it behind the robot (the initial state at 0 when no signature feature is live)."""
+        of it behind the robot (the initial state at 0 when no learned feature is live)."""
         placed = self._placed(features)
         best = min(placed, key=lambda n: placed[n][0])
         if not math.isfinite(placed[best][0]):

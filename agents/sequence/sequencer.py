@@ -213,8 +213,9 @@ class SequencerAgent(Agent):
         self.started = True
         evidence: dict[str, Any] = {"start": self.start, "fsm": self.fsm_path}
         if self.start_scores:
-            evidence["signature_distance"] = {k: round(v, 4) for k, v in self.start_scores.items()}
-            evidence["progress"] = round(progress, 4)
+            evidence["match_distance"] = {k: round(v, 4) for k, v in self.start_scores.items()}
+            if rt.spec.state(first).profile is not None:
+                evidence["progress"] = round(progress, 4)
         msg = StateEvent(state=first, trigger="start", evidence=evidence)
         self.publish("state", msg)
         self.log.info("%s", describe(msg))
@@ -277,7 +278,9 @@ def describe(msg: StateEvent) -> str | None:
     if msg.trigger == "start":
         how = str(ev.get("start"))
         if ev.get("start") == "auto":
-            how = f"best match, {100 * float(ev.get('progress', 0.0)):.0f}% along it"
+            how = "best match"
+            if "progress" in ev:
+                how += f", {100 * float(ev['progress']):.0f}% along it"
         return f"{t}  start in {msg.state} ({how})"
     if msg.trigger == "failure":
         return f"{t}  FAILURE in {msg.state}: {ev.get('reason', '')}"

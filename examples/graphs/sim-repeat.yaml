@@ -45,7 +45,7 @@ agents:
     rate: 10
     params:
       fsm: models/route1/fsm.yaml
-      start: initial               # initial | auto (best signature) | a state name
+      start: initial               # initial | auto (where the features match best) | a state name
       watchdog: 2.0                # x the longest demonstration, in time or distance
     inputs:
       features: features/features

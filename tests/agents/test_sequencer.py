@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -155,7 +156,7 @@ def test_the_start_state(tmp_path: Path, start: str, first: str):
     _drive(agent, port, [2.2], compass=3.0)  # a short corridor ahead, heading north
     assert port.on("state")[0].state == first
     if start == "auto":
-        assert port.on("state")[0].evidence["signature_distance"]["e2"] < 0.1
+        assert port.on("state")[0].evidence["match_distance"]["e2"] < 0.1
 
 
 def test_a_bad_start_or_file_is_an_error_at_setup(tmp_path: Path):
@@ -236,21 +237,23 @@ def test_the_learned_route1_fsm_drives_inline_to_the_target(route_models):
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    ("start", "state"),
+    ("start", "state", "along"),
     [
-        ((5.5, 25.1, math.pi + 0.1), "e1"),  # 2.5 m along the first corridor, heading off
-        ((0.0, 24.0, -math.pi / 2), "e3"),  # round the corner, facing the elevator area
-        ((0.0, 21.0, -math.pi / 2), "e3"),  # half way there: it drives the rest, not 6 m
+        ((5.5, 25.1, math.pi + 0.1), "e1", (0, 75)),  # 2.5 m along the first corridor, askew
+        ((0.0, 24.0, -math.pi / 2), "e3", (0, 20)),  # round the corner, facing the elevators
+        ((0.0, 21.0, -math.pi / 2), "e3", (30, 70)),  # half way there: it drives the rest
     ],
 )
 def test_put_down_on_the_route_it_starts_in_the_matching_state_and_reaches_the_target(
-    route_models, start: tuple[float, float, float], state: str
+    route_models, start: tuple[float, float, float], state: str, along: tuple[int, int]
 ):
     fsm = route_models.fsm("route1")
     res = run_route(
         RunPlan(fsm=fsm, inline=True, seed=2, start=start, start_state="auto"), out=_Sink()
     )
-    assert f"start in {state}" in res.states[0], res.states
+    found = re.search(r"start in (\w+) \(best match, (\d+)% along it\)", res.states[0])
+    assert found is not None and found[1] == state, res.states
+    assert along[0] <= int(found[2]) <= along[1], res.states[0]
     assert res.exit_code == 0 and res.reached, (res.error, res.states)
 
 

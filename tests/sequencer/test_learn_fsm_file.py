@@ -32,7 +32,8 @@ def test_round_trip(data, tmp_path):
     again = parse_fsm(_text(data))
     assert again == spec
     profile = spec.states[0].profile
-    assert profile is not None and len(profile.at) == 8 and profile.at[0] < profile.at[-1]
+    assert profile is not None
+    assert profile.at == pytest.approx([(2 * i + 1) / 16 for i in range(8)], abs=0.02)
     assert set(profile.features) == set(spec.states[0].signature)
     assert all(len(v) == len(profile.at) for v in profile.features.values())
 
@@ -87,6 +88,7 @@ CASES = [
     (("states", 0, "profile", "at"), [0.5, 1.5], "out of range", "states[0].profile.at[1]"),
     (("states", 0, "profile", "features"), {"os.system": [1.0]}, "unknown feature", None),
     (("states", 0, "profile", "features"), {"laser.front": [1.0]}, "1 values for", None),
+    (("states", 0, "profile", "features"), {}, "non-empty mapping", "states[0].profile.features"),
 ]
 
 

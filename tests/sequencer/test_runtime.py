@@ -221,6 +221,15 @@ def test_start_anywhere_places_the_robot_along_a_state_by_its_profile():
     assert rt.locate({}) == ("e1", 0.0)
     plain = FsmRuntime(fsm(states=(replace(turn, profile=None), replace(straight, profile=None))))
     assert plain.locate({"laser.front": 3.9}) == ("e1", 0.0)  # the means alone say the turn
+    # a profile of features that cannot be compared (no spread across signatures) falls back
+    blind = replace(straight, profile=ProfileSpec((0.5,), {"sonar.3": (1.0,)}))
+    assert FsmRuntime(fsm(states=(turn, blind))).locate({"laser.front": 3.1}) == ("e2", 0.0)
+
+
+def test_a_profile_that_does_not_fit_its_places_is_refused():
+    bad = replace(state("e1"), profile=ProfileSpec((0.25, 0.75), {"laser.front": (1.0,)}))
+    with pytest.raises(ImaError, match="1 values for 2 places"):
+        FsmRuntime(fsm(states=(bad,)))
 
 
 def test_a_final_state_started_part_way_along_ends_after_the_rest_of_its_distance():
