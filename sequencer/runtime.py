@@ -300,7 +300,7 @@ class FsmRuntime:
             out[s.name] = best
         return out
 
-    def signature_distances(self, features: Mapping[str, float]) -> dict[str, float]:
+    def match_distances(self, features: Mapping[str, float]) -> dict[str, float]:
         """Per state, how far the live features are from it: from the closest point of its
         profile, or from its signature when it has none."""
         return {name: d for name, (d, _) in self._placed(features).items()}

@@ -203,7 +203,7 @@ class SequencerAgent(Agent):
         rt = self.runtime
         progress = 0.0
         if self.start == "auto":
-            self.start_scores = rt.signature_distances(sample)
+            self.start_scores = rt.match_distances(sample)
             first, progress = rt.locate(sample)
         elif self.start == "initial":
             first = rt.spec.initial
