@@ -8,6 +8,10 @@ message (a Twist, ~60 bytes on the wire, against 64 bare bytes), a laser scan (1
 camera frame (160x120x3 bytes), over ipc:// and tcp://127.0.0.1. Stream: how many laser scans per
 second one agent delivers to another (``queue`` input, nothing dropped unnoticed). The last line
 is one JSON object; every figure is a median.
+
+Besides the latency, each case reports the CPU time (user + system, every thread of both
+processes) spent per round trip. The latency of a round trip on a virtual machine is dominated by
+where the scheduler wakes each thread; the CPU time is what the framework itself adds.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import resource
 import statistics
 import subprocess
 import sys
@@ -38,6 +43,12 @@ CASES = {"64B": Twist, "scan": LaserScan, "frame": Image}
 BARE_BYTES = {"64B": 64, "scan": 181 * 4, "frame": 160 * 120 * 3}
 
 
+def cpu_seconds() -> float:
+    """User plus system time of this process so far, every thread included (ZeroMQ's too)."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
 def make(case: str) -> Message:
     if case == "scan":
         return LaserScan(ranges=np.linspace(0.5, 8.0, 181, dtype=np.float32), range_max=8.0)
@@ -47,7 +58,8 @@ def make(case: str) -> Message:
 
 
 class Pinger(Agent):
-    """Sends a message, waits for it to come back, ``n`` times; writes the round trips (s)."""
+    """Sends a message, waits for it to come back, ``n`` times; writes the round trips (s) and
+    the CPU seconds it spent after the first ``warmup`` of them."""
 
     inputs: ClassVar[dict[str, Input]] = {c: Input(t, policy="queue") for c, t in CASES.items()}
     outputs: ClassVar[dict[str, type[Message]]] = dict(CASES)
@@ -56,6 +68,7 @@ class Pinger(Agent):
     class Params:
         case: str = "64B"
         n: int = 1000
+        warmup: int = WARMUP
         out: str = ""
         rate: float = 0.2
 
@@ -63,6 +76,7 @@ class Pinger(Agent):
         self.msg = make(self.params.case)
         self.times: list[float] = []
         self.sent = 0.0
+        self.cpu = 0.0
 
     def tick(self) -> None:
         if not self.sent:
@@ -74,19 +88,42 @@ class Pinger(Agent):
 
     def on_input(self, name: str, msg: Message) -> None:
         self.times.append(time.perf_counter() - self.sent)
+        if len(self.times) == self.params.warmup:
+            self.cpu = cpu_seconds()
         if len(self.times) < self.params.n:
             self._ping()
         else:
-            Path(self.params.out).write_text(json.dumps(self.times))
+            report = {"times": self.times, "cpu": cpu_seconds() - self.cpu}
+            Path(self.params.out).write_text(json.dumps(report))
             self.stop_graph("done")
 
 
 class Echo(Agent):
+    """Sends every message straight back; writes the CPU seconds it spent from its ``warmup``-th
+    message to its teardown (the idle wait for the stop after the last message costs a few
+    wake-ups, nothing measurable against hundreds of round trips)."""
+
     inputs: ClassVar[dict[str, Input]] = {c: Input(t, policy="queue") for c, t in CASES.items()}
     outputs: ClassVar[dict[str, type[Message]]] = dict(CASES)
 
+    @dataclass
+    class Params:
+        warmup: int = WARMUP
+        out: str = ""
+
+    def setup(self) -> None:
+        self.count = 0
+        self.cpu = 0.0
+
     def on_input(self, name: str, msg: Message) -> None:
         self.publish(name, msg)
+        self.count += 1
+        if self.count == self.params.warmup:
+            self.cpu = cpu_seconds()
+
+    def teardown(self) -> None:
+        if self.params.out:
+            Path(self.params.out).write_text(json.dumps({"cpu": cpu_seconds() - self.cpu}))
 
 
 class Streamer(Agent):
@@ -143,8 +180,13 @@ class Counter(Agent):
         Path(self.params.out).write_text(json.dumps(report))
 
 
-def framework_round_trip(case: str, transport: str, n: int, work: Path) -> list[float]:
+def framework_round_trip(
+    case: str, transport: str, n: int, work: Path
+) -> tuple[list[float], float]:
+    """Round-trip times (s) through two agent processes, and both processes' CPU seconds over
+    the round trips after the first :data:`WARMUP`."""
     out = work / f"rt-{case}-{transport}.json"
+    echo_out = work / f"echo-{case}-{transport}.json"
     graph = Graph.from_dict(
         {
             "graph": "bus-round-trip",
@@ -155,14 +197,19 @@ def framework_round_trip(case: str, transport: str, n: int, work: Path) -> list[
                     "params": {"case": case, "n": n, "out": str(out)},
                     "inputs": {case: f"echo/{case}"},
                 },
-                "echo": {"kind": "bus:Echo", "inputs": {case: f"pinger/{case}"}},
+                "echo": {
+                    "kind": "bus:Echo",
+                    "params": {"out": str(echo_out)},
+                    "inputs": {case: f"pinger/{case}"},
+                },
             },
         }
     )
     result = run_graph(graph, timeout=120, output=io.StringIO())
-    if result.exit_code != 0 or not out.exists():
+    if result.exit_code != 0 or not out.exists() or not echo_out.exists():
         raise SystemExit(f"round trip {case}/{transport} failed: {result.reason}")
-    return json.loads(out.read_text())
+    report = json.loads(out.read_text())
+    return report["times"], report["cpu"] + json.loads(echo_out.read_text())["cpu"]
 
 
 def bare_endpoints(transport: str, work: Path) -> tuple[str, str]:
@@ -172,10 +219,12 @@ def bare_endpoints(transport: str, work: Path) -> tuple[str, str]:
     return f"ipc://{work}/bare-a", f"ipc://{work}/bare-b"
 
 
-def bare_echo(ping: str, pong: str, size: int) -> None:
+def bare_echo(ping: str, pong: str, size: int, out: str) -> None:
     """The other end of the bare round trip: SUB on ``ping``, PUB on ``pong``, a blocking loop.
-    Frames are copied below the bus's zero-copy size and kept in place above it, as the bus does."""
+    Frames are copied below the bus's zero-copy size and kept in place above it, as the bus does.
+    Writes the CPU seconds spent from the :data:`WARMUP`-th message of ``size`` bytes to STOP."""
     copy = size < ZERO_COPY
+    count, cpu = 0, 0.0
     ctx = zmq.Context()
     sub = ctx.socket(zmq.SUB)
     sub.setsockopt(zmq.SUBSCRIBE, b"")
@@ -187,35 +236,48 @@ def bare_echo(ping: str, pong: str, size: int) -> None:
         if len(frame) == 4 and bytes(frame) == b"STOP":
             break
         pub.send(frame, copy=copy)
+        if len(frame) == size:
+            count += 1
+            if count == WARMUP:
+                cpu = cpu_seconds()
+    Path(out).write_text(json.dumps({"cpu": cpu_seconds() - cpu}))
     ctx.destroy(linger=0)
 
 
-def bare_round_trip(case: str, transport: str, n: int, work: Path) -> list[float]:
+def bare_round_trip(case: str, transport: str, n: int, work: Path) -> tuple[list[float], float]:
+    """As :func:`framework_round_trip`, through bare pyzmq sockets."""
     ping, pong = bare_endpoints(transport, work)
+    echo_out = work / f"bare-echo-{case}-{transport}.json"
     ctx = zmq.Context()
     pub = ctx.socket(zmq.PUB)
     pub.bind(ping)
     size = BARE_BYTES[case]
-    echo = subprocess.Popen([sys.executable, __file__, "--bare-echo", ping, pong, str(size)])
+    echo = subprocess.Popen(
+        [sys.executable, __file__, "--bare-echo", ping, pong, str(size), str(echo_out)]
+    )
     sub = ctx.socket(zmq.SUB)
     sub.setsockopt(zmq.SUBSCRIBE, b"")
     sub.connect(pong)
     payload = bytes(size)
     copy = size < ZERO_COPY
     while not sub.poll(50):  # until both directions are subscribed
-        pub.send(payload)
+        pub.send(b"SYNC")
     while sub.poll(200):
         sub.recv()
     times = []
-    for _ in range(n):
+    cpu = 0.0
+    for i in range(n):
+        if i == WARMUP:
+            cpu = cpu_seconds()
         t0 = time.perf_counter()
         pub.send(payload, copy=copy)
         sub.recv(copy=copy)
         times.append(time.perf_counter() - t0)
+    cpu = cpu_seconds() - cpu
     pub.send(b"STOP")
     echo.wait(10)
     ctx.destroy(linger=0)
-    return times
+    return times, cpu + json.loads(echo_out.read_text())["cpu"]
 
 
 def stream(n: int, work: Path) -> dict[str, float]:
@@ -246,11 +308,11 @@ def main() -> None:
     parser.add_argument("--round-trips", type=int, default=2000)
     parser.add_argument("--rounds", type=int, default=4)
     parser.add_argument("--stream", type=int, default=100000)
-    parser.add_argument("--bare-echo", nargs=3, help=argparse.SUPPRESS)
+    parser.add_argument("--bare-echo", nargs=4, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.bare_echo:
-        ping, pong, size = args.bare_echo
-        bare_echo(ping, pong, int(size))
+        ping, pong, size, out = args.bare_echo
+        bare_echo(ping, pong, int(size), out)
         return
     results: dict[str, dict[str, float]] = {}
     with tempfile.TemporaryDirectory(prefix="ima-bus-") as tmp:
@@ -259,20 +321,32 @@ def main() -> None:
             for case in CASES:
                 fw: list[float] = []
                 bare: list[float] = []
+                fw_cpu: list[float] = []  # CPU seconds per round trip, one figure per round
+                bare_cpu: list[float] = []
                 per_round = max(args.round_trips // args.rounds, 200)
                 for _ in range(args.rounds):  # interleaved, so that drifts of the machine cancel
-                    fw += framework_round_trip(case, transport, per_round + WARMUP, work)[WARMUP:]
-                    bare += bare_round_trip(case, transport, per_round + WARMUP, work)[WARMUP:]
+                    times, cpu = framework_round_trip(case, transport, per_round + WARMUP, work)
+                    fw += times[WARMUP:]
+                    fw_cpu.append(cpu / per_round)
+                    times, cpu = bare_round_trip(case, transport, per_round + WARMUP, work)
+                    bare += times[WARMUP:]
+                    bare_cpu.append(cpu / per_round)
                 fw_us = statistics.median(fw) * 1e6
                 bare_us = statistics.median(bare) * 1e6
+                fw_cpu_us = statistics.median(fw_cpu) * 1e6
+                bare_cpu_us = statistics.median(bare_cpu) * 1e6
                 key = f"{case}_{transport}"
                 results[key] = {
                     "framework_us": round(fw_us, 1),
                     "bare_us": round(bare_us, 1),
                     "ratio": round(fw_us / bare_us, 3),
+                    "framework_cpu_us": round(fw_cpu_us, 1),
+                    "bare_cpu_us": round(bare_cpu_us, 1),
+                    "cpu_ratio": round(fw_cpu_us / bare_cpu_us, 3),
                 }
                 print(f"round trip {key:10s} framework {fw_us:8.1f} us   bare pyzmq "
-                      f"{bare_us:8.1f} us   ratio {fw_us / bare_us:5.2f}", flush=True)  # fmt: skip
+                      f"{bare_us:8.1f} us   ratio {fw_us / bare_us:5.2f}   CPU per round trip "
+                      f"{fw_cpu_us:6.1f} against {bare_cpu_us:6.1f} us", flush=True)  # fmt: skip
         s = stream(args.stream, work)
         print(f"laser-scan stream: {s['per_second']:,.0f} scans/s received, "
               f"{s['missed']} missed of {args.stream}", flush=True)  # fmt: skip
