@@ -2,7 +2,7 @@
 
 Prints one line per size and, last, JSON with the times and the fitted exponent of time against
 trials x samples (1.0 is linear). ``--data DIR`` adds the recorded trials in DIR (loaded with
-``sequencer.dataset.load_trials``, camera features included); without it that case is skipped
+``sequencer.learn.dataset.load_trials``, camera features included); without it that case is skipped
 with a note.
 
     python benchmarks/learn.py [--data data/route1] [--repeat 3]
@@ -23,8 +23,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "sequence
 
 from synthetic import make_trials
 
-from sequencer.features import Sources, candidate, candidates
-from sequencer.pipeline import LearnConfig, learn
+from sequencer.features.candidates import Sources, candidate, candidates
+from sequencer.learn.pipeline import LearnConfig, learn
 
 LENGTHS = ((58, 62), (24, 28), (50, 54))  # + 12 standing samples: ~150 per trial
 
@@ -66,7 +66,7 @@ def recorded_case(folder: str | None) -> dict | None:
     if folder is None:
         print("recorded: skipped (no --data folder given)")
         return None
-    from sequencer.dataset import load_trials
+    from sequencer.learn.dataset import load_trials
 
     trials = load_trials(folder)
     t = time.perf_counter()

@@ -29,13 +29,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "sequence
 
 from sim_trials import drive_all, held_out_drives, teach_drives
 
-from sequencer.align import align
-from sequencer.chain import Link
-from sequencer.detectors import Detector
-from sequencer.features import compute_features
-from sequencer.pipeline import LearnResult, learn
-from sequencer.segment import segment
-from sequencer.trial import Trial
+from sequencer.features.candidates import compute_features
+from sequencer.features.detectors import Detector
+from sequencer.learn.align import align
+from sequencer.learn.chain import Link
+from sequencer.learn.pipeline import LearnResult, learn
+from sequencer.learn.segment import segment
+from sequencer.learn.trial import Trial
 
 TOLERANCE = 1.0  # m
 ROUTES = {

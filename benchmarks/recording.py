@@ -186,7 +186,7 @@ PHYSICS_HZ = 30.0
 
 
 def teach_graph(path: Path, seed: int, recorder: bool = True, realtime: bool = False) -> Graph:
-    from agents.sequence.teach import SCRIPTED_GRAPH
+    from commands.teach import SCRIPTED_GRAPH
 
     data = yaml.safe_load(SCRIPTED_GRAPH.read_text())
     sim = data["agents"]["simulator"]["params"]

@@ -17,10 +17,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from agents.sequence.teach import TeachPlan, teach
-from sims.demo import learn_model, learned_text
-from sims.evaluation import evaluate
-from sims.evaluation_graphs import POLICIES
+from commands.demo import learn_model, learned_text
+from commands.harness.evaluation import evaluate
+from commands.harness.graphs import POLICIES
+from commands.teach import TeachPlan, teach
 
 KEYS = ("successes", "trials", "collisions", "final_error_mean", "deviation_mean")
 

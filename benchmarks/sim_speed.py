@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from sims.simulation import SensorRates, Simulation, wrap
-from sims.world import load_world
+from sims.world_file import load_world
 
 SIM_SECONDS = 60.0
 REPEATS = 5  # the machine is shared: the best run is the one least disturbed

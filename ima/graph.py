@@ -8,15 +8,16 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
 from ima.agent import Agent, Policy
+from ima.config.yamltree import KeyPath, Located, read_yaml
 from ima.errors import ImaError
 from ima.messages import Clock, Message
 from ima.params import ParamError, build_params, param_fields, params_to_plain
-from ima.registry import KindError, resolve_kind
-from ima.yamltree import KeyPath, Located, read_yaml
+from ima.registry import GRAPH_GROUP, KindError, group, resolve_kind
 
 RestartKind = Literal["never", "on-failure", "always"]
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
@@ -133,11 +134,36 @@ class Graph:
 def load_graph(
     path_or_text: str | Path, overrides: dict[str, dict[str, Any]] | None = None
 ) -> Graph:
-    """Read and validate a graph from a file path or from YAML text."""
+    """Read and validate a graph from a built-in graph's name, a file path or YAML text."""
+    if isinstance(path_or_text, str) and _NAME.match(path_or_text):
+        path_or_text = builtin_graph(path_or_text)
     text, file = _source(path_or_text)
     located = read_yaml(text, file)
     graph = _build(located, overrides)
     return graph
+
+
+def builtin_graphs() -> dict[str, Path]:
+    """Graph files shipped by installed packages (entry-point group ``ima.graphs``: each entry
+    names a package whose ``*.yaml`` files are graphs), by their stem."""
+    out: dict[str, Path] = {}
+    for ep in group(GRAPH_GROUP).values():
+        folder = resources.files(ep.value)
+        for item in sorted(folder.iterdir(), key=lambda i: i.name):
+            if item.name.endswith(".yaml"):
+                out.setdefault(item.name.removesuffix(".yaml"), Path(str(item)))
+    return out
+
+
+def builtin_graph(name: str) -> Path:
+    """The built-in graph file called ``name``; a clear error listing the known ones."""
+    known = builtin_graphs()
+    if name not in known:
+        raise ImaError(
+            f"no built-in graph '{name}'",
+            hint=f"built-in graphs: {', '.join(sorted(known)) or 'none'}; or give a .yaml path",
+        )
+    return known[name]
 
 
 def _source(path_or_text: str | Path) -> tuple[str, str | None]:

@@ -14,23 +14,47 @@ crashed, say) is waited for no longer, with a warning, until it catches up.
 
 from __future__ import annotations
 
+import logging
 import time
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import zmq
 
-from ima.transport import ACK, MARK, read, topic_prefix, unpack, wants_copy
-
-if TYPE_CHECKING:
-    from ima.worker import Runtime, _InputSocket
+from ima.agent import Agent
+from ima.clock import TickSchedule
+from ima.graph import Graph
+from ima.transport import ACK, MARK, InputSocket, read, topic_prefix, unpack, wants_copy
 
 _EVENTS, _POLLIN = zmq.EVENTS, zmq.POLLIN
 _CLOCK_OFFSET = len(topic_prefix("clock"))
 _Pending = tuple[int, int, int, int, str, bool, Any, int]  # sort key, then what to deliver
 
 
+class StepHost(Protocol):
+    """What the lockstep protocol reads and moves in the process that runs one agent."""
+
+    graph: Graph
+    name: str
+    agent: Agent
+    index: int
+    is_owner: bool
+    restarted: bool
+    inputs: list[InputSocket]
+    clock_sub: zmq.Socket | None
+    control: zmq.Socket
+    schedule: TickSchedule | None
+    log: logging.Logger
+    stop_reason: str | None
+    step: int
+    time: float
+
+    def send_markers(self, step: int) -> None: ...
+
+
 class Lockstep:
-    def __init__(self, runtime: Runtime, acks: zmq.Socket) -> None:
+    """The step protocol of one agent's process (see the module doc)."""
+
+    def __init__(self, runtime: StepHost, acks: zmq.Socket) -> None:
         self.rt = runtime
         self.acks = acks
         self.owner = runtime.is_owner
@@ -47,7 +71,7 @@ class Lockstep:
         self.timeout = runtime.graph.lockstep_timeout
 
     # --- receiving --------------------------------------------------------------------------
-    def receive(self, inp: _InputSocket) -> None:
+    def receive(self, inp: InputSocket) -> None:
         sock, offset, copy = inp.sock, inp.offset, inp.copy
         name, latest, producer = inp.conn.input, inp.conn.policy == "latest", inp.producer_index
         slot = inp.slot

@@ -14,6 +14,7 @@ from ima.agent import Agent
 
 AGENT_GROUP = "ima.agents"
 COMMAND_GROUP = "ima.commands"
+GRAPH_GROUP = "ima.graphs"
 
 _cache: dict[tuple[str, tuple[str, ...]], dict[str, EntryPoint]] = {}
 

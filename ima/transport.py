@@ -21,7 +21,7 @@ from typing import Any
 
 import zmq
 
-from ima.graph import Graph
+from ima.graph import Connection, Graph
 from ima.messages import Message, decode_at
 
 HEAD = struct.Struct("<qQB")  # step, publication ordinal, array frames that follow
@@ -115,3 +115,21 @@ def connect_options(sock: zmq.Socket) -> None:
     sock.setsockopt(zmq.RECONNECT_IVL, 20)
     sock.setsockopt(zmq.RECONNECT_IVL_MAX, 200)
     sock.setsockopt(zmq.LINGER, 0)
+
+
+class InputSocket:
+    """One connected input of a worker: its socket, its producer's place in the graph order and
+    whether array frames are copied on receipt."""
+
+    __slots__ = ("conn", "copy", "offset", "producer_index", "slot", "sock")
+
+    def __init__(
+        self, conn: Connection, sock: zmq.Socket, producer_index: int, copy: bool, slot: int
+    ) -> None:
+        self.conn = conn
+        self.slot = slot  # the input's place in the agent's declaration, a lockstep tie-break
+        # copy array frames on receipt while they are small (see transport.wants_copy)
+        self.sock = sock
+        self.producer_index = producer_index
+        self.offset = len(conn.output) + 1
+        self.copy = copy

@@ -25,7 +25,7 @@ import zmq
 from ima.agent import Agent
 from ima.clock import TickSchedule
 from ima.errors import ImaError
-from ima.graph import Connection, Graph
+from ima.graph import Graph
 from ima.lockstep import Lockstep
 from ima.messages import Message, decode, encode, pack
 from ima.transport import (
@@ -36,6 +36,7 @@ from ima.transport import (
     INLINE,
     MARK,
     ZERO_COPY,
+    InputSocket,
     connect_options,
     marker,
     read,
@@ -55,25 +56,10 @@ _CONTROL_CHECK = 0.1  # s: how often a worker blocked on its one input looks at 
 _pack_head = HEAD.pack
 
 
-class _InputSocket:
-    __slots__ = ("conn", "copy", "offset", "producer_index", "slot", "sock")
-
-    def __init__(
-        self, conn: Connection, sock: zmq.Socket, producer_index: int, copy: bool, slot: int
-    ) -> None:
-        self.conn = conn
-        self.slot = slot  # the input's place in the agent's declaration, a lockstep tie-break
-        # copy array frames on receipt while they are small (see transport.wants_copy)
-        self.sock = sock
-        self.producer_index = producer_index
-        self.offset = len(conn.output) + 1
-        self.copy = copy
-
-
 class _ProcessPort:
     __slots__ = ("_rt", "now", "send")
 
-    def __init__(self, runtime: Runtime) -> None:
+    def __init__(self, runtime: AgentProcess) -> None:
         self._rt = runtime
         self.send = runtime.send  # bound straight through: one call less per message
         self.now = time.time if not runtime.sim else runtime.now
@@ -89,8 +75,8 @@ class _ProcessPort:
         self._rt.request_stop(reason)
 
 
-class Runtime:
-    """The sockets and the loop around one agent."""
+class AgentProcess:
+    """The sockets and the loop around one agent in its own process."""
 
     def __init__(self, graph: Graph, name: str, ends: dict[str, str], restarted: bool) -> None:
         self.graph = graph
@@ -128,14 +114,14 @@ class Runtime:
                 subs += len(graph.order) - 1
             self.expected[output] = subs
 
-        self.inputs: list[_InputSocket] = []
+        self.inputs: list[InputSocket] = []
         for slot, conn in enumerate(self.spec.inputs.values()):
             sock = ctx.socket(zmq.SUB)
             connect_options(sock)
             sock.setsockopt(zmq.RCVHWM, HWM if conn.policy == "latest" else max(conn.depth, 1))
             sock.setsockopt(zmq.SUBSCRIBE, b"")
             sock.connect(ends[conn.address])
-            inp = _InputSocket(conn, sock, index[conn.agent], True, slot)
+            inp = InputSocket(conn, sock, index[conn.agent], True, slot)
             self.inputs.append(inp)
 
         self.clock_sub: zmq.Socket | None = None
@@ -304,7 +290,7 @@ class Runtime:
                 self.send_markers(self.step)
         return max(0.0, min(schedule.next - time.time(), longest))  # type: ignore[operator]
 
-    def _run_one(self, inp: _InputSocket) -> None:
+    def _run_one(self, inp: InputSocket) -> None:
         """The loop of an agent with a single input and nothing else to serve: block in the
         input's own receive (no poll of several sockets per message), looking at the control
         socket every :data:`_CONTROL_CHECK` seconds."""
@@ -339,7 +325,7 @@ class Runtime:
                 self.receive_control()
                 self.check_parent()
 
-    def _drain(self, inp: _InputSocket) -> Any:
+    def _drain(self, inp: InputSocket) -> Any:
         """Read what is waiting on a ``latest`` input; the newest message's payload, if any."""
         sock, last = inp.sock, None
         while sock.get(_EVENTS) & _POLLIN:
@@ -348,14 +334,14 @@ class Runtime:
                 last = payload
         return last
 
-    def receive_latest(self, inp: _InputSocket) -> None:
+    def receive_latest(self, inp: InputSocket) -> None:
         """Drain the socket and decode only the newest message: what a reflex wants."""
         last = self._drain(inp)
         if last is not None:
             inp.copy = wants_copy(last, inp.copy)
             self.agent._deliver(inp.conn.input, unpack(last, inp.offset))
 
-    def receive_queue(self, inp: _InputSocket) -> None:
+    def receive_queue(self, inp: InputSocket) -> None:
         """One message per wake-up, so that every ready socket gets its turn."""
         try:
             _, ordinal, payload = read(inp.sock, inp.offset, inp.copy)
@@ -435,10 +421,10 @@ def main(argv: list[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     spec = json.loads(Path(spec_path).read_text())
-    runtime: Runtime | None = None
+    runtime: AgentProcess | None = None
     try:
         graph = Graph.from_dict(spec["graph"])
-        runtime = Runtime(graph, name, spec["endpoints"], restarted)
+        runtime = AgentProcess(graph, name, spec["endpoints"], restarted)
 
         def on_term(signum: int, frame: Any) -> None:
             stop["flag"] = True

@@ -12,13 +12,10 @@ reads 90 degrees).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from sims.lighting import Lighting, LightZone
-
-WORLDS_DIR = Path(__file__).with_name("worlds")
 
 
 @dataclass(frozen=True)
@@ -181,27 +178,3 @@ class World:
                 hint=f"routes: {', '.join(self.routes)}",
             )
         return self.routes[name]
-
-
-def load_world(name_or_path: str | Path) -> World:
-    """A built-in world by name (``"fgh3"``) or any world file by path."""
-    from ima.errors import ImaError
-    from sims.world_file import parse_world
-
-    path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
-        builtin = WORLDS_DIR / f"{name_or_path}.yaml"
-        if not builtin.exists():
-            known = ", ".join(sorted(p.stem for p in WORLDS_DIR.glob("*.yaml")))
-            raise ImaError(
-                f"no built-in world '{name_or_path}'",
-                hint=f"built-in worlds: {known}; or pass a path to a .yaml file",
-            )
-        path = builtin
-    if not path.exists():
-        raise ImaError(f"world file '{path}' does not exist", file=path)
-    return parse_world(path.read_text(encoding="utf-8"), path)
-
-
-def builtin_worlds() -> list[str]:
-    return sorted(p.stem for p in WORLDS_DIR.glob("*.yaml"))

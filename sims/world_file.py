@@ -2,7 +2,7 @@
 
 Any mistake (an unknown key or material, a malformed number, a route through a wall or too
 close to one, turns that do not match the waypoints) is reported as ``file:line, key
-'routes.route1.waypoints'`` with what to do (see :mod:`sims.marked_yaml`).
+'routes.route1.waypoints'`` with what to do (see :mod:`ima.config.marked`).
 """
 
 from __future__ import annotations
@@ -14,18 +14,12 @@ from typing import Any
 
 import numpy as np
 
+from ima.config.marked import MarkedDict, Reader, load_marked
+from ima.errors import ImaError
 from sims.lighting import Lighting, LightZone
-from sims.marked_yaml import MarkedDict, Reader, load_marked
-from sims.world import (
-    MATERIALS,
-    Anomaly,
-    GroundArea,
-    PersonSpec,
-    Post,
-    Route,
-    Wall,
-    World,
-)
+from sims.world import MATERIALS, Anomaly, GroundArea, PersonSpec, Post, Route, Wall, World
+
+WORLDS_DIR = Path(__file__).with_name("worlds")
 
 ROUTE_CLEARANCE = 0.45  # m from a route's centre line to anything solid (half the robot + margin)
 TURN_ANGLE = math.radians(20.0)  # a bend sharper than this is a turn
@@ -123,7 +117,7 @@ def _walls(r: Reader, doc: MarkedDict, key: str, material: str, height: float) -
     out: list[Wall] = []
     for v, ln, k in r.items(doc.get(key), key, doc.line):
         d = r.mapping(v, k, ln, {"points", "material", "colour", "height", "openings", "label"})
-        mat = r.material(d, "material", k, material)
+        mat = _material(r, d, "material", k, material)
         colour = r.colour(d, "colour", k, MATERIALS[mat].colour)
         h = r.number(d, "height", k, height, lo=0.05)
         label = r.text(d, "label", k, "window" if mat == "glass" else "wall")
@@ -160,7 +154,7 @@ def _cut(r: Reader, pts: np.ndarray, d: MarkedDict, key: str) -> list[tuple[Any,
         at = r.number(o, "at", k, lo=0.0, hi=total)
         w = r.number(o, "width", k, 1.0, lo=0.1)
         closed = r.flag(o, "closed", k, False)
-        mat = r.material(o, "material", k, "door") if closed else None
+        mat = _material(r, o, "material", k, "door") if closed else None
         a, b = at - w / 2, at + w / 2
         if a < 0 or b > total:
             raise r.fail(
@@ -195,7 +189,7 @@ def _cut(r: Reader, pts: np.ndarray, d: MarkedDict, key: str) -> list[tuple[Any,
 def _post(r: Reader, v: Any, ln: int, k: str) -> Post:
     d = r.mapping(v, k, ln, {"at", "radius", "material", "colour", "height", "label"})
     x, y = r.vector(d.get("at"), d.lines.get("at", ln), f"{k}.at", 2)
-    mat = r.material(d, "material", k, "bark")
+    mat = _material(r, d, "material", k, "bark")
     return Post(
         x,
         y,
@@ -211,7 +205,7 @@ def _box(r: Reader, v: Any, ln: int, k: str) -> list[Wall]:
     d = r.mapping(v, k, ln, {"at", "size", "angle_deg", "material", "colour", "height", "label"})
     x, y = r.vector(d.get("at"), d.lines.get("at", ln), f"{k}.at", 2)
     w, h = r.vector(d.get("size"), d.lines.get("size", ln), f"{k}.size", 2)
-    mat = r.material(d, "material", k, "wood")
+    mat = _material(r, d, "material", k, "wood")
     colour = r.colour(d, "colour", k, MATERIALS[mat].colour)
     corners = box_corners(x, y, w, h, math.radians(r.number(d, "angle_deg", k, 0.0)))
     height = r.number(d, "height", k, 0.8, lo=0.05)
@@ -414,3 +408,36 @@ def _start(r: Reader, doc: MarkedDict, world: World) -> tuple[float, float, floa
     d = r.mapping(v, "start", ln, {"at", "heading_deg"})
     x, y = r.vector(d.get("at"), d.lines.get("at", ln), "start.at", 2)
     return (x, y, math.radians(r.number(d, "heading_deg", "start", 0.0)))
+
+
+def _material(r: Reader, d: MarkedDict, name: str, key: str, default: str) -> str:
+    m = r.text(d, name, key, default)
+    if m not in MATERIALS:
+        raise r.fail(
+            f"unknown material '{m}'",
+            d.lines.get(name, d.line),
+            f"{key}.{name}",
+            hint=f"known materials: {', '.join(MATERIALS)}",
+        )
+    return m
+
+
+def load_world(name_or_path: str | Path) -> World:
+    """A built-in world by name (``"fgh3"``) or any world file by path."""
+    path = Path(name_or_path)
+    if path.suffix not in (".yaml", ".yml"):
+        builtin = WORLDS_DIR / f"{name_or_path}.yaml"
+        if not builtin.exists():
+            known = ", ".join(sorted(p.stem for p in WORLDS_DIR.glob("*.yaml")))
+            raise ImaError(
+                f"no built-in world '{name_or_path}'",
+                hint=f"built-in worlds: {known}; or pass a path to a .yaml file",
+            )
+        path = builtin
+    if not path.exists():
+        raise ImaError(f"world file '{path}' does not exist", file=path)
+    return parse_world(path.read_text(encoding="utf-8"), path)
+
+
+def builtin_worlds() -> list[str]:
+    return sorted(p.stem for p in WORLDS_DIR.glob("*.yaml"))

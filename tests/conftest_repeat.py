@@ -15,10 +15,10 @@ from pathlib import Path
 
 import pytest
 
-from agents.sequence.teach import TeachPlan, teach
-from sequencer.dataset import load_trials
-from sequencer.fsm_file import write_fsm
-from sequencer.pipeline import learn
+from commands.teach import TeachPlan, teach
+from sequencer.learn.compile import write_fsm
+from sequencer.learn.dataset import load_trials
+from sequencer.learn.pipeline import learn
 
 
 class RouteModels:

@@ -27,10 +27,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from agents.resource.sonar_filter import SonarDebounce
 from behaviors.basic import wrap
 from behaviors.perception import Perception
 from behaviors.potential_field import FieldParams, FieldState, potential_field
+from behaviors.sonar_filter import SonarDebounce
 from ima.agent import Agent, AgentKind, Input
 from ima.errors import ImaError
 from ima.messages import LaserScan, Message, Odometry, Pose2D, RangeArray, Twist

@@ -2,9 +2,10 @@
 
 An ENVIRONMENT agent: it holds the newest message of every sensor and, at the FSM's sample
 period, turns them into the signals a recorded trial holds (same names, shapes and units as
-:mod:`sequencer.dataset` makes them: odometry yaw unwrapped, compass in [0, 360), camera frames
-through the recorder's JPEG round trip) and calls :func:`sequencer.features.compute_features`
-over one sample. One implementation of every feature, offline and live, so a guard learned on
+:mod:`sequencer.learn.dataset` makes them: odometry yaw unwrapped, compass in [0, 360), camera
+frames through the recorder's JPEG round trip) and calls
+:func:`sequencer.features.candidates.compute_features` over one sample. One implementation of
+every feature, offline and live, so a guard learned on
 recordings sees the same numbers on the road.
 """
 
@@ -30,8 +31,8 @@ from ima.messages import (
 )
 from ima.params import ParamError
 from ima.recording.images import decode_image, encode_jpeg
-from sequencer.dataset import SIGNALS
-from sequencer.features import FeatureParams, available, compute_features, is_candidate
+from sequencer.features.candidates import FeatureParams, available, compute_features, is_candidate
+from sequencer.learn.dataset import SIGNALS
 
 LIVE_SIGNALS = ("laser", "sonar", "odom", "dmu", "compass")
 
@@ -83,7 +84,8 @@ class FeaturesAgent(Agent):
         """The latest readings as one-sample trial signals, and the frame (1, H, W, 3).
 
         Each message becomes a signal row by the same extraction the recordings are loaded
-        with (:data:`sequencer.dataset.SIGNALS`), so live and offline features see one input."""
+        with (:data:`~sequencer.learn.dataset.SIGNALS`), so live and offline features see one
+        input."""
         s: dict[str, np.ndarray] = {}
         for name in LIVE_SIGNALS:
             _, cls, extract = SIGNALS[name]

@@ -17,7 +17,7 @@ stops the base. A real obstacle behind the robot is thus seen one sweep later (0
 delayed.
 
 The emergency stop lets turning pass so the robot can recover, but a rectangular body turning
-on the spot swings its corners: :mod:`~agents.resource.turn_guard` refuses just the rotation
+on the spot swings its corners: :mod:`~behaviors.turn_guard` refuses just the rotation
 that would bring the outline onto an echo (``turn_guard``, on by default). Beside and behind
 the body the laser is blind, so with an ``odom`` input the guard also reasons over the laser's
 echoes of the last ``echo_memory`` seconds, kept in the odometry frame: a box the robot has
@@ -37,12 +37,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from agents.resource.sonar_filter import SonarDebounce
-from agents.resource.turn_guard import turn_blocked
 from behaviors.arbiter import DEADMAN_TIMEOUT, Arbiter
 from behaviors.command import Command, Limits
 from behaviors.emergency_stop import STOP_DISTANCE, emergency_stop
 from behaviors.perception import Perception
+from behaviors.sonar_filter import SonarDebounce
+from behaviors.turn_guard import turn_blocked
 from ima.agent import Agent, AgentKind, Input
 from ima.messages import LaserScan, Message, Odometry, RangeArray, Status, Twist
 from ima.params import ParamError

@@ -38,7 +38,7 @@ from ima.params import ParamError
 from sims.sensors import laser as laser_model
 from sims.sensors import sonar as sonar_model
 from sims.simulation import SensorRates, Simulation
-from sims.world import load_world
+from sims.world_file import load_world
 
 _RATE_KEYS = tuple(SensorRates.__dataclass_fields__)
 _TRACE_COLUMNS = "wall,t,x,y,theta,v,omega,cmd_v,cmd_omega"

@@ -15,11 +15,11 @@ from typing import ClassVar
 
 import numpy as np
 
+from behaviors.baselines import PursuitParams, pure_pursuit
 from ima.agent import Agent, AgentKind, Input
 from ima.messages import Message, Odometry, Status, Twist
 from ima.params import ParamError
-from sequencer.demonstration import compose, read_exemplar
-from sims.baselines import PursuitParams, pure_pursuit
+from sequencer.learn.demonstration import compose, read_exemplar
 
 
 class OdometryRepeatAgent(Agent):

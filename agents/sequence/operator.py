@@ -24,7 +24,7 @@ from ima.errors import ImaError
 from ima.messages import Message, Pose2D, Twist
 from sims import robot
 from sims.operators import ScriptedOperator
-from sims.world import load_world
+from sims.world_file import load_world
 
 Outcome = Literal["driving", "stopped", "timed out"]
 

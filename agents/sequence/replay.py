@@ -12,11 +12,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
+from behaviors.baselines import replay_command
 from ima.agent import Agent, AgentKind
 from ima.messages import Message, Status, Twist
 from ima.params import ParamError
-from sequencer.demonstration import read_exemplar
-from sims.baselines import replay_command
+from sequencer.learn.demonstration import read_exemplar
 
 
 class ReplayAgent(Agent):

@@ -1,8 +1,8 @@
 """Trial recordings: one MCAP file per teleoperated trial, every topic, with its metadata.
 
 The recorder agent writes with :class:`RecordingWriter`; the learning pipeline reads with
-:func:`read_recording` (and :mod:`sequencer.dataset` on top of it). The layout of the file is in
-:mod:`ima.recording.schemas`.
+:func:`read_recording` (and :mod:`sequencer.learn.dataset` on top of it). The layout of the file is
+in :mod:`ima.recording.schemas`.
 """
 
 from ima.recording.gaps import Gap

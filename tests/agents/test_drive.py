@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from agents.resource.drive import DriveAgent
 from agents.resource.simulator import laser_scan, sensor_mounts, sonar_ring
-from agents.resource.sonar_filter import SonarDebounce
+from behaviors.sonar_filter import SonarDebounce
 from ima.errors import ImaError
 from ima.graph import Graph, load_graph
 from ima.inline import InlineRunner
@@ -226,7 +226,7 @@ def test_bad_drive_parameters_name_the_line_and_key(params: str, key: str, text:
 
 
 def test_turning_on_the_spot_beside_a_box_is_refused_but_turning_away_is_not() -> None:
-    from agents.resource.turn_guard import turn_blocked
+    from behaviors.turn_guard import turn_blocked
 
     corner_reach = math.hypot(0.5, 0.35)
     beside = np.array([[0.45, 0.40]])  # just off the front-left corner, 5 cm from the side

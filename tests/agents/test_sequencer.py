@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from agents.environment.features import FeaturesAgent
-from agents.sequence.run_cli import RunPlan, run_route
-from agents.sequence.sequencer import SequencerAgent
+from agents.sequence.fsm_agent import SequencerAgent
+from commands.run import RunPlan, run_route
 from ima.errors import ImaError
 from ima.messages import (
     Compass,
@@ -29,7 +29,7 @@ from ima.messages import (
     Twist,
 )
 from ima.testing import TestPort
-from sequencer.features import compute_features
+from sequencer.features.candidates import compute_features
 
 FSM = """\
 ima_fsm: 1
@@ -269,7 +269,7 @@ def test_state_events_are_typed():
 
 
 def test_load_fsm_through_the_running_inline_graph(tmp_path: Path):
-    from agents.sequence.run_cli import repeat_graph
+    from commands.run import repeat_graph
     from ima.inline import InlineRunner
 
     first = _fsm(tmp_path)

@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.sequence.teach import TeachPlan, start_pose, teach, trial_graph
+from commands.teach import TeachPlan, start_pose, teach, trial_graph
 from ima.cli import main
 from ima.errors import ImaError
 from ima.recording import read_recording
-from sequencer.dataset import load_trials
-from sims.world import load_world
+from sequencer.learn.dataset import load_trials
+from sims.world_file import load_world
 
 
 @pytest.fixture(scope="module")

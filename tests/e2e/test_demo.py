@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from agents.resource.simulator import sensor_mounts
+from commands.demo import run_demo
+from commands.harness.evaluation import StartNoise, run_processes, start_poses
+from commands.harness.graphs import policy_graph
 from ima.inline import InlineRunner
-from sequencer.demonstration import read_exemplar
-from sims.demo import run_demo
-from sims.evaluation import StartNoise, run_processes, start_poses
-from sims.evaluation_graphs import policy_graph
+from sequencer.learn.demonstration import read_exemplar
 
 
 @pytest.mark.slow

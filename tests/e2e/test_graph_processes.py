@@ -27,7 +27,7 @@ def lockstep_graph(transport: str, tape: str = "") -> Graph:
             "transport": transport,
             "agents": {
                 "tape": {
-                    "kind": "ima.demo:Tape",
+                    "kind": "agents.examples:Tape",
                     "params": {"path": tape},
                     "inputs": {
                         "in0": "walker/pose",
@@ -38,13 +38,13 @@ def lockstep_graph(transport: str, tape: str = "") -> Graph:
                     },
                 },
                 "follower": {
-                    "kind": "ima.demo:Follower",
+                    "kind": "agents.examples:Follower",
                     "params": {"target": 3.0, "rate": 7},
                     "inputs": {"pose": "walker/pose"},
                 },
                 "chatter": {"kind": "graph_agents:Chatter", "inputs": {"pose": "walker/pose"}},
                 "walker": {
-                    "kind": "ima.demo:Walker",
+                    "kind": "agents.examples:Walker",
                     "rate": 20,
                     "params": {"seed": 11, "noise": 0.2, "steps": 120},
                     "inputs": {"cmd": "follower/cmd"},
@@ -79,7 +79,7 @@ def test_a_crashed_agent_is_restarted_and_the_graph_goes_on(tmp_path: Path) -> N
                     "params": {"state": str(tmp_path / "runs"), "crashes": 2},
                     "restart": {"policy": "on-failure", "max_restarts": 3, "backoff": 0.05},
                 },
-                "talker": {"kind": "ima.demo:Talker", "rate": 20},
+                "talker": {"kind": "agents.examples:Talker", "rate": 20},
             }
         }
     )
@@ -104,7 +104,7 @@ def test_past_the_limit_the_graph_stops_naming_the_agent_and_its_traceback(
                     "params": {"state": str(tmp_path / "runs"), "crashes": 10},
                     "restart": {"policy": policy, "max_restarts": 2, "backoff": 0.01},
                 },
-                "talker": {"kind": "ima.demo:Talker", "rate": 20},
+                "talker": {"kind": "agents.examples:Talker", "rate": 20},
             }
         }
     )
@@ -147,7 +147,7 @@ def test_a_service_answers_across_processes() -> None:
     g = Graph.from_dict(
         {
             "agents": {
-                "walker": {"kind": "ima.demo:Walker", "rate": 20},
+                "walker": {"kind": "agents.examples:Walker", "rate": 20},
                 "asker": {"kind": "graph_agents:Asker"},
             }
         }

@@ -12,10 +12,12 @@ from pathlib import Path
 
 import pytest
 
+from ima.graph import builtin_graph
+
 pytestmark = pytest.mark.e2e
 
 ROOT = Path(__file__).resolve().parents[2]
-GRAPH = ROOT / "examples" / "graphs" / "talker_listener.yaml"
+GRAPH = builtin_graph("talker_listener")
 
 
 def children(pid: int) -> list[int]:

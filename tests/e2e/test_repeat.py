@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.sequence.run_cli import RunPlan, repeat_graph, run_route
+from commands.run import RunPlan, repeat_graph, run_route
 from ima.graph import Graph
 from ima.launcher import Launcher, LaunchResult
 

@@ -20,12 +20,12 @@ clock_owner: walker
 lockstep: true
 agents:
   walker:
-    kind: ima.demo:Walker
+    kind: agents.examples:Walker
     rate: 20
     params: {seed: 3}
     inputs: {cmd: follower/cmd}
   follower:
-    kind: ima.demo:Follower
+    kind: agents.examples:Follower
     params:
       target: 2.0
     inputs:
@@ -80,10 +80,10 @@ def test_a_dict_gives_the_same_graph_and_the_same_checks(tmp_path: Path) -> None
 @pytest.mark.parametrize(
     ("text", "line", "key", "words"),
     [
-        (GOOD.replace("ima.demo:Follower", "no_such_kind"), 12, "agents.follower.kind",
+        (GOOD.replace("agents.examples:Follower", "no_such_kind"), 12, "agents.follower.kind",
          "unknown agent kind 'no_such_kind'"),
-        (GOOD.replace("ima.demo:Follower", "ima.demo:Nothing"), 12, "agents.follower.kind",
-         "has no 'Nothing'"),
+        (GOOD.replace("agents.examples:Follower", "agents.examples:Nothing"), 12,
+         "agents.follower.kind", "has no 'Nothing'"),
         (GOOD.replace("from: walker/pose", "from: ghost/pose"), 16, "agents.follower.inputs.pose",
          "unknown agent 'ghost'"),
         (GOOD.replace("from: walker/pose", "from: walker/speed"), 16,
@@ -92,7 +92,8 @@ def test_a_dict_gives_the_same_graph_and_the_same_checks(tmp_path: Path) -> None
          "agents.walker.inputs.steer", "no input 'steer'"),
         (GOOD.replace("from: walker/pose", "from: walker/clock"), 16,
          "agents.follower.inputs.pose", "type mismatch"),
-        (GOOD + "  walker:\n    kind: ima.demo:Walker\n", 17, "agents.walker", "duplicate key"),
+        (GOOD + "  walker:\n    kind: agents.examples:Walker\n", 17, "agents.walker",
+         "duplicate key"),
         (GOOD.replace("target: 2.0", "target: far"), 14, "agents.follower.params.target",
          "expected float"),
         (GOOD.replace("target: 2.0", "targte: 2.0"), 14, "agents.follower.params.targte",
@@ -146,7 +147,7 @@ def test_nothing_in_the_file_is_executed(tmp_path: Path) -> None:
 def test_ima_prints_the_error_without_traceback_and_exits_2(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    path = write(tmp_path, GOOD.replace("ima.demo:Follower", "no_such_kind"))
+    path = write(tmp_path, GOOD.replace("agents.examples:Follower", "no_such_kind"))
     assert main(["launch", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"error: {path}:12, key 'agents.follower.kind': unknown agent kind")

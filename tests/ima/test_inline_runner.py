@@ -59,18 +59,18 @@ def walker_graph(seed: int = 0, noise: float = 0.0, steps: int = 6) -> Graph:
             "lockstep": True,
             "agents": {
                 "follower": {
-                    "kind": "ima.demo:Follower",
+                    "kind": "agents.examples:Follower",
                     "params": {"target": 1.0, "gain": 2.0, "rate": 10},
                     "inputs": {"pose": "walker/pose"},
                 },
                 "walker": {
-                    "kind": "ima.demo:Walker",
+                    "kind": "agents.examples:Walker",
                     "rate": 20,
                     "params": {"seed": seed, "noise": noise, "steps": steps},
                     "inputs": {"cmd": "follower/cmd"},
                 },
                 "tape": {
-                    "kind": "ima.demo:Tape",
+                    "kind": "agents.examples:Tape",
                     "inputs": {"in0": "walker/pose", "in1": "follower/cmd"},
                 },
             },
@@ -132,9 +132,9 @@ def test_wall_clock_delivers_first_in_first_out() -> None:
     g = Graph.from_dict(
         {
             "agents": {
-                "talker": {"kind": "ima.demo:Talker", "rate": 200, "params": {"count": 4}},
+                "talker": {"kind": "agents.examples:Talker", "rate": 200, "params": {"count": 4}},
                 "listener": {
-                    "kind": "ima.demo:Listener",
+                    "kind": "agents.examples:Listener",
                     "params": {"quiet": True},
                     "inputs": {"words": "talker/words"},
                 },

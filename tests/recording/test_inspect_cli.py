@@ -8,10 +8,10 @@ import json
 import pytest
 from recording_streams import record
 
+from commands.inspect import register
 from ima.errors import ImaError
 from ima.messages import Header, Twist
 from ima.recording import RecordingWriter
-from sequencer.inspect_cli import register
 
 
 def run(argv: list[str]) -> int:

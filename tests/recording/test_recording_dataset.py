@@ -11,7 +11,7 @@ from recording_streams import METADATA, record, stream
 
 from ima.errors import ImaError, ImaWarning
 from ima.recording import RecordingWriter
-from sequencer.dataset import load_trial, load_trials
+from sequencer.learn.dataset import load_trial, load_trials
 
 
 def held(j: np.ndarray) -> np.ndarray:

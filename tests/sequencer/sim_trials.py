@@ -17,10 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sequencer.trial import Trial
+from sequencer.learn.trial import Trial
 from sims.operators import ScriptedOperator
 from sims.simulation import Simulation
-from sims.world import World, load_world
+from sims.world import World
+from sims.world_file import load_world
 
 SIGNALS = ("cmd", "laser", "sonar", "odom", "dmu", "compass", "pose")
 MAX_TIME = 300.0

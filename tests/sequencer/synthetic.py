@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from sequencer.trial import Trial
+from sequencer.learn.trial import Trial
 
 TAU = 1 / 3
 LENGTHS = ((40, 55), (18, 26), (40, 55))

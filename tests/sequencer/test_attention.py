@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from ima.errors import ImaError
-from sequencer.attention import (
+from sequencer.features.attention import (
     Focus,
     attend,
     draw_foci,

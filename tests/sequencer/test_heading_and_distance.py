@@ -11,11 +11,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ima.errors import ImaError
-from sequencer.chain import Stats, distance_bounds
-from sequencer.detectors import DetectorSpec
-from sequencer.fsm_file import BehaviorRef, EndSpec, FsmSpec, StateSpec, TransitionSpec, parse_fsm
-from sequencer.heading import heading_setpoint, learned_heading
-from sequencer.runtime import FsmRuntime
+from sequencer.features.detectors import DetectorSpec
+from sequencer.features.heading import heading_setpoint, learned_heading
+from sequencer.fsm.runtime import FsmRuntime
+from sequencer.fsm.spec import BehaviorRef, EndSpec, FsmSpec, StateSpec, TransitionSpec, parse_fsm
+from sequencer.learn.chain import Stats, distance_bounds
 
 FRONT = DetectorSpec("laser.front", "level", 4.0, "falling", 8.0, 2.0, 0.2, 1, 1, 1.0)
 

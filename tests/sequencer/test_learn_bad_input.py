@@ -9,10 +9,10 @@ import pytest
 from synthetic import make_trial, make_trials
 
 from ima.errors import ImaError, ImaWarning
-from sequencer.align import align, edit_distance
-from sequencer.pipeline import LearnConfig, learn
-from sequencer.segment import absorb_short, segment
-from sequencer.trial import Trial
+from sequencer.learn.align import align, edit_distance
+from sequencer.learn.pipeline import LearnConfig, learn
+from sequencer.learn.segment import absorb_short, segment
+from sequencer.learn.trial import Trial
 
 
 def test_fewer_than_two_trials():

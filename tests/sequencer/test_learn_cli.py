@@ -7,9 +7,9 @@ import csv
 import pytest
 from synthetic import make_trials
 
-import sequencer.dataset
+import sequencer.learn.dataset
 from ima.cli import main
-from sequencer.fsm_file import read_fsm
+from sequencer.fsm.spec import read_fsm
 
 
 def test_ima_learn_writes_fsm_scores_and_report(tmp_path, monkeypatch, capsys):
@@ -19,7 +19,7 @@ def test_ima_learn_writes_fsm_scores_and_report(tmp_path, monkeypatch, capsys):
         seen["folder"] = str(folder)
         return make_trials(4, seed=21)
 
-    monkeypatch.setattr(sequencer.dataset, "load_trials", fake_load)
+    monkeypatch.setattr(sequencer.learn.dataset, "load_trials", fake_load)
     out = tmp_path / "models" / "route1"
     assert main(["learn", str(tmp_path / "data"), "--out", str(out), "--ci-threshold", "0.3"]) == 0
     assert seen["folder"].endswith("data")
@@ -35,7 +35,7 @@ def test_ima_learn_writes_fsm_scores_and_report(tmp_path, monkeypatch, capsys):
 
 
 def test_ima_learn_reports_a_user_error(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(sequencer.dataset, "load_trials", lambda f, *a, **k: make_trials(1))
+    monkeypatch.setattr(sequencer.learn.dataset, "load_trials", lambda f, *a, **k: make_trials(1))
     assert main(["learn", str(tmp_path), "--out", str(tmp_path / "m")]) == 2
     assert "at least two" in capsys.readouterr().err
 
@@ -43,7 +43,7 @@ def test_ima_learn_reports_a_user_error(tmp_path, monkeypatch, capsys):
 @pytest.mark.parametrize("flag", ["--segment=ruptures", "--index=vi"])
 def test_ima_learn_options(tmp_path, monkeypatch, flag):
     monkeypatch.setattr(
-        sequencer.dataset,
+        sequencer.learn.dataset,
         "load_trials",
         lambda f, *a, **k: make_trials(3, seed=4, frames=False, spurious=None),
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sequencer.detectors import Detector, DetectorSpec, first_fire, fit_detector
+from sequencer.features.detectors import Detector, DetectorSpec, first_fire, fit_detector
 
 
 def _spec(**kw):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ima.errors import ImaError
-from sequencer.features import candidates, compute_features, longest_run
+from sequencer.features.candidates import candidates, compute_features, longest_run
 
 
 def test_longest_run():

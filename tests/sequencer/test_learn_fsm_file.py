@@ -7,8 +7,9 @@ import yaml
 from synthetic import make_trials
 
 from ima.errors import ImaError
-from sequencer.fsm_file import compile_chain, parse_fsm, read_fsm, write_fsm
-from sequencer.pipeline import learn
+from sequencer.fsm.spec import parse_fsm, read_fsm
+from sequencer.learn.compile import compile_chain, write_fsm
+from sequencer.learn.pipeline import learn
 
 
 @pytest.fixture(scope="module")

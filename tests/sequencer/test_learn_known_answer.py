@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from synthetic import make_trials
 
-from sequencer.fsm_file import read_fsm, write_fsm
-from sequencer.pipeline import LearnConfig, learn
-from sequencer.scores_table import to_csv
+from sequencer.fsm.spec import read_fsm
+from sequencer.learn.compile import write_fsm
+from sequencer.learn.pipeline import LearnConfig, learn
+from sequencer.learn.scores_table import to_csv
 
 NEVER = {f"sonar.{i}" for i in range(17)} | {"dmu.az", "dmu.roll", "dmu.pitch", "hue.3"}
 
@@ -108,7 +109,7 @@ def test_vi_and_ci_agree_on_this_route():
 
 
 def _vi():
-    from sequencer.select import SelectionConfig
+    from sequencer.learn.select import SelectionConfig
 
     return SelectionConfig(index="vi")
 

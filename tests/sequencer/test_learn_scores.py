@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from sequencer.exemplar import circular_mean, exemplar
-from sequencer.normalise import Normalised, mean_lengths, normalise, resample
-from sequencer.scoring import lagged_correlation, score
+from sequencer.learn.exemplar import circular_mean, exemplar
+from sequencer.learn.normalise import Normalised, mean_lengths, normalise, resample
+from sequencer.learn.scoring import lagged_correlation, score
 
 
 def _norm(data, periods=None, lengths=None, motor=None):

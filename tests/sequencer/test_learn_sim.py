@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from sim_trials import drive_all, held_out_drives, teach_drives
 
-from sequencer.features import is_relative
-from sequencer.pipeline import learn
+from sequencer.features.candidates import is_relative
+from sequencer.learn.pipeline import learn
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 from learn_routes import demo_places, evaluate

@@ -11,8 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ima.errors import ImaError
-from sequencer.detectors import DetectorSpec
-from sequencer.fsm_file import (
+from sequencer.features.detectors import DetectorSpec
+from sequencer.fsm.runtime import FsmRuntime
+from sequencer.fsm.spec import (
     BehaviorRef,
     EndSpec,
     FsmSpec,
@@ -20,7 +21,6 @@ from sequencer.fsm_file import (
     StateSpec,
     TransitionSpec,
 )
-from sequencer.runtime import FsmRuntime
 
 FRONT = DetectorSpec("laser.front", "level", 4.0, "falling", 8.0, 2.0, 0.2, 3, 2, 1.0)
 

@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 
 from ima.errors import ImaError
-from sequencer.detectors import DetectorSpec
-from sequencer.fsm_file import BehaviorRef, EndSpec, FsmSpec, StateSpec, TransitionSpec, read_fsm
-from sequencer.runtime import FsmRuntime
+from sequencer.features.detectors import DetectorSpec
+from sequencer.fsm.runtime import FsmRuntime
+from sequencer.fsm.spec import BehaviorRef, EndSpec, FsmSpec, StateSpec, TransitionSpec, read_fsm
 
 GOOD = """\
 ima_fsm: 1

@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ima.errors import ImaError, ImaWarning
-from sequencer.selection_errors import ErrorRates, selection_errors, subset_error_rates
+from sequencer.learn.selection_errors import ErrorRates, selection_errors, subset_error_rates
 
 A, B, C, D = (1, "laser"), (1, "dmu"), (2, "hue 1"), (2, "sonar 3")
 CANDIDATES = {A, B, C, D}

@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 from sim_worlds import BOX
 
-from sims.world import World, load_world
+from sims.world import World
+from sims.world_file import load_world
 
 
 @pytest.fixture

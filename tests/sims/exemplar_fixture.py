@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from sequencer.demonstration import ExemplarPath, relative
+from sequencer.learn.demonstration import ExemplarPath, relative
 
 TAU = 1.0 / 3.0
 START = (8.0, 25.0, math.pi)

@@ -4,7 +4,7 @@ import pytest
 from sim_worlds import BOX
 
 from sims.simulation import Simulation
-from sims.world import load_world
+from sims.world_file import load_world
 
 FACING_WALL = (8.8, 3.0, 0.0)  # camera 1.0 m from the east wall: it fills the whole view
 

@@ -1,7 +1,7 @@
 import numpy as np
 
 from sims.simulation import SensorRates, Simulation
-from sims.world import load_world
+from sims.world_file import load_world
 
 
 def run(seed: int) -> list[dict]:

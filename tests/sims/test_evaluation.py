@@ -11,23 +11,23 @@ from exemplar_fixture import START, route1_exemplar
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ima.errors import ImaError
-from sequencer.demonstration import (
-    compose,
-    exemplar_path,
-    read_exemplar,
-    relative,
-    write_exemplar,
-)
-from sequencer.trial import Trial
-from sims.baselines import pure_pursuit, replay_command
-from sims.evaluation import (
+from behaviors.baselines import pure_pursuit, replay_command
+from commands.harness.evaluation import (
     StartNoise,
     distance_to_path,
     evaluate,
     plot_trajectories,
     start_poses,
 )
+from ima.errors import ImaError
+from sequencer.learn.demonstration import (
+    compose,
+    exemplar_path,
+    read_exemplar,
+    relative,
+    write_exemplar,
+)
+from sequencer.learn.trial import Trial
 
 finite = st.floats(-50, 50, allow_nan=False)
 

@@ -9,10 +9,10 @@ import pytest
 from exemplar_fixture import START, route1_exemplar
 
 from agents.resource.simulator import sensor_mounts
+from commands.harness.evaluation import run_processes
+from commands.harness.graphs import policy_graph
 from ima.inline import InlineRunner
-from sequencer.demonstration import write_exemplar
-from sims.evaluation import run_processes
-from sims.evaluation_graphs import policy_graph
+from sequencer.learn.demonstration import write_exemplar
 
 
 def _graph(model: Path, policy: str):

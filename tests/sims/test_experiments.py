@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from commands.experiments.analysis import by_sensor, diagnose, failures, sensor_of, transitions
+from commands.experiments.cli import parse_only
+from commands.experiments.report import markdown, write
+from commands.harness.evaluation import EvaluationResult, TrialOutcome
 from ima.cli import main
 from ima.errors import ImaError
-from sims.evaluation import EvaluationResult, TrialOutcome
-from sims.experiments.analysis import by_sensor, diagnose, failures, sensor_of, transitions
-from sims.experiments.cli import parse_only
-from sims.experiments.report import markdown, write
 
 SMALL = {
     "outdoor": {
@@ -135,8 +135,8 @@ def test_without_the_uniqueness_criterion_the_flickering_lamp_becomes_a_trigger(
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "sequencer"))
     from synthetic import make_trials
 
-    from sequencer.pipeline import LearnConfig, learn
-    from sequencer.select import SelectionConfig
+    from sequencer.learn.pipeline import LearnConfig, learn
+    from sequencer.learn.select import SelectionConfig
 
     trials = make_trials(5, seed=3)
     with_u = learn(trials).selection
@@ -153,8 +153,8 @@ def _synthetic_without_uniqueness():
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "sequencer"))
     from synthetic import make_trials
 
-    from sequencer.pipeline import LearnConfig, learn
-    from sequencer.select import SelectionConfig
+    from sequencer.learn.pipeline import LearnConfig, learn
+    from sequencer.learn.select import SelectionConfig
 
     config = LearnConfig(selection=SelectionConfig(uniqueness=False))
     return learn(make_trials(5, seed=3), config)
@@ -162,7 +162,7 @@ def _synthetic_without_uniqueness():
 
 @pytest.mark.parametrize("n", [1, 2, 3, 6, 7, 23, 26, 997])
 def test_one_guard_in_n_reaches_the_any_trigger_vote_and_none_does_not(n):
-    from sims.experiments.uniqueness import any_vote
+    from commands.experiments.uniqueness import any_vote
 
     vote = any_vote(n)
     assert 0 < vote <= 1 / n
@@ -171,10 +171,11 @@ def test_one_guard_in_n_reaches_the_any_trigger_vote_and_none_does_not(n):
 
 
 def test_any_trigger_chain_through_the_fsm_file_fires_on_one_guard(tmp_path: Path):
-    from sequencer.detectors import Detector
-    from sequencer.fsm_file import read_fsm, write_fsm
-    from sequencer.runtime import _score
-    from sims.experiments.uniqueness import any_trigger, single_guard
+    from commands.experiments.uniqueness import any_trigger, single_guard
+    from sequencer.features.detectors import Detector
+    from sequencer.fsm.runtime import _score
+    from sequencer.fsm.spec import read_fsm
+    from sequencer.learn.compile import write_fsm
 
     result = _synthetic_without_uniqueness()
     spec = read_fsm(write_fsm(tmp_path / "fsm.yaml", any_trigger(result.chain)))
@@ -196,7 +197,7 @@ def test_any_trigger_chain_through_the_fsm_file_fires_on_one_guard(tmp_path: Pat
 
 @pytest.mark.parametrize("m", [2, 3, 5, 20])
 def test_the_small_sample_factor_makes_the_mean_deviation_about_the_sample_mean_unbiased(m):
-    from sims.experiments.trial_count import small_sample_factor
+    from commands.experiments.trial_count import small_sample_factor
 
     rng = np.random.default_rng(8)
     x = rng.normal(0.0, 2.0, size=(200_000, m))
@@ -206,7 +207,7 @@ def test_the_small_sample_factor_makes_the_mean_deviation_about_the_sample_mean_
 
 
 def test_the_corrected_selection_only_tightens_the_whole_selection():
-    from sims.experiments.trial_count import corrected_items, salient_items, why_rejected
+    from commands.experiments.trial_count import corrected_items, salient_items, why_rejected
 
     result = _synthetic_without_uniqueness()
     whole, fixed = salient_items(result), corrected_items(result)

@@ -5,7 +5,7 @@ import pytest
 
 from sims.sensors.laser import LASER_ANGLES, MAX_RANGE, MOUNT_X, Laser
 from sims.simulation import Simulation
-from sims.world import load_world
+from sims.world_file import load_world
 
 
 def box_ranges(x: float, y: float, theta: float) -> np.ndarray:

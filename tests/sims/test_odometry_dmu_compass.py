@@ -107,7 +107,7 @@ def test_magnetic_anomaly_bends_the_compass_repeatably():
 
 
 def test_compass_in_the_simulator_sees_the_elevator_anomaly():
-    from sims.world import load_world
+    from sims.world_file import load_world
 
     world = load_world("fgh3")
     sim = Simulation(world, seed=1, start=(0.0, 18.0, math.pi / 2))

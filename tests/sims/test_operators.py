@@ -15,7 +15,7 @@ from ima.errors import ImaError
 from sims.operator_styles import OPERATOR_STYLES, get_style
 from sims.operators import KeyPress, ScriptedOperator
 from sims.simulation import Simulation
-from sims.world import load_world
+from sims.world_file import load_world
 
 DT = 0.1  # s, the control period
 STYLES = sorted(OPERATOR_STYLES)

@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 
 from sims.sensors.camera import HFOV
 from sims.sensors.raycast import Scene
-from sims.world import load_world
+from sims.world_file import load_world
 
 FGH3 = Scene(load_world("fgh3").segment_array(), np.array([[20.0, 0.0, 0.25]]))
 

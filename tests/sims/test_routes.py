@@ -4,7 +4,7 @@ import pytest
 from drive import follow
 
 from sims.simulation import SensorRates, Simulation
-from sims.world import builtin_worlds, load_world
+from sims.world_file import builtin_worlds, load_world
 
 ROUTES = [(w, r) for w in builtin_worlds() for r in load_world(w).routes]
 

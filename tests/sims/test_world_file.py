@@ -6,8 +6,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ima.errors import ImaError
-from sims.world import builtin_worlds, load_world
-from sims.world_file import parse_world
+from sims.world_file import builtin_worlds, load_world, parse_world
 
 GOOD = """\
 name: t

@@ -1,0 +1,299 @@
+"""The sequencer: the learned FSM on the robot, a SEQUENCE agent above the reflexes.
+
+Each new ``features`` sample (the FSM's period tau) is one :meth:`FsmRuntime.update`; every tick
+(the graph's rate, faster than tau so the closed-loop behaviour keeps up) the current state's
+behaviour is stepped on the latest laser, sonar, DMU and odometry with the pure functions of
+:mod:`behaviors` and its command goes out on ``cmd``, to the drive's ``auto`` layer (or the motor
+schema's ``desired``), below the reflexes. ``state`` carries a heartbeat on every tick and each
+transition with the evidence that fired it; a watchdog failure also goes out on ``status``.
+
+At the end of the route (or on a failure) the agent sends one stop and asks the graph to stop;
+it never drives on after either. ``start`` picks the first state: ``initial``, ``auto`` (the
+state, and the place along it, whose learned profile matches the first features best: see
+:meth:`FsmRuntime.locate`) or a state's name. Another FSM
+file is loaded into the running graph with the ``load_fsm`` service (``Status`` with
+``data: {path, start}``), which restarts the route from that file.
+
+A straight state with a learned compass heading holds it: every tick the heading set point of
+``move_forward`` is the learned heading seen from the live compass and yaw
+(:meth:`FsmRuntime.heading_setpoint`); walls on both sides still take precedence there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar
+
+from behaviors.basic import HeadingHold
+from behaviors.perception import Perception
+from ima.agent import Agent, AgentKind, Input
+from ima.errors import ImaError
+from ima.messages import (
+    Compass,
+    Dmu,
+    Features,
+    LaserScan,
+    Message,
+    Odometry,
+    RangeArray,
+    StateEvent,
+    Status,
+    Twist,
+)
+from ima.params import ParamError
+from sequencer.fsm.runtime import WATCHDOG_FACTOR, Failure, FsmRuntime, Transition
+from sequencer.fsm.spec import read_fsm
+
+
+class SequencerAgent(Agent):
+    """The FSM file in ``fsm`` drives the route: features in, behaviour commands out."""
+
+    kind = AgentKind.SEQUENCE
+    inputs: ClassVar[dict[str, Input]] = {
+        "features": Input(Features),
+        "laser": Input(LaserScan),
+        "sonar": Input(RangeArray),
+        "dmu": Input(Dmu),
+        "compass": Input(Compass),
+        "odom": Input(Odometry),
+    }
+    outputs: ClassVar[dict[str, type[Message]]] = {
+        "cmd": Twist,
+        "state": StateEvent,
+        "status": Status,
+    }
+    services: ClassVar[dict[str, str]] = {"load_fsm": "load_fsm"}
+
+    @dataclass
+    class Params:
+        """``fsm`` the FSM file; ``start`` ``initial`` | ``auto`` | a state name; ``watchdog``
+        how many times its longest demonstration a state may last; ``stop_graph`` ends the
+        graph at the end of the route or on a failure."""
+
+        fsm: str = ""
+        start: str = "initial"
+        rate: float = 10.0
+        watchdog: float = WATCHDOG_FACTOR
+        stop_graph: bool = True
+
+        def __post_init__(self) -> None:
+            if not self.fsm:
+                raise ParamError("the sequencer needs an FSM file (fsm: PATH.yaml)", "fsm")
+            if not (math.isfinite(self.rate) and self.rate > 0):
+                raise ParamError(f"rate must be a positive number of Hz, got {self.rate}", "rate")
+            if not (math.isfinite(self.watchdog) and self.watchdog > 0):
+                raise ParamError(f"watchdog must be positive, got {self.watchdog}", "watchdog")
+
+    def setup(self) -> None:
+        self._load(self.params.fsm, self.params.start)
+
+    # --- what evaluation reads --------------------------------------------------------------
+    @property
+    def state(self) -> str:
+        return self.runtime.state
+
+    @property
+    def done(self) -> Transition | None:
+        return self.runtime.done
+
+    @property
+    def failure(self) -> Failure | None:
+        return self.runtime.failure
+
+    # --- loading ----------------------------------------------------------------------------
+    def _load(self, path: str, start: str) -> None:
+        self.fsm_path = str(Path(path))
+        spec = read_fsm(path)
+        self.runtime = FsmRuntime(spec, watchdog=self.params.watchdog)
+        if start not in ("initial", "auto") and start not in {s.name for s in spec.states}:
+            raise ImaError(
+                f"start state '{start}' is not in the FSM",
+                file=path,
+                key="start",
+                hint=f"use initial, auto or one of {', '.join(s.name for s in spec.states)}",
+            )
+        self.start = start
+        self.started = False
+        self.transitions: list[Transition] = []
+        self.start_scores: dict[str, float] = {}
+        self._behavior_state: Any = None
+        self._last_features = -1
+        self._distance = 0.0
+        self._last_xy: tuple[float, float] | None = None
+        self._ended = False
+
+    def load_fsm(self, msg: Message) -> Status:
+        """Service: load another FSM file into the running graph and start its route."""
+        data = msg.data if isinstance(msg, Status) else {}
+        path = data.get("path")
+        if not isinstance(path, str) or not path:
+            return Status(level="error", text="load_fsm needs data: {path: FILE}")
+        try:
+            self._load(path, str(data.get("start", self.params.start)))
+        except ImaError as err:
+            return Status(level="error", text=str(err))
+        self.log.info("loaded %s", path)
+        return Status(level="info", text=f"loaded {path}", data={"path": path})
+
+    # --- running ----------------------------------------------------------------------------
+    def on_odom(self, msg: Odometry) -> None:
+        if self._last_xy is not None:
+            self._distance += math.hypot(msg.x - self._last_xy[0], msg.y - self._last_xy[1])
+        self._last_xy = (msg.x, msg.y)
+
+    def _perception(self) -> Perception:
+        m = self.latest
+        return Perception.from_messages(
+            scan=m.get("laser") if isinstance(m.get("laser"), LaserScan) else None,  # type: ignore[arg-type]
+            sonar=m.get("sonar") if isinstance(m.get("sonar"), RangeArray) else None,  # type: ignore[arg-type]
+            dmu=m.get("dmu") if isinstance(m.get("dmu"), Dmu) else None,  # type: ignore[arg-type]
+            compass=m.get("compass") if isinstance(m.get("compass"), Compass) else None,  # type: ignore[arg-type]
+            odom=m.get("odom") if isinstance(m.get("odom"), Odometry) else None,  # type: ignore[arg-type]
+        )
+
+    def _sample(self) -> dict[str, float] | None:
+        msg = self.latest.get("features")
+        if not isinstance(msg, Features) or msg.header.seq == self._last_features:
+            return None
+        self._last_features = msg.header.seq
+        return {n: float(v) for n, v in zip(msg.names, msg.values, strict=True)}
+
+    def tick(self) -> None:
+        if self._ended:
+            return
+        rt = self.runtime
+        sample = self._sample()
+        if sample is not None:
+            if not self.started:
+                self._begin(sample)
+            before = rt.state
+            event = rt.update(sample, self._distance, self.now())
+            if event is not None:
+                self._transition(event)
+            elif rt.state != before:
+                self._behavior_state = None
+        if not self.started:
+            return  # no features yet: the deadman holds the base
+        if rt.failure is not None:
+            self._fail(rt.failure)
+            return
+        if rt.done is not None:
+            self._end(rt.done)
+            return
+        spec, params = rt.behavior_step
+        perception = self._perception()
+        if spec.name == "move_forward":
+            target = rt.heading_setpoint(perception.heading, perception.compass_deg)
+            if target is not None:  # a learned compass heading: hold it, not the entry heading
+                self._behavior_state = HeadingHold(target)
+        cmd, self._behavior_state = spec.step(perception, params, self._behavior_state)
+        self.publish("cmd", Twist(v=cmd.v, omega=cmd.omega))
+        dt, dd = rt.elapsed
+        self.publish(
+            "state",
+            StateEvent(
+                state=rt.state,
+                evidence={"elapsed": round(dt, 4), "distance": round(dd, 4), "heartbeat": True},
+            ),
+        )
+
+    def _begin(self, sample: dict[str, float]) -> None:
+        rt = self.runtime
+        progress = 0.0
+        if self.start == "auto":
+            self.start_scores = rt.match_distances(sample)
+            first, progress = rt.locate(sample)
+        elif self.start == "initial":
+            first = rt.spec.initial
+        else:
+            first = self.start
+        rt.start(first, progress)
+        self.started = True
+        evidence: dict[str, Any] = {"start": self.start, "fsm": self.fsm_path}
+        if self.start_scores:
+            evidence["match_distance"] = {k: round(v, 4) for k, v in self.start_scores.items()}
+            if rt.spec.state(first).profile is not None:
+                evidence["progress"] = round(progress, 4)
+        msg = StateEvent(state=first, trigger="start", evidence=evidence)
+        self.publish("state", msg)
+        self.log.info("%s", describe(msg))
+
+    def _transition(self, event: Transition) -> None:
+        self.transitions.append(event)
+        self._behavior_state = None
+        trigger = event.kind if event.ended else f"boundary {event.boundary}"
+        if event.kind == "distance":
+            trigger += " (distance)"  # the guards stayed silent up to the longest demonstration
+        msg = StateEvent(
+            state=event.dest, previous=event.source, trigger=trigger, evidence=event.evidence
+        )
+        self.publish("state", msg)
+        self.log.info("%s", describe(msg))
+
+    def _stop(self) -> None:
+        self._ended = True
+        self.publish("cmd", Twist(v=0.0, omega=0.0))
+
+    def _end(self, event: Transition) -> None:
+        self._stop()
+        reason = f"route done in {event.source} ({event.kind})"
+        self.publish("status", Status(level="info", text=reason, data={"done": event.evidence}))
+        if self.params.stop_graph:
+            self.stop_graph(reason)
+
+    def _fail(self, failure: Failure) -> None:
+        self._stop()
+        text = f"watchdog: {failure.text()}"
+        self.log.error("%s", text)
+        self.publish(
+            "status",
+            Status(
+                level="error",
+                text=text,
+                data={
+                    "state": failure.state,
+                    "reason": failure.reason,
+                    "elapsed": failure.elapsed,
+                    "distance": failure.distance,
+                    "guards": failure.guards,
+                },
+            ),
+        )
+        self.publish(
+            "state",
+            StateEvent(state=failure.state, trigger="failure", evidence={"reason": failure.reason}),
+        )
+        if self.params.stop_graph:
+            self.stop_graph(text)
+
+
+def describe(msg: StateEvent) -> str | None:
+    """One line for a state event (None for a heartbeat): what changed, when, and why."""
+    ev = msg.evidence
+    if ev.get("heartbeat"):
+        return None
+    t = f"t={msg.header.stamp:7.1f} s"
+    if msg.trigger == "start":
+        how = str(ev.get("start"))
+        if ev.get("start") == "auto":
+            how = "best match"
+            if "progress" in ev:
+                how += f", {100 * float(ev['progress']):.0f}% along it"
+        return f"{t}  start in {msg.state} ({how})"
+    if msg.trigger == "failure":
+        return f"{t}  FAILURE in {msg.state}: {ev.get('reason', '')}"
+    fired = [n for n, g in ev.get("guards", {}).items() if g.get("fired")]
+    why = ", ".join(fired[:5]) if fired else "no guard"
+    if len(fired) > 5:
+        why += f" and {len(fired) - 5} more"
+    if msg.trigger.startswith("end"):
+        return (
+            f"{t}  end of the route in {msg.state} ({msg.trigger.removeprefix('end-')}: "
+            f"{why}; {ev.get('distance', 0.0):.2f} m in the state)"
+        )
+    return (
+        f"{t}  {msg.previous} -> {msg.state}  ({msg.trigger}: {why}; "
+        f"vote {ev.get('score', 0.0):.2f} of {ev.get('vote', 0.0):.2f})"
+    )

@@ -1,0 +1,123 @@
+"""``ima experiment thesis``: the thesis's experiments, one report.
+
+Runs every experiment (or ``--only`` a subset, in the order given), shows progress on stderr,
+and writes ``report.md`` (a table per experiment, the thesis's figure beside ours, figures
+linked) and ``summary.json`` into ``--out``; recordings, models and evaluations are cached
+there, so a second run only redoes what changed. ``--quick`` shrinks every trial count for a
+smoke test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from ima.errors import ImaError
+
+RESULTS = "results.json"  # every experiment's full result dict, for subset runs
+Experiment = Callable[[Any], dict[str, Any]]
+
+
+def experiments() -> dict[str, Experiment]:
+    """Name -> function, in the order a full run goes (shared data first)."""
+    from commands.experiments import (
+        attention,
+        indexes,
+        operators,
+        outdoor,
+        routes,
+        trial_count,
+        uniqueness,
+    )
+
+    return {
+        "outdoor": outdoor.run,
+        "indexes": indexes.run,
+        "trial_count": trial_count.run,
+        "uniqueness": uniqueness.run,
+        "operators": operators.run,
+        "attention": attention.run,
+        "routes": routes.run,
+    }
+
+
+def parse_only(text: str | None, known: list[str]) -> list[str]:
+    if not text:
+        return list(known)
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    unknown = [n for n in names if n not in known]
+    if unknown or not names:
+        raise ImaError(
+            f"unknown experiment(s): {', '.join(unknown) or text!r}",
+            key="--only",
+            hint=f"choose from {', '.join(known)}",
+        )
+    return names
+
+
+def run_thesis(out: Path, only: str | None = None, quick: bool = False) -> dict[str, Any]:
+    """Run the chosen experiments into ``out``; returns their result dicts by name."""
+    from commands.experiments.report import write
+    from commands.experiments.workspace import Workspace
+
+    table = experiments()
+    names = parse_only(only, list(table))
+    ws = Workspace(Path(out), quick=quick)
+    results: dict[str, Any] = _previous(Path(out), list(table))
+    t0 = time.monotonic()
+    for i, name in enumerate(names, start=1):
+        ws.say(f"== {i}/{len(names)} {name}")
+        t = time.monotonic()
+        result = table[name](ws)
+        result["seconds"] = round(time.monotonic() - t, 1)
+        results[name] = result
+        _keep(Path(out), results)
+        write(out, results, _header(quick, time.monotonic() - t0))  # a partial report on the way
+    report = write(out, results, _header(quick, time.monotonic() - t0))
+    ws.say(f"report: {report}")
+    return results
+
+
+def _previous(out: Path, order: list[str]) -> dict[str, Any]:
+    """Results of an earlier run in ``out`` (a subset run keeps the others in the report)."""
+    path = out / RESULTS
+    if not path.exists():
+        return {}
+    old = json.loads(path.read_text())
+    return {name: old[name] for name in order if name in old}
+
+
+def _keep(out: Path, results: dict[str, Any]) -> None:
+    (out / RESULTS).write_text(json.dumps(results, indent=1, default=str))
+
+
+def _header(quick: bool, seconds: float) -> str:
+    mode = "quick smoke run (trial counts shrunk; figures not comparable)" if quick else "full run"
+    return f"{mode}, {seconds:.0f} s of wall time. Simulated Scooter; thesis figures from Ch. VIII."
+
+
+def _run(args: argparse.Namespace) -> int:
+    run_thesis(Path(args.out), args.only, args.quick)
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    p = subparsers.add_parser(
+        "experiment",
+        help="reproduce the thesis's experiments into one report (ima experiment thesis)",
+        description=__doc__.split("\n\n")[0] if __doc__ else None,
+    )
+    p.add_argument("what", choices=("thesis",), help="the experiment set")
+    p.add_argument("--out", default="results", help="folder for the report, data and figures")
+    p.add_argument(
+        "--only",
+        default=None,
+        help="comma-separated subset: outdoor,indexes,trial_count,uniqueness,operators,"
+        "attention,routes",
+    )
+    p.add_argument("--quick", action="store_true", help="shrink trial counts for a smoke test")
+    p.set_defaults(func=_run)

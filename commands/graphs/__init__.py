@@ -1,0 +1,1 @@
+"""Graph files shipped with the project: teach, repeat, teleoperation and framework demos."""

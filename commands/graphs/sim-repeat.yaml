@@ -1,0 +1,75 @@
+# Repeating a taught route in simulation: the learned FSM drives Scooter on its own.
+# simulator (hardware and clock) -> features (the learner's candidate features, live, at tau)
+# -> sequencer (the FSM: guards, vote, watchdog; each state's behaviour) -> drive (auto layer,
+# under teleop; deadman and emergency stop) -> simulator.
+# `ima run` loads this graph and overrides the world, route, start, seed and FSM file:
+#   ima run --world fgh3 --fsm models/route1/fsm.yaml
+#   ima launch sim-repeat --set sequencer.fsm=models/route1/fsm.yaml
+graph: sim-repeat
+clock: sim
+clock_owner: simulator
+lockstep: true
+agents:
+  simulator:
+    kind: simulator
+    rate: 30                       # physics steps per simulated second
+    params:
+      world: fgh3
+      route: route1                # start at the route's start pose
+      seed: 0
+      lighting: day
+      rates:                       # range sensors and headings fast for the closed loops;
+        laser: 10                  # the features agent samples them at tau all the same
+        sonar: 10
+        odometry: 10
+        dmu: 10
+        compass: 3
+        camera: 3
+        pose: 10                   # ground truth, for evaluation only
+    inputs:
+      cmd: drive/cmd
+  features:
+    kind: features
+    rate: 3                        # 1 / tau of the FSM file
+    params:
+      jpeg_quality: 90             # frames as the recorder stored them for learning
+    inputs:
+      laser: simulator/laser
+      sonar: simulator/sonar
+      odom: simulator/odom
+      dmu: simulator/dmu
+      compass: simulator/compass
+      camera: simulator/camera
+  sequencer:
+    kind: sequencer
+    rate: 10
+    params:
+      fsm: models/route1/fsm.yaml
+      start: initial               # initial | auto (where the features match best) | a state name
+      watchdog: 2.0                # x the longest demonstration, in time or distance
+    inputs:
+      features: features/features
+      laser: simulator/laser
+      sonar: simulator/sonar
+      dmu: simulator/dmu
+      compass: simulator/compass
+      odom: simulator/odom
+  drive:
+    kind: drive
+    rate: 20
+    params:
+      layers: [teleop, auto]       # highest priority first; the FSM drives 'auto'
+      timeout: 0.5                 # deadman: the base stops when the sequencer goes quiet
+      stop_distance: 0.5
+      half_length: 0.5
+      half_width: 0.35
+      laser_origin: [0.30, 0.0]
+      sonar_origins:
+        [[0.4385, -0.2853], [0.45, -0.2598], [0.4601, -0.2229], [0.4685, -0.1763],
+         [0.4748, -0.122], [0.4787, -0.0624], [0.48, 0.0], [0.4787, 0.0624], [0.4748, 0.122],
+         [0.4685, 0.1763], [0.4601, 0.2229], [0.45, 0.2598], [0.4385, 0.2853], [0.0, 0.35],
+         [-0.5, 0.2], [-0.5, -0.2], [0.0, -0.35]]
+    inputs:
+      auto: sequencer/cmd
+      laser: simulator/laser
+      sonar: simulator/sonar

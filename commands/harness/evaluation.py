@@ -1,0 +1,447 @@
+"""Evaluate a taught route the way the thesis did (Chapter VIII): N trials from perturbed starts.
+
+Each trial puts the robot down at a seeded random point on the first episode's part of the mean
+demonstrated path (between the route's start and ``max_fraction`` of that episode's length) with
+a seeded heading error, runs a repeat graph on the inline runner (the same agent classes as on
+the robot, lockstep, fast) and records the ground-truth trajectory. Scored per trial: success
+(final position within 1.5 m of the route's target), final error, the mean and spread of the
+distance from each executed point to the mean demonstrated path, collisions, time, and where and
+why the run ended. The policy is the learned chain, or one of the two baselines of
+:mod:`behaviors.baselines`; all three run under the same drive arbiter and reflexes, from the same
+starts, so their figures sit side by side.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.resource.simulator import sensor_mounts
+from behaviors.baselines import arclength
+from commands.harness.graphs import POLICIES, policy_graph
+from ima.errors import ImaError
+from ima.graph import Graph
+from ima.messages import Contact, Message, Pose2D, StateEvent, Status
+from sequencer.learn.demonstration import ExemplarPath, read_exemplar
+from sims.world import Route, World
+from sims.world_file import load_world
+
+SUCCESS_RADIUS = 1.5  # m of ground truth from the target (thesis Chapter VIII)
+STALL_TIME = 20.0  # s of simulated time standing within STALL_DISTANCE ends a trial as stalled
+STALL_DISTANCE = 0.05  # m
+Progress = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class StartNoise:
+    """Where evaluation trials start: uniformly along the first ``max_fraction`` of the first
+    episode's path, ``lateral`` m (sd) across it, heading off by up to +/- ``heading_deg``."""
+
+    max_fraction: float = 0.6
+    heading_deg: float = 12.0
+    lateral: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.max_fraction <= 1.0:
+            raise ImaError(f"max_fraction {self.max_fraction} is outside [0, 1]", key="start")
+        if self.heading_deg < 0 or self.lateral < 0:
+            raise ImaError("heading_deg and lateral must be >= 0", key="start")
+
+
+@dataclass
+class TrialOutcome:
+    """One evaluation trial; ``trajectory`` is the ground truth (N, 3) at 10 Hz."""
+
+    index: int
+    seed: int
+    start: tuple[float, float, float]
+    success: bool
+    final_error: float
+    deviation_mean: float
+    deviation_std: float
+    collisions: int
+    time: float
+    end_state: str
+    report: str
+    wall_seconds: float = 0.0
+    transitions: list[str] = field(default_factory=list)
+    trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d.pop("trajectory")
+        d["start"] = [round(v, 4) for v in self.start]
+        for k in ("final_error", "deviation_mean", "deviation_std", "time", "wall_seconds"):
+            d[k] = round(float(d[k]), 4)
+        return d
+
+
+@dataclass
+class EvaluationResult:
+    world: str
+    route: str
+    policy: str
+    conditions: dict[str, Any]
+    target: tuple[float, float]
+    exemplar_path: np.ndarray  # in the evaluation world
+    trials: list[TrialOutcome]
+
+    @property
+    def successes(self) -> int:
+        return sum(t.success for t in self.trials)
+
+    def summary(self) -> dict[str, Any]:
+        n = len(self.trials)
+        dev = np.array([t.deviation_mean for t in self.trials]) if n else np.zeros(0)
+        err = np.array([t.final_error for t in self.trials]) if n else np.zeros(0)
+        return {
+            "world": self.world,
+            "route": self.route,
+            "policy": self.policy,
+            "trials": n,
+            "successes": self.successes,
+            "success_rate": round(self.successes / n, 3) if n else 0.0,
+            "collisions": sum(t.collisions for t in self.trials),
+            "final_error_mean": round(float(err.mean()), 3) if n else None,
+            "final_error_max": round(float(err.max()), 3) if n else None,
+            "deviation_mean": round(float(dev.mean()), 3) if n else None,
+            "time_mean": round(float(np.mean([t.time for t in self.trials])), 2) if n else None,
+            "conditions": self.conditions,
+        }
+
+    def table(self) -> str:
+        """The per-trial table and a totals line, as a terminal shows them."""
+        head = (
+            f"{'trial':>5} {'seed':>5} {'ok':>3} {'final m':>8} {'dev m':>6} {'sd m':>5} "
+            f"{'hits':>4} {'time s':>7}  ended"
+        )
+        rows = [f"{self.policy} on {self.world}/{self.route}", head]
+        for t in self.trials:
+            rows.append(
+                f"{t.index:>5} {t.seed:>5} {'yes' if t.success else 'no':>3} {t.final_error:8.2f}"
+                f" {t.deviation_mean:6.2f} {t.deviation_std:5.2f} {t.collisions:>4}"
+                f" {t.time:7.1f}  {t.end_state}: {t.report}"
+            )
+        s = self.summary()
+        rows.append(
+            f"total: {s['successes']}/{s['trials']} within {SUCCESS_RADIUS} m, "
+            f"{s['collisions']} collision(s), mean final error {s['final_error_mean']} m, "
+            f"mean deviation {s['deviation_mean']} m"
+        )
+        return "\n".join(rows)
+
+
+# --- starts and metrics ----------------------------------------------------------------------
+
+
+def eval_route(world: World, name: str) -> Route:
+    return world.route(name, key="--route")
+
+
+def start_poses(
+    path: np.ndarray, first_episode: slice, trials: int, seed: int, noise: StartNoise
+) -> list[tuple[float, float, float]]:
+    """Seeded starts on the first episode's part of ``path`` (N, 3), as the thesis put Scooter
+    down: anywhere along the first leg up to ``max_fraction`` of it, heading off by a little."""
+    leg = np.asarray(path, dtype=float)[first_episode]
+    if len(leg) < 2:
+        leg = np.asarray(path, dtype=float)[:2]
+    s = arclength(leg)
+    rng = np.random.default_rng([seed, 0xE7A1])
+    out = []
+    for _ in range(trials):
+        along = rng.uniform(0.0, noise.max_fraction * s[-1])
+        across = rng.normal(0.0, noise.lateral) if noise.lateral > 0 else 0.0
+        dtheta = math.radians(rng.uniform(-noise.heading_deg, noise.heading_deg))
+        j = int(np.clip(np.searchsorted(s, along, side="right") - 1, 0, len(leg) - 2))
+        seg = leg[j + 1, :2] - leg[j, :2]
+        length = float(np.hypot(*seg)) or 1.0
+        frac = (along - s[j]) / length
+        x, y = leg[j, :2] + frac * seg
+        heading = math.atan2(seg[1], seg[0])
+        x -= across * math.sin(heading)
+        y += across * math.cos(heading)
+        out.append((float(x), float(y), float(heading + dtheta)))
+    return out
+
+
+def distance_to_path(points: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Distance from each point (N, 2+) to the polyline ``path`` (M, 2+)."""
+    p = np.asarray(points, dtype=float)[:, None, :2]
+    a = np.asarray(path, dtype=float)[:-1, :2][None]
+    b = np.asarray(path, dtype=float)[1:, :2][None]
+    if a.shape[1] == 0:
+        return np.hypot(*(p[:, 0] - np.asarray(path, dtype=float)[0, :2]).T)
+    ab = b - a
+    denom = np.maximum((ab**2).sum(-1), 1e-12)
+    t = np.clip(((p - a) * ab).sum(-1) / denom, 0.0, 1.0)
+    closest = a + t[..., None] * ab
+    return np.sqrt(((p - closest) ** 2).sum(-1)).min(axis=1)
+
+
+# --- one trial -------------------------------------------------------------------------------
+
+
+@dataclass
+class _Watch:
+    """What the harness taps off the graph: the true pose, contacts, state changes, reports."""
+
+    poses: list[tuple[float, float, float]] = field(default_factory=list)
+    collisions: int = 0
+    state: str = ""
+    report: str = ""
+    events: list[str] = field(default_factory=list)
+
+    def pose(self, msg: Message) -> None:
+        assert isinstance(msg, Pose2D)
+        self.poses.append((msg.x, msg.y, msg.theta))
+
+    def stalled(self) -> bool:
+        """Standing still for ``STALL_TIME`` (poses come at 10 Hz): blocked, or given up."""
+        n = int(STALL_TIME * 10)
+        if len(self.poses) <= n or len(self.poses) % 10:
+            return False
+        recent = np.asarray(self.poses[-n:])[:, :2]
+        return bool(np.ptp(recent, axis=0).max() < STALL_DISTANCE)
+
+    def contact(self, msg: Message) -> None:
+        if isinstance(msg, Contact) and msg.active:
+            self.collisions += 1
+
+    def event(self, msg: Message) -> None:
+        if isinstance(msg, StateEvent):
+            if msg.state and (msg.trigger or msg.state != self.state):  # not a heartbeat
+                self.state = msg.state
+                self.events.append(
+                    f"{msg.header.stamp:.1f} s {msg.previous or '-'} -> {msg.state}"
+                    + (f" on {msg.trigger}" if msg.trigger else "")
+                )
+        elif isinstance(msg, Status):
+            if msg.text:
+                self.report = msg.text
+            state = (msg.data or {}).get("state")
+            if isinstance(state, str):
+                self.state = state
+
+
+def run_inline(
+    graph: Graph, max_time: float, watch_addresses: list[str]
+) -> tuple[_Watch, str, float]:
+    """Run one trial's graph on the inline runner; the taps, the stop reason, the sim time."""
+    from ima.inline import InlineRunner
+
+    watch = _Watch()
+    with InlineRunner(graph) as runner:
+        runner.subscribe("simulator/pose", watch.pose)
+        runner.subscribe("simulator/contact", watch.contact)
+        for address in watch_addresses:
+            runner.subscribe(address, watch.event)
+        reason = runner.run(until=watch.stalled, max_time=max_time)
+        if reason == "condition met":
+            x, y, _ = watch.poses[-1]
+            reason = f"stalled: stood {STALL_TIME:g} s at ({x:.1f}, {y:.1f})"
+        duration = runner.time
+    return watch, reason, duration
+
+
+def run_processes(graph: Graph, wall_timeout: float) -> tuple[np.ndarray, str]:
+    """Run one trial's graph as processes (ima.launcher, lockstep); the per-step true pose from
+    the simulator's trace and the stop reason."""
+    from ima.launcher import run_graph
+
+    with tempfile.TemporaryDirectory(prefix="ima-eval-") as tmp:
+        trace = Path(tmp) / "trace.csv"
+        graph.agents["simulator"].params.trace = str(trace)
+        result = run_graph(graph, timeout=wall_timeout)
+        if not trace.exists():
+            raise ImaError(f"the process run left no trace: {result.reason}")
+        rows = np.loadtxt(trace, delimiter=",", ndmin=2)
+    return rows[:, 1:5], result.reason
+
+
+def trial_outcome(
+    index: int,
+    seed: int,
+    start: tuple[float, float, float],
+    trajectory: np.ndarray,
+    target: tuple[float, float],
+    path: np.ndarray,
+    collisions: int,
+    duration: float,
+    end_state: str,
+    report: str,
+    wall: float = 0.0,
+    transitions: list[str] | None = None,
+) -> TrialOutcome:
+    traj = np.asarray(trajectory, dtype=float).reshape(-1, 3)
+    final = traj[-1, :2] if len(traj) else np.asarray(start[:2])
+    error = float(math.hypot(final[0] - target[0], final[1] - target[1]))
+    dev = distance_to_path(traj, path) if len(traj) else np.zeros(1)
+    return TrialOutcome(
+        index=index,
+        seed=seed,
+        start=start,
+        success=error <= SUCCESS_RADIUS,
+        final_error=error,
+        deviation_mean=float(dev.mean()),
+        deviation_std=float(dev.std()),
+        collisions=collisions,
+        time=duration,
+        end_state=end_state,
+        report=report,
+        wall_seconds=wall,
+        transitions=list(transitions or []),
+        trajectory=traj,
+    )
+
+
+# --- the whole evaluation --------------------------------------------------------------------
+
+
+def time_limit(ex: ExemplarPath) -> float:
+    """Simulated seconds a trial may take: 2.5x the demonstrations' duration plus 20 s."""
+    return 2.5 * len(ex.motor) * ex.tau + 20.0
+
+
+def evaluate(
+    world: str,
+    route: str,
+    fsm_path: str | Path,
+    trials: int = 10,
+    seed: int = 0,
+    policy: str = "learned",
+    lighting: str | None = None,
+    people: bool = True,
+    slip: float = 0.0,
+    start_noise: StartNoise | None = None,
+    progress: Progress | None = None,
+) -> EvaluationResult:
+    """Run ``trials`` evaluation trials of ``policy`` on ``world``/``route``; see the module doc.
+
+    ``fsm_path`` is the learned FSM file; the mean demonstration (``exemplar.npz``) is read from
+    the same folder. Trial ``i`` uses simulator seed ``seed + i`` and the i-th seeded start, the
+    same for every policy."""
+    if policy not in POLICIES:
+        raise ImaError(
+            f"unknown policy '{policy}'", key="--policy", hint=f"use {', '.join(POLICIES)}"
+        )
+    if trials < 1:
+        raise ImaError(f"--trials {trials}: run at least one trial", key="--trials")
+    if not 0.0 <= slip < 0.5:
+        raise ImaError(f"--slip {slip} is outside [0, 0.5)", key="--slip")
+    noise = start_noise or StartNoise()
+    fsm_path = Path(fsm_path)
+    w = load_world(world)
+    r = eval_route(w, route)
+    if lighting is not None:
+        w.lighting(lighting)  # an unknown lighting fails here, naming the known ones
+    ex = read_exemplar(fsm_path.parent)
+    path = ex.in_world(r.start)
+    starts = start_poses(path, ex.episode(0), trials, seed, noise)
+    limit = time_limit(ex)
+    mounts = sensor_mounts()
+    outcomes = []
+    for i, start in enumerate(starts):
+        wall0 = time.monotonic()
+        if progress is not None:
+            progress(f"{policy} trial {i + 1}/{trials}")
+        graph, watched = policy_graph(
+            policy,
+            w.name,
+            route,
+            fsm_path,
+            start,
+            seed + i,
+            lighting,
+            people,
+            slip,
+            mounts,
+        )
+        watch, reason, duration = run_inline(graph, limit, watched)
+        finished = reason not in ("", None) and not reason.startswith(("reached", "stalled"))
+        ended = "stalled" if reason.startswith("stalled") else "timed out"
+        end_state = watch.state or ("finished" if finished else ended)
+        report = reason.removeprefix("stalled: ")
+        if not finished and not reason.startswith("stalled"):
+            report = f"no end after {limit:.0f} s; {watch.report}".rstrip("; ")
+        outcomes.append(
+            trial_outcome(
+                i,
+                seed + i,
+                start,
+                np.array(watch.poses),
+                r.target,
+                path,
+                watch.collisions,
+                duration,
+                end_state,
+                report,
+                time.monotonic() - wall0,
+                watch.events,
+            )
+        )
+    conditions = {
+        "seed": seed,
+        "lighting": lighting or r.lighting,
+        "people": people,
+        "slip": slip,
+        "start": asdict(noise),
+        "model": str(fsm_path.parent),
+        "taught_on": ex.world,
+    }
+    return EvaluationResult(w.name, route, policy, conditions, r.target, path, outcomes)
+
+
+# --- the trajectory plot (thesis Fig. 59) ----------------------------------------------------
+
+
+def plot_trajectories(results: list[EvaluationResult], path: str | Path) -> Path:
+    """Walls, the mean demonstrated path, every trial's path and the target's 1.5 m circle; one
+    panel per policy, side by side."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not results:
+        raise ImaError("nothing to plot: no evaluation results")
+    world = load_world(results[0].world)
+    seg = world.segment_array()
+    pts = np.vstack([r.exemplar_path[:, :2] for r in results])
+    for r in results:
+        for t in r.trials:
+            if len(t.trajectory):
+                pts = np.vstack([pts, t.trajectory[:, :2]])
+    lo, hi = pts.min(axis=0) - 3.0, pts.max(axis=0) + 3.0
+    fig, axes = plt.subplots(1, len(results), figsize=(5.0 * len(results), 5.0), squeeze=False)
+    for ax, r in zip(axes[0], results, strict=True):
+        for x0, y0, x1, y1 in seg:
+            ax.plot([x0, x1], [y0, y1], color="0.25", lw=1.2)
+        for t in r.trials:
+            if len(t.trajectory):
+                colour = "tab:blue" if t.success else "tab:red"
+                ax.plot(*t.trajectory[:, :2].T, color=colour, lw=0.8, alpha=0.8)
+                ax.plot(*t.start[:2], marker="o", ms=3, color=colour)
+        ax.plot(*r.exemplar_path[:, :2].T, color="k", lw=2.0, ls="--", label="mean demonstration")
+        ax.add_patch(plt.Circle(r.target, SUCCESS_RADIUS, fill=False, color="tab:green", lw=1.5))
+        ax.plot(*r.target, marker="x", color="tab:green", ms=8, label="target")
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        ax.set_title(f"{r.policy}: {r.successes}/{len(r.trials)} on {r.world}/{r.route}")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.legend(loc="best", fontsize=7)
+    fig.tight_layout()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

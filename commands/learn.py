@@ -1,0 +1,71 @@
+"""``ima learn DATA_DIR --out MODEL_DIR``: recordings in, fsm.yaml, scores.csv and a report out."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+
+def register(subparsers: Any) -> None:
+    p = subparsers.add_parser("learn", help="learn a route's FSM from teach recordings")
+    p.add_argument("data", help="folder of trial recordings")
+    p.add_argument("--out", required=True, help="model folder to write")
+    p.add_argument("--segment", choices=("threshold", "ruptures"), default="threshold")
+    p.add_argument("--resample", choices=("linear", "poly"), default="linear")
+    p.add_argument("--window", type=int, default=10, help="boundary window width, samples")
+    p.add_argument("--index", choices=("ci", "vi"), default="ci", help="consistency index")
+    p.add_argument("--ci-threshold", type=float, default=None, help="CI per sample threshold")
+    p.add_argument("--vi-threshold", type=float, default=None, help="VI per sample threshold")
+    p.add_argument("--rho-threshold", type=float, default=None, help="min max|rho|")
+    p.add_argument("--min-separation", type=float, default=None, help="0 disables")
+    p.add_argument("--no-report", action="store_true", help="skip the figures and report.md")
+    p.set_defaults(func=run)
+
+
+def _progress(step: str, frac: float) -> None:
+    print(f"[learn] {frac * 100:3.0f}% {step}", file=sys.stderr, flush=True)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sequencer.learn.dataset import load_trials
+    from sequencer.learn.model import write_model
+    from sequencer.learn.pipeline import LearnConfig, learn
+    from sequencer.learn.select import SelectionConfig
+
+    sel: dict[str, Any] = {"index": args.index}
+    for key in ("ci_threshold", "vi_threshold", "rho_threshold", "min_separation"):
+        if getattr(args, key) is not None:
+            sel[key] = getattr(args, key)
+    config = replace(
+        LearnConfig(),
+        segment=args.segment,
+        resample=args.resample,
+        window=args.window,
+        selection=SelectionConfig(**sel),
+    )
+    t0 = time.perf_counter()
+    print(f"[learn] loading {args.data}", file=sys.stderr, flush=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        warnings.showwarning = lambda m, *a, **k: print(f"warning: {m}", file=sys.stderr)
+        trials = load_trials(args.data)
+        result = learn(trials, config, _progress)
+    out = Path(args.out)
+    if not args.no_report:
+        print("[learn] writing the model and its report", file=sys.stderr, flush=True)
+    write_model(result, out, report=not args.no_report)
+    triggers = {
+        k: [u.feature for u in result.selection.triggers(k)] for k in result.selection.salient
+    }
+    print(
+        f"[learn] {len(result.alignment.included)} trials, "
+        f"{len(result.chain.nodes)} episodes, triggers {triggers}; "
+        f"wrote {out} in {time.perf_counter() - t0:.1f} s",
+        file=sys.stderr,
+    )
+    return 0

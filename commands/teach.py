@@ -1,0 +1,343 @@
+"""``ima teach``: record teaching trials of a route in simulation, one MCAP file per trial.
+
+Step 1 of the method: the route is driven several times while everything is recorded. Each
+scripted trial runs the teach graph inline in lockstep, as fast as the machine goes and the same
+to the bit for a seed; trial ``i`` gets seed ``seed + i`` (simulator noise and operator habits)
+and starts at the route's start moved by a small seeded perturbation, so the trials are
+"essentially the same, yet non-identical" (thesis Fig. 49). ``--keyboard`` runs the keyboard
+graph inline paced to the wall clock, so a person drives from this terminal.
+
+A scripted operator never gives up, so every trial has a time limit (3x the route's length at
+the operator's cruise speed, or ``--time-limit``); a trial that hits it is reported, not hidden.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+
+from agents.sequence.operator import route_time_limit
+from ima.errors import ImaError
+from ima.graph import Graph, builtin_graph, load_graph
+from ima.inline import InlineRunner
+from ima.messages import Message, Pose2D
+from sims.operator_styles import OPERATOR_STYLES
+from sims.operators import ScriptedOperator
+from sims.world import Route, World
+from sims.world_file import load_world
+
+SCRIPTED_GRAPH = builtin_graph("sim-teach")
+KEYBOARD_GRAPH = builtin_graph("keyboard-teleop")
+SENSOR_RATE = 3.0  # Hz: what the thesis logged every sensor at
+EYE_RATE = 10.0  # Hz: the pose the operator watches
+SAMPLE_PERIOD = 1.0 / SENSOR_RATE
+REACH_TOLERANCE = 1.5  # m of ground truth from the target that still counts as reached
+
+
+@dataclass(frozen=True)
+class TeachPlan:
+    """What to record: which route, how many trials, driven by whom, written where."""
+
+    world: str = "fgh3"
+    route: str = "route1"
+    trials: int = 5
+    operator: str = "careful"
+    out: Path = Path("data/route1")
+    seed: int = 0
+    lighting: str | None = None
+    keyboard: bool = False
+    graph: Path | None = None
+    start_sd: tuple[float, float] = (0.05, math.radians(2.0))  # m along/across, rad of heading
+    time_limit: float | None = None
+    camera: bool = True
+    overwrite: bool = False
+
+
+@dataclass
+class TrialResult:
+    """How one trial went: duration, whether the operator stopped at the target, how close."""
+
+    index: int
+    path: str
+    seed: int
+    outcome: str  # "reached", "stopped short", "timed out", "ended by the operator"
+    reached: bool
+    duration: float
+    distance_to_target: float
+    start: list[float]
+    messages: int = 0
+    megabytes: float = 0.0
+    gaps: int = 0
+    reason: str = ""
+    path_length: float = 0.0
+    wall_seconds: float = 0.0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def line(self) -> str:
+        return (
+            f"{Path(self.path).name}  seed {self.seed:<4d} {self.duration:6.1f} s  "
+            f"{self.outcome:<21s} {self.distance_to_target:5.2f} m from target  "
+            f"({self.messages} messages, {self.megabytes:.1f} MB, {self.gaps} gaps, "
+            f"{self.wall_seconds:.1f} s wall)"
+        )
+
+
+def start_pose(route: Route, seed: int, sd: tuple[float, float]) -> tuple[float, float, float]:
+    """The route's start moved by a small seeded error along, across and in heading."""
+    rng = np.random.default_rng([seed, 0x5EED])
+    x, y, theta = route.start
+    along, across = rng.normal(0.0, sd[0], 2)
+    dtheta = float(rng.normal(0.0, sd[1]))
+    c, s = math.cos(theta), math.sin(theta)
+    return (
+        float(x + along * c - across * s),
+        float(y + along * s + across * c),
+        float(theta + dtheta),
+    )
+
+
+def trial_graph(
+    plan: TeachPlan, world: World, route: Route, index: int
+) -> tuple[Graph, dict[str, Any]]:
+    """The teach graph of trial ``index`` and the metadata its recording carries."""
+    seed = plan.seed + index
+    keyboard = plan.keyboard
+    start = route.start if keyboard else start_pose(route, seed, plan.start_sd)
+    lighting = plan.lighting or route.lighting
+    world.lighting(lighting)  # an unknown lighting fails here, naming the known ones
+    path = plan.out / f"trial_{index:03d}.mcap"
+    rates = {k: SENSOR_RATE for k in ("laser", "sonar", "odometry", "dmu", "compass", "camera")}
+    rates["pose"] = EYE_RATE
+    meta: dict[str, Any] = {
+        "start": list(start),
+        "route_start": list(route.start),
+        "target": list(route.target),
+        "sensor_rates": rates,
+        "mode": "keyboard, real time" if keyboard else "scripted, lockstep",
+    }
+    overrides: dict[str, dict[str, Any]] = {
+        "simulator": {
+            "world": plan.world,
+            "route": plan.route,
+            "start": list(start),
+            "seed": seed,
+            "lighting": lighting,
+            "rates": rates,
+            "camera": plan.camera,
+        },
+        "recorder": {
+            "path": str(path),
+            "world": world.name,
+            "route": plan.route,
+            "lighting": lighting,
+            "seed": seed,
+            "operator": "keyboard" if keyboard else plan.operator,
+            "trial": index,
+            "sample_period": SAMPLE_PERIOD,
+            "metadata": meta,
+        },
+    }
+    if not keyboard:
+        habits = ScriptedOperator(route.waypoints, route.target, plan.operator, seed).habits
+        limit = plan.time_limit or route_time_limit(route.length, float(habits["cruise_speed"]))  # type: ignore[arg-type]
+        meta["operator_habits"] = habits
+        meta["time_limit"] = limit
+        overrides["operator"] = {
+            "world": plan.world,
+            "route": plan.route,
+            "style": plan.operator,
+            "seed": seed,
+            "time_limit": limit,
+        }
+    graph_file = plan.graph or (KEYBOARD_GRAPH if keyboard else SCRIPTED_GRAPH)
+    if not graph_file.exists():
+        raise ImaError(
+            "teach graph not found", file=graph_file, hint="give one with --graph FILE.yaml"
+        )
+    return load_graph(graph_file, overrides=overrides), meta
+
+
+class _Progress:
+    """A single updating line on a terminal; nothing when the output is a file."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.live = stream.isatty()
+        self._next = 0.0
+
+    def update(self, text: str) -> None:
+        now = time.monotonic()
+        if self.live and now >= self._next:
+            self._next = now + 0.25
+            self.stream.write("\r" + text + "\x1b[K")
+            self.stream.flush()
+
+    def clear(self) -> None:
+        if self.live:
+            self.stream.write("\r\x1b[K")
+            self.stream.flush()
+
+
+def run_trial(
+    plan: TeachPlan,
+    world: World,
+    route: Route,
+    index: int,
+    progress: Callable[[str], None] | None = None,
+) -> TrialResult:
+    graph, meta = trial_graph(plan, world, route, index)
+    seed = plan.seed + index
+    poses: list[tuple[float, float]] = []
+
+    def watch(msg: Message) -> None:
+        assert isinstance(msg, Pose2D)
+        poses.append((msg.x, msg.y))
+
+    wall0 = time.monotonic()
+    label = f"trial {index + 1}/{plan.trials}"
+    with InlineRunner(graph) as runner:
+        runner.subscribe("simulator/pose", watch)
+
+        def step() -> bool:
+            if plan.keyboard:  # pace the simulated clock to the wall clock
+                delay = wall0 + runner.time - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+            if progress is not None and poses:
+                x, y = poses[-1]
+                d = math.hypot(x - route.target[0], y - route.target[1])
+                progress(f"{label}  t {runner.time:6.1f} s  {d:5.1f} m to go")
+            return False
+
+        limit = meta.get("time_limit") or plan.time_limit
+        max_time = None if limit is None else limit + 5.0  # the operator's limit comes first
+        reason = runner.run(until=step, max_time=max_time)
+        duration = runner.time
+        operator = runner.agents.get("operator")
+        recorder = runner.agents["recorder"]
+    writer = recorder.writer  # type: ignore[attr-defined]
+    distance = math.inf
+    if poses:
+        distance = math.hypot(poses[-1][0] - route.target[0], poses[-1][1] - route.target[1])
+    xy = np.array(poses).reshape(-1, 2)
+    length = float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
+    close = distance <= REACH_TOLERANCE
+    if plan.keyboard:
+        outcome = "reached" if close else "ended by the operator"
+    else:
+        stopped = getattr(operator, "outcome", "") == "stopped"
+        outcome = "timed out" if not stopped else ("reached" if close else "stopped short")
+    return TrialResult(
+        index=index,
+        path=str(writer.path),
+        seed=seed,
+        outcome=outcome,
+        reached=outcome == "reached",
+        duration=duration,
+        distance_to_target=distance,
+        start=meta["start"],
+        messages=writer.message_count,
+        megabytes=writer.bytes_written / 1e6,
+        gaps=len(writer.gaps),
+        reason=reason,
+        path_length=length,
+        wall_seconds=time.monotonic() - wall0,
+    )
+
+
+def teach(plan: TeachPlan, stream: TextIO | None = None) -> list[TrialResult]:
+    """Record every trial of ``plan``; a summary line per trial goes to ``stream``."""
+    out = stream if stream is not None else sys.stdout
+    if plan.trials < 1:
+        raise ImaError(f"--trials {plan.trials}: record at least one trial", key="--trials")
+    if not plan.keyboard and plan.operator not in OPERATOR_STYLES:
+        raise ImaError(
+            f"unknown operator style '{plan.operator}'",
+            key="--operator",
+            hint=f"styles: {', '.join(OPERATOR_STYLES)}; or --keyboard to drive yourself",
+        )
+    world = load_world(plan.world)
+    route = world.route(plan.route, key="--route")
+    existing = sorted(plan.out.glob("trial_*.mcap")) if plan.out.is_dir() else []
+    if existing and not plan.overwrite:
+        raise ImaError(
+            f"{len(existing)} recording(s) already in the folder",
+            file=plan.out,
+            hint="choose another --out, or pass --overwrite to replace them",
+        )
+    who = "keyboard (you)" if plan.keyboard else f"scripted operator '{plan.operator}'"
+    out.write(
+        f"teaching {world.name}/{route.name} ({route.length:.1f} m, {route.description}): "
+        f"{plan.trials} trial(s), {who}, into {plan.out}\n"
+    )
+    if plan.keyboard:
+        out.write("drive with the arrow keys or WASD, space stops, q ends the trial\n")
+    out.flush()
+    progress = _Progress(out)
+    results = []
+    for i in range(plan.trials):
+        result = run_trial(plan, world, route, i, None if plan.keyboard else progress.update)
+        progress.clear()
+        out.write(result.line() + "\n")
+        out.flush()
+        results.append(result)
+    reached = sum(r.reached for r in results)
+    out.write(f"{reached}/{len(results)} trial(s) reached the target\n")
+    plan_values = {k: str(v) if isinstance(v, Path) else v for k, v in asdict(plan).items()}
+    summary = {"plan": plan_values, "trials": [asdict(r) for r in results]}
+    plan.out.mkdir(parents=True, exist_ok=True)
+    (plan.out / "teach.json").write_text(json.dumps(summary, indent=1, default=str) + "\n")
+    return results
+
+
+def _run(args: argparse.Namespace) -> int:
+    plan = TeachPlan(
+        world=args.world,
+        route=args.route,
+        trials=args.trials,
+        operator=args.operator,
+        out=Path(args.out),
+        seed=args.seed,
+        lighting=args.lighting,
+        keyboard=args.keyboard,
+        graph=Path(args.graph) if args.graph else None,
+        time_limit=args.time_limit,
+        camera=not args.no_camera,
+        overwrite=args.overwrite,
+    )
+    results = teach(plan)
+    return 0 if all(r.reached for r in results) or plan.keyboard else 1
+
+
+def register(subparsers: Any) -> None:
+    p = subparsers.add_parser(
+        "teach",
+        help="record teaching trials of a route in simulation (scripted or keyboard)",
+        description=__doc__.split("\n\n")[0] if __doc__ else None,
+    )
+    p.add_argument("--world", default="fgh3", help="built-in world name or world file")
+    p.add_argument("--route", default="route1", help="route of the world to teach")
+    p.add_argument("--trials", type=int, default=5, help="how many trials to record")
+    p.add_argument(
+        "--operator",
+        default="careful",
+        help=f"scripted operator style ({', '.join(OPERATOR_STYLES)})",
+    )
+    p.add_argument("--out", default="data/route1", help="folder for trial_NNN.mcap")
+    p.add_argument("--seed", type=int, default=0, help="base seed; trial i uses seed + i")
+    p.add_argument("--lighting", default=None, help="lighting condition (the route's if unset)")
+    p.add_argument("--keyboard", action="store_true", help="drive yourself, in real time")
+    p.add_argument("--graph", default=None, help="teach graph to use instead of the example")
+    p.add_argument("--time-limit", type=float, default=None, help="seconds per trial at most")
+    p.add_argument("--no-camera", action="store_true", help="record without camera frames")
+    p.add_argument("--overwrite", action="store_true", help="replace recordings in --out")
+    p.set_defaults(func=_run)

@@ -1,0 +1,482 @@
+"""The learned FSM, executed: guards fed sample by sample, a vote per boundary, a watchdog, the end.
+
+:class:`FsmRuntime` turns an :class:`~sequencer.fsm.spec.FsmSpec` into a ``transitions.Machine``
+with one state per learned behaviour and one transition per boundary. The file is data: every name
+in it is looked up in a project registry (behaviours in :mod:`behaviors.registry`, features in
+:mod:`sequencer.features.candidates`, detector forms in :mod:`sequencer.features.detectors`) and the
+machine is handed only bound methods built here. ``transitions`` would import a callback given as a
+dotted string, so no string from the file ever reaches it as a callback, and state names must be
+plain identifiers.
+
+One call of :meth:`FsmRuntime.update` per feature sample (the sample period ``tau`` the guards
+were fitted at): each guard of the current state's outgoing transitions is a
+:class:`~sequencer.features.detectors.Detector` (smoothing, hysteresis, arming and confirmation live
+there, as in learning); a transition fires when the weights of its fired guards reach its
+``vote``, so one failing feature does not stop the route. The final state ends on its guards
+or once the distance travelled in it reaches the demonstrated mean. A state that lasts
+``watchdog`` times its longest demonstration (in time or distance, plus a small slack) without
+firing is a :class:`Failure`: which state, which guards, what they saw.
+
+Distance bounds a transition (``arm_distance``, ``max_distance`` in the file): in a state
+entered by a transition, its guards are fed only once the robot has travelled ``arm_distance``
+in it (fresh, so a level detector must still see the before side), and it fires on distance
+alone (kind ``"distance"``) at ``max_distance`` if the guards have not. The state the run
+*started* in has neither: the robot was put down somewhere along it, so the distance since
+entry says nothing about where the boundary is. Started anywhere, a state with a profile is
+also credited with the distance and time the profile places the robot at
+(:meth:`FsmRuntime.locate`), so the final state ends at the target, not a whole episode on.
+
+A state with a learned ``heading`` (a straight driven at a steady compass heading) is held at
+that heading: :meth:`FsmRuntime.heading_setpoint` turns it into a yaw set point for
+``move_forward`` (:mod:`sequencer.features.heading`).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import partial
+from typing import Any
+
+from transitions import Machine, State
+
+from behaviors.registry import BehaviorSpec, get_behavior
+from ima.errors import ImaError
+from sequencer.features.candidates import is_candidate, is_relative, period_of
+from sequencer.features.detectors import DIRECTIONS, FORMS, Detector, DetectorSpec
+from sequencer.features.heading import heading_setpoint
+from sequencer.fsm.spec import FsmSpec, TransitionSpec
+
+_STATE_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+WATCHDOG_FACTOR = 2.0  # "far beyond its longest demonstration"
+WATCHDOG_SLACK_TIME = 5.0  # s, so a state demonstrated in a few seconds is not cut at once
+WATCHDOG_SLACK_DISTANCE = 1.0  # m
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A state change (or, with ``kind == "end"``, the route's end) and the evidence for it."""
+
+    source: str
+    dest: str
+    boundary: int
+    kind: str  # "guards" (a boundary's vote), "distance", "end-guards", "end-distance"
+    time: float
+    evidence: dict[str, Any]
+
+    @property
+    def ended(self) -> bool:
+        return self.kind.startswith("end")
+
+
+@dataclass(frozen=True)
+class Failure:
+    """The watchdog's report: the state outlived its demonstrations without its guard firing."""
+
+    state: str
+    reason: str
+    time: float
+    elapsed: float
+    distance: float
+    guards: dict[str, dict[str, Any]]
+
+    def text(self) -> str:
+        seen = ", ".join(
+            f"{n}={g['value']:.4g} (level {g['level']:.4g}, fired={g['fired']})"
+            for n, g in self.guards.items()
+            if g["value"] is not None
+        )
+        return f"state {self.state}: {self.reason}; guards saw: {seen or 'nothing'}"
+
+
+@dataclass
+class _Link:
+    """A boundary at run time: its spec, its trigger name and one detector per guard."""
+
+    spec: TransitionSpec
+    trigger: str
+    detectors: list[Detector] = field(default_factory=list)
+
+
+class _Model:
+    """The object ``transitions`` decorates (``state``, ``trigger``); nothing else lives here."""
+
+    state: str
+
+
+def _check_guard(g: DetectorSpec, where: str) -> None:
+    if not is_candidate(g.feature):
+        raise ImaError(
+            f"{where}: unknown feature '{g.feature}'",
+            key=where,
+            hint="guards name registered candidates (sequencer.features.candidates)",
+        )
+    if g.form not in FORMS or g.direction not in DIRECTIONS:
+        raise ImaError(
+            f"{where}: unknown detector form '{g.form}' / direction '{g.direction}'",
+            key=where,
+            hint=f"forms: {', '.join(FORMS)}; directions: {', '.join(DIRECTIONS)}",
+        )
+    if not all(math.isfinite(x) for x in (g.level, g.before, g.after, g.tolerance, g.weight)):
+        raise ImaError(f"{where}: guard numbers must be finite", key=where)
+
+
+def _wrapped(d: float, period: float | None) -> float:
+    return d if period is None else (d + period / 2) % period - period / 2
+
+
+class FsmRuntime:
+    """Run one learned FSM; feed it :meth:`update` once per feature sample."""
+
+    def __init__(
+        self,
+        spec: FsmSpec,
+        watchdog: float = WATCHDOG_FACTOR,
+        slack_time: float = WATCHDOG_SLACK_TIME,
+        slack_distance: float = WATCHDOG_SLACK_DISTANCE,
+    ) -> None:
+        if not watchdog > 0:
+            raise ImaError(f"watchdog factor must be positive, got {watchdog}", key="watchdog")
+        self.spec = spec
+        self.watchdog = watchdog
+        self.slack_time = slack_time
+        self.slack_distance = slack_distance
+        self._behaviors: dict[str, tuple[BehaviorSpec, Any]] = {}
+        names = [s.name for s in spec.states]
+        for i, s in enumerate(spec.states):
+            key = f"states[{i}]"
+            if not _STATE_NAME.match(s.name):
+                raise ImaError(
+                    f"state name {s.name!r} is not a plain identifier",
+                    key=f"{key}.name",
+                    hint="letters, digits and '_', not starting with a digit",
+                )
+            b = get_behavior(s.behavior.name, key=f"{key}.behavior.name")
+            params = b.make_params(s.behavior.params, key=f"{key}.behavior.params")
+            self._behaviors[s.name] = (b, params)
+            for f in s.signature:
+                if not is_candidate(f):
+                    raise ImaError(f"{key}: unknown signature feature '{f}'", key=key)
+            if s.profile is not None:
+                for f, vs in s.profile.features.items():
+                    if not is_candidate(f) or len(vs) != len(s.profile.at):
+                        raise ImaError(
+                            f"{key}: profile feature '{f}' is unknown or has {len(vs)} values "
+                            f"for {len(s.profile.at)} places",
+                            key=f"{key}.profile",
+                        )
+        for ref in (spec.initial, spec.end.state, *spec.accepting):
+            if ref not in names:
+                raise ImaError(f"unknown state '{ref}'", hint=f"states: {', '.join(names)}")
+        self._links: dict[str, list[_Link]] = {n: [] for n in names}
+        transitions: list[dict[str, Any]] = []
+        for i, t in enumerate(spec.transitions):
+            if t.source not in names or t.dest not in names:
+                raise ImaError(f"transitions[{i}] joins unknown states", key=f"transitions[{i}]")
+            for j, g in enumerate(t.guards):
+                _check_guard(g, f"transitions[{i}].guards[{j}]")
+            link = _Link(t, f"boundary_{i}", [Detector(g) for g in t.guards])
+            self._links[t.source].append(link)
+            transitions.append(
+                {
+                    "trigger": link.trigger,
+                    "source": t.source,
+                    "dest": t.dest,
+                    "conditions": [partial(self._vote_passes, link)],
+                }
+            )
+        for j, g in enumerate(spec.end.guards):
+            _check_guard(g, f"end.guards[{j}]")
+        self._end = [Detector(g) for g in spec.end.guards]
+        self._model = _Model()
+        self.machine = Machine(
+            model=self._model,
+            states=[State(n, final=n in spec.accepting) for n in names],
+            transitions=transitions,
+            initial=spec.initial,
+            auto_transitions=False,
+            ignore_invalid_triggers=False,
+            after_state_change=[self._entered],
+        )
+        self.time = 0.0
+        self.distance = 0.0
+        self.done: Transition | None = None
+        self.failure: Failure | None = None
+        self._features: Mapping[str, float] = {}
+        self._pending_entry = True
+        self._entry_time = 0.0
+        self._entry_distance = 0.0
+        self._bounded = False  # entered by a transition: distance bounds its links
+        self._credit = 0.0  # fraction of the started state already behind the robot
+        self._forced: _Link | None = None
+        self._scales = self._signature_scales()
+
+    # --- what the sequencer reads -----------------------------------------------------------
+    @property
+    def state(self) -> str:
+        return self._model.state
+
+    @property
+    def finished(self) -> bool:
+        return self.done is not None or self.failure is not None
+
+    @property
+    def behavior(self) -> tuple[str, dict[str, Any]]:
+        """The current state's behaviour: its registry name and its parameters as in the file."""
+        s = self.spec.state(self.state)
+        return s.behavior.name, dict(s.behavior.params)
+
+    @property
+    def behavior_step(self) -> tuple[BehaviorSpec, Any]:
+        """The current state's behaviour from the registry and its typed parameters."""
+        return self._behaviors[self.state]
+
+    @property
+    def elapsed(self) -> tuple[float, float]:
+        """Time (s) and distance (m) since the current state was entered."""
+        return self.time - self._entry_time, self.distance - self._entry_distance
+
+    # --- starting ---------------------------------------------------------------------------
+    def start(self, state: str | None = None, progress: float = 0.0) -> None:
+        """(Re)start in ``state`` (the initial state by default); the next sample is its entry.
+        ``progress``: the fraction of the state already behind the robot (see :meth:`locate`)."""
+        state = state or self.spec.initial
+        if not 0.0 <= progress <= 1.0:
+            raise ImaError(f"progress must be in [0, 1], got {progress}", key="progress")
+        if state not in self._links:
+            raise ImaError(
+                f"no state '{state}' in the FSM",
+                key="start",
+                hint=f"states: {', '.join(self._links)}",
+            )
+        self.machine.set_state(state, model=self._model)
+        self.done = None
+        self.failure = None
+        self._pending_entry = True
+        self._bounded = False
+        self._credit = progress
+
+    def heading_setpoint(self, yaw: float | None, compass_deg: float | None) -> float | None:
+        """The yaw to hold in the current state (its learned compass heading seen from the
+        current ``yaw`` and compass reading), or None when it has none or a sensor is missing."""
+        h = self.spec.state(self.state).heading
+        if h is None or yaw is None or compass_deg is None:
+            return None
+        if not (math.isfinite(yaw) and math.isfinite(compass_deg)):
+            return None
+        return heading_setpoint(yaw, compass_deg, h["compass"])
+
+    def _distance(self, features: Mapping[str, float], learned: Mapping[str, float]) -> float:
+        """RMS distance of the live features from learned values, each feature scaled by its
+        spread across the states' signatures (relative features and those missing live are
+        left out); inf when nothing is comparable."""
+        total, n = 0.0, 0
+        for f, mean in learned.items():
+            scale = self._scales.get(f)
+            x = features.get(f)
+            if scale is None or x is None or not math.isfinite(x):
+                continue
+            total += (_wrapped(float(x) - mean, period_of(f)) / scale) ** 2
+            n += 1
+        return math.sqrt(total / n) if n else math.inf
+
+    def _placed(self, features: Mapping[str, float]) -> dict[str, tuple[float, float]]:
+        """Per state, (distance, fraction): the closest point of its profile, or its signature
+        at fraction 0 when it has no profile (or none of the profile's features is comparable)."""
+        out: dict[str, tuple[float, float]] = {}
+        for s in self.spec.states:
+            best = (math.inf, 0.0)
+            if s.profile is not None:
+                fs = s.profile.features
+                points = [
+                    (self._distance(features, {f: vs[i] for f, vs in fs.items()}), a)
+                    for i, a in enumerate(s.profile.at)
+                ]
+                best = min(points, key=lambda p: p[0])
+            if not math.isfinite(best[0]):
+                best = (self._distance(features, s.signature), 0.0)
+            out[s.name] = best
+        return out
+
+    def match_distances(self, features: Mapping[str, float]) -> dict[str, float]:
+        """Per state, how far the live features are from it: from the closest point of its
+        profile, or from its signature when it has none."""
+        return {name: d for name, (d, _) in self._placed(features).items()}
+
+    def locate(self, features: Mapping[str, float]) -> tuple[str, float]:
+        """Where on the route ``features`` were seen: the best-matching state and the fraction
+        of it behind the robot (the initial state at 0 when no learned feature is live)."""
+        placed = self._placed(features)
+        best = min(placed, key=lambda n: placed[n][0])
+        if not math.isfinite(placed[best][0]):
+            return self.spec.initial, 0.0
+        return best, placed[best][1]
+
+    def start_anywhere(self, features: Mapping[str, float]) -> str:
+        """The state whose learned profile or signature matches ``features`` best."""
+        return self.locate(features)[0]
+
+    def _signature_scales(self) -> dict[str, float]:
+        values: dict[str, list[float]] = {}
+        for s in self.spec.states:
+            for f, v in s.signature.items():
+                if not is_relative(f):
+                    values.setdefault(f, []).append(v)
+        scales = {}
+        for f, vs in values.items():
+            if len(vs) < 2:
+                continue
+            p = period_of(f)
+            ref = vs[0]
+            d = [_wrapped(v - ref, p) for v in vs]
+            m = sum(d) / len(d)
+            sd = math.sqrt(sum((x - m) ** 2 for x in d) / len(d))
+            if sd > 1e-9 * max(1.0, abs(ref)):
+                scales[f] = sd
+        return scales
+
+    # --- running ----------------------------------------------------------------------------
+    def update(
+        self, features: Mapping[str, float], distance: float, time: float
+    ) -> Transition | None:
+        """One feature sample: ``distance`` is the path length travelled so far (odometry),
+        ``time`` the graph clock. Returns the transition (or the end) it fired, else None;
+        after the end or a failure it does nothing."""
+        if self.finished:
+            return None
+        self._features = features
+        self.time = float(time)
+        self.distance = float(distance)
+        if self._pending_entry:
+            self._enter()
+            return None
+        _, travelled = self.elapsed
+        for link in self._links[self.state]:
+            if self._bounded and travelled < link.spec.arm_distance:
+                continue  # not yet near the place: the guards wait, fresh
+            for det in link.detectors:
+                det.update(self._value(det.spec.feature))
+        for det in self._end if self.state == self.spec.end.state else ():
+            det.update(self._value(det.spec.feature))
+        source = self.state
+        for link in self._links[source]:
+            most = link.spec.max_distance
+            forced = self._bounded and most is not None and travelled >= most
+            ev = self._evidence(link.detectors, link.spec.vote, source)
+            self._forced = link if forced else None
+            try:
+                fired = self._model.trigger(link.trigger)
+            finally:
+                self._forced = None
+            if fired:
+                if forced and ev["score"] < link.spec.vote - 1e-9:
+                    ev["max_distance"] = most
+                    kind = "distance"
+                else:
+                    kind = "guards"
+                return Transition(source, link.spec.dest, link.spec.boundary, kind, self.time, ev)
+        if source == self.spec.end.state:
+            ended = self._check_end(source)
+            if ended is not None:
+                self.done = ended
+                return ended
+        self._check_watchdog()
+        return None
+
+    def _value(self, name: str) -> float:
+        x = self._features.get(name)
+        return math.nan if x is None else float(x)
+
+    def _vote_passes(self, link: _Link) -> bool:
+        return link is self._forced or _score(link.detectors) >= link.spec.vote - 1e-9
+
+    def _entered(self) -> None:  # transitions' after_state_change: a new state begins
+        self._credit = 0.0
+        self._enter()
+        self._bounded = True
+
+    def _enter(self) -> None:
+        self._pending_entry = False
+        s = self.spec.state(self.state)
+        self._entry_time = self.time - self._credit * s.duration["mean"]
+        self._entry_distance = self.distance - self._credit * s.distance["mean"]
+        self._credit = 0.0
+        dets = [d for link in self._links[self.state] for d in link.detectors]
+        if self.state == self.spec.end.state:
+            dets += self._end
+        for det in dets:
+            entry = self._value(det.spec.feature)
+            det.reset(entry if det.spec.form == "change" and math.isfinite(entry) else None)
+
+    def _check_end(self, source: str) -> Transition | None:
+        spec = self.spec.end
+        _, travelled = self.elapsed
+        if self._end and _score(self._end) >= 0.5 - 1e-9:
+            kind = "end-guards"
+        elif not self._end and travelled >= spec.distance_mean:
+            kind = "end-distance"
+        elif self._end and travelled >= spec.distance_mean + spec.distance_tolerance:
+            kind = "end-distance"  # the guards were silent: the demonstrations' distance decides
+        else:
+            return None
+        ev = self._evidence(self._end, 0.5, source)
+        ev["distance_mean"] = spec.distance_mean
+        ev["distance_tolerance"] = spec.distance_tolerance
+        return Transition(source, source, 0, kind, self.time, ev)
+
+    def _check_watchdog(self) -> None:
+        s = self.spec.state(self.state)
+        dt, dd = self.elapsed
+        t_max = self.watchdog * s.duration["max"] + self.slack_time
+        d_max = self.watchdog * s.distance["max"] + self.slack_distance
+        reason = None
+        if dt > t_max:
+            reason = f"{dt:.1f} s in the state, demonstrated at most {s.duration['max']:.1f} s"
+        elif dd > d_max:
+            reason = f"{dd:.2f} m in the state, demonstrated at most {s.distance['max']:.2f} m"
+        if reason is None:
+            return
+        dets = [d for link in self._links[self.state] for d in link.detectors]
+        if self.state == self.spec.end.state:
+            dets += self._end
+        self.failure = Failure(
+            self.state, reason + " without its guards firing", self.time, dt, dd, _guards(dets)
+        )
+
+    def _evidence(self, dets: list[Detector], vote: float, state: str) -> dict[str, Any]:
+        dt, dd = self.elapsed
+        return {
+            "state": state,
+            "score": round(_score(dets), 6),
+            "vote": vote,
+            "elapsed": round(dt, 4),
+            "distance": round(dd, 4),
+            "guards": _guards(dets),
+        }
+
+
+def _score(dets: list[Detector]) -> float:
+    """The weighted vote of the fired guards, as a share of all the guards' weight."""
+    total = sum(d.spec.weight for d in dets)
+    if total <= 0:
+        return 0.0
+    return sum(d.spec.weight for d in dets if d.fired) / total
+
+
+def _guards(dets: list[Detector]) -> dict[str, dict[str, Any]]:
+    return {
+        d.spec.feature: {
+            "form": d.spec.form,
+            "level": d.spec.level,
+            "direction": d.spec.direction,
+            "value": None if d.value is None else round(float(d.value), 6),
+            "fired": bool(d.fired),
+            "weight": d.spec.weight,
+        }
+        for d in dets
+    }
+
+
+__all__ = ["Failure", "FsmRuntime", "Transition"]

@@ -1,0 +1,227 @@
+"""The event-behaviour chain e_k = [s_k0, m_k, s_k1] (eqs. 6.14-6.15, Fig. 40).
+
+Nodes are behaviours, edges are SMC events. For episode k: ``precursors`` are the triggers of the
+boundary into it (s_k0), ``responses`` the salient responses at that boundary (the sensory
+consequences of starting m_k), ``ends_on`` the triggers of the boundary out of it (s_k1, which
+are the precursors of e_(k+1)). The behaviour is the episode's canonical motor profile:
+``straight`` -> ``move_forward {v}``, a turn -> ``turn {v, omega}``, ``stop`` -> ``stop``, with the
+mean command of the exemplar over the episode.
+
+Per episode, duration and distance travelled (mean, std, max over trials) bound the watchdog and
+end the final episode; distance is the path length of ``odom`` [x, y] (``pose`` when there is no
+odometry, the integral of |v| otherwise). The signature is the exemplar's mean of the salient
+features over the episode; the profile samples the same features at :data:`PROFILE_POINTS`
+places along it. Starting anywhere matches the live features to the profiles, which says both
+the state and how far along it the robot stands: the end of a turn and the start of the straight
+after it look alike, and only the profile tells them apart from the straight's later views.
+Relative features (odometry, integrated DMU: zero wherever the robot was put down) are left out
+of both, since their value says nothing about where on the route the robot is. A boundary's
+guards vote with weights proportional to their detectors' consistency across trials (see
+:mod:`sequencer.learn.select`), normalised to sum to one.
+
+A straight episode also gets the compass heading the trials held over it, where the compass was
+steady and the trials agree (:mod:`sequencer.features.heading`): without walls to centre on, that is
+what keeps the robot on the path after a heading error at the start or a turn that ended short.
+
+Each link also bounds where its guards may fire, by the distance travelled in the source state
+(odometry: a relative signal, "the change since the state was entered"): its guards arm after
+``arm_distance``, the shortest demonstration less a margin, and the link fires on distance alone
+at ``max_distance``, the longest plus the margin, if its guards stay silent. The margin is
+``max(ARM_STD * std, ARM_FRACTION * mean, ARM_MIN)``: the demonstrations agree to a few tenths
+of a metre, but where the state began live depends on how the previous guard fired. A guard
+whose learned level is met in a lighting it was not taught in can then only fire near the
+place, not 10 m early; one that never comes no longer stops the route.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from itertools import pairwise
+
+import numpy as np
+
+from sequencer.features.candidates import is_candidate, is_relative
+from sequencer.features.detectors import DetectorSpec
+from sequencer.features.heading import LearnedHeading, learned_heading
+from sequencer.learn.exemplar import Exemplar, circular_mean
+from sequencer.learn.select import RESPONSE, Selection
+from sequencer.learn.trial import Trial
+
+BEHAVIOR_OF = {"straight": "move_forward", "left": "turn", "right": "turn", "stop": "stop"}
+ARM_STD = 3.0  # demonstrations' s.d. of the distance in the state
+ARM_FRACTION = 0.2  # of the mean distance in the state
+ARM_MIN = 0.5  # m
+PROFILE_POINTS = 8  # places along an episode where its profile samples the exemplar
+
+
+@dataclass(frozen=True)
+class Stats:
+    mean: float
+    std: float
+    max: float
+    min: float = 0.0
+
+    @classmethod
+    def of(cls, values: Sequence[float]) -> Stats:
+        a = np.asarray(values, dtype=float)
+        return cls(float(a.mean()), float(a.std()), float(a.max()), float(a.min()))
+
+
+@dataclass
+class EpisodeNode:
+    index: int
+    name: str
+    label: str
+    behavior: str
+    params: dict[str, float]
+    duration: Stats
+    distance: Stats
+    signature: dict[str, float]
+    precursors: list[str] = field(default_factory=list)
+    responses: list[str] = field(default_factory=list)
+    ends_on: list[str] = field(default_factory=list)
+    heading: LearnedHeading | None = None
+    profile: Profile | None = None
+
+
+@dataclass(frozen=True)
+class Profile:
+    """The exemplar's features at fractions ``at`` of an episode (bin means, circular where the
+    feature is)."""
+
+    at: tuple[float, ...]
+    values: dict[str, tuple[float, ...]]
+
+
+def episode_profile(
+    mean: np.ndarray, periods: np.ndarray, columns: Mapping[str, int], points: int = PROFILE_POINTS
+) -> Profile:
+    """The profile of one episode's exemplar ``mean`` (n, F): ``points`` equal bins (fewer when
+    the episode is shorter), each feature's mean over each bin."""
+    n = len(mean)
+    k = max(1, min(points, n))
+    edges = np.linspace(0, n, k + 1).round().astype(int)
+    values: dict[str, tuple[float, ...]] = {}
+    for f, j in columns.items():
+        p = float(periods[j])
+        bins = [mean[a:b, j] for a, b in pairwise(edges)]
+        values[f] = tuple(float(circular_mean(x, p) if np.isfinite(p) else x.mean()) for x in bins)
+    at = tuple(float((a + b) / 2 / n) for a, b in pairwise(edges))
+    return Profile(at, values)
+
+
+@dataclass
+class Link:
+    boundary: int
+    source: str
+    dest: str
+    guards: list[DetectorSpec]
+    vote: float = 0.5
+    arm_distance: float = 0.0
+    max_distance: float | None = None
+
+
+def distance_bounds(d: Stats) -> tuple[float, float]:
+    """(arm_distance, max_distance) of a link leaving a state with distance stats ``d``."""
+    margin = max(ARM_STD * d.std, ARM_FRACTION * d.mean, ARM_MIN)
+    return max(0.0, d.min - margin), d.max + margin
+
+
+@dataclass
+class Chain:
+    world: str
+    route: str
+    tau: float
+    nodes: list[EpisodeNode]
+    links: list[Link]
+    end_distance: Stats
+    end_guards: list[DetectorSpec] = field(default_factory=list)
+
+
+def _relative(name: str) -> bool:
+    return is_candidate(name) and is_relative(name)
+
+
+def path_length(trial: Trial, start: int, stop: int) -> float:
+    for name in ("odom", "pose"):
+        if name in trial.signals:
+            xy = np.asarray(trial.signals[name], dtype=float)[start:stop, :2]
+            if np.all(np.isfinite(xy)):
+                return float(np.hypot(*np.diff(xy, axis=0).T).sum())
+    return float(np.abs(trial.motor[start:stop, 0]).sum() * trial.tau)
+
+
+def behavior_of(label: str, v: float, omega: float) -> tuple[str, dict[str, float]]:
+    name = BEHAVIOR_OF[label]
+    if name == "move_forward":
+        return name, {"v": round(v, 4)}
+    if name == "turn":
+        return name, {"v": round(v, 4), "omega": round(omega, 4)}
+    return name, {}
+
+
+def build_chain(
+    trials: Mapping[str, Trial],
+    episodes: Mapping[str, Sequence[tuple[int, int]]],
+    ex: Exemplar,
+    selection: Selection,
+    vote: float = 0.5,
+) -> Chain:
+    nz = ex.normalised
+    first = next(iter(trials.values()))
+    salient = sorted({n for names in selection.salient.values() for n in names})
+    watched = [n for n in (salient or nz.names) if not _relative(n)]
+    nodes: list[EpisodeNode] = []
+    for k, (label, off, n) in enumerate(zip(nz.labels, nz.offsets, nz.lengths, strict=True)):
+        motor = ex.motor[off : off + n]
+        behavior, params = behavior_of(label, float(motor[:, 0].mean()), float(motor[:, 1].mean()))
+        sig = {}
+        for f in watched:
+            j = nz.column(f)
+            x = ex.mean[off : off + n, j]
+            p = nz.periods[j]
+            sig[f] = float(circular_mean(x, float(p)) if np.isfinite(p) else x.mean())
+        durations = [(eps[k][1] - eps[k][0]) * trials[t].tau for t, eps in episodes.items()]
+        distances = [path_length(trials[t], *eps[k]) for t, eps in episodes.items()]
+        heading = None
+        if label == "straight" and all("compass" in trials[t].signals for t in episodes):
+            heading = learned_heading(
+                [trials[t].signals["compass"][slice(*eps[k])] for t, eps in episodes.items()]
+            )
+        columns = {f: nz.column(f) for f in watched}
+        nodes.append(
+            EpisodeNode(
+                k + 1,
+                f"e{k + 1}",
+                label,
+                behavior,
+                params,
+                Stats.of(durations),
+                Stats.of(distances),
+                sig,
+                heading=heading,
+                profile=episode_profile(ex.mean[off : off + n], nz.periods, columns),
+            )
+        )
+    links = []
+    for k in range(1, len(nodes)):
+        trig = selection.triggers(k)
+        total = sum(u.spec.weight for u in trig) or 1.0
+        guards = [replace(u.spec, weight=round(u.spec.weight / total, 4)) for u in trig]
+        arm, most = distance_bounds(nodes[k - 1].distance)
+        links.append(Link(k, nodes[k - 1].name, nodes[k].name, guards, vote, arm, most))
+        nodes[k].precursors = [g.feature for g in guards]
+        nodes[k - 1].ends_on = [g.feature for g in guards]
+        nodes[k].responses = [
+            f for f in selection.salient.get(k, []) if selection.roles.get((k, f)) == RESPONSE
+        ]
+    last = nodes[-1]
+    return Chain(
+        world=str(first.metadata.get("world", "")),
+        route=str(first.metadata.get("route", "")),
+        tau=float(first.tau),
+        nodes=nodes,
+        links=links,
+        end_distance=last.distance,
+    )

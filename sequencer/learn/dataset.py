@@ -1,0 +1,218 @@
+"""From a folder of trial recordings to :class:`~sequencer.learn.trial.Trial` objects on one time
+base.
+
+Each signal is resampled onto ``t0 + k * tau`` by zero-order hold: a tick takes the last sample
+at or before it, as the thesis's 3 Hz logger did. Nothing is interpolated, so a heading that
+wraps from 359 to 0 degrees never passes through 180 on the way; odometry and ground-truth yaw
+are unwrapped first so the angle is continuous along the trial. ``t0`` is the first instant
+every signal has a sample; the trial ends at the last sample of any signal.
+
+A signal that falls silent for longer than ``max_gap`` (or starts or stops that much away from
+the others) is an error naming the trial, the signal and the time: aligning across such a hole
+would quietly repeat a stale reading for seconds.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ima.errors import ImaError, ImaWarning
+from ima.messages import (
+    Compass,
+    CompressedImage,
+    Dmu,
+    LaserScan,
+    Message,
+    Odometry,
+    Pose2D,
+    RangeArray,
+    Twist,
+)
+from ima.recording import Recording, decode_image, read_recording
+from sequencer.learn.trial import Trial
+
+_Extract = Callable[[Message], Sequence[float] | np.ndarray | float]
+
+#: signal name -> (topic, message type, one sample of the signal from one message)
+SIGNALS: dict[str, tuple[str, type[Message], _Extract]] = {
+    "cmd": ("/cmd", Twist, lambda m: (m.v, m.omega)),  # type: ignore[attr-defined]
+    "laser": ("/laser", LaserScan, lambda m: m.ranges),  # type: ignore[attr-defined]
+    "sonar": ("/sonar", RangeArray, lambda m: m.ranges),  # type: ignore[attr-defined]
+    "odom": ("/odom", Odometry, lambda m: (m.x, m.y, m.theta)),  # type: ignore[attr-defined]
+    "dmu": ("/dmu", Dmu, lambda m: m.values),  # type: ignore[attr-defined]
+    "compass": ("/compass", Compass, lambda m: m.heading_deg),  # type: ignore[attr-defined]
+    "pose": ("/pose", Pose2D, lambda m: (m.x, m.y, m.theta)),  # type: ignore[attr-defined]
+}
+FRAMES = "frames"
+CAMERA_TOPIC = "/camera"
+_UNWRAP = {"odom": 2, "pose": 2}  # column holding a yaw in radians
+_EPS = 1e-6  # a tick this close after a sample's stamp still sees it (float stamps)
+
+
+def load_trials(
+    folder: str | Path,
+    tau: float = 1 / 3,
+    max_gap: float = 1.0,
+    require: Iterable[str] = ("cmd",),
+    frames: bool = True,
+    allow_incomplete: bool = True,
+) -> list[Trial]:
+    """Every ``trial_*.mcap`` in ``folder``, sorted by name, as aligned trials."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise ImaError("no such data folder", file=folder, hint="give the folder of trial_*.mcap")
+    paths = sorted(folder.glob("trial_*.mcap"))
+    if not paths:
+        raise ImaError(
+            "no trial_*.mcap recordings in the folder",
+            file=folder,
+            hint="record trials with `ima teach ... --out` first",
+        )
+    return [load_trial(p, tau, max_gap, require, frames, allow_incomplete) for p in paths]
+
+
+def load_trial(
+    path: str | Path,
+    tau: float = 1 / 3,
+    max_gap: float = 1.0,
+    require: Iterable[str] = ("cmd",),
+    frames: bool = True,
+    allow_incomplete: bool = True,
+) -> Trial:
+    """One recording as a trial; see :func:`load_trials`."""
+    path = Path(path)
+    require = tuple(require)
+    if not tau > 0 or not max_gap > 0:
+        raise ImaError(f"tau ({tau}) and max_gap ({max_gap}) must be positive seconds")
+    unknown = [r for r in require if r not in SIGNALS and r != FRAMES]
+    if unknown:
+        known = ", ".join([*SIGNALS, FRAMES])
+        raise ImaError(f"unknown required signal(s) {unknown}", hint=f"known: {known}")
+    topics = [SIGNALS[name][0] for name in SIGNALS]
+    if frames or FRAMES in require:
+        topics.append(CAMERA_TOPIC)
+    rec = read_recording(path, topics)
+    if not rec.complete:
+        if not allow_incomplete:
+            raise ImaError(
+                f"incomplete recording: {rec.damage}",
+                file=path,
+                hint="re-record the trial or pass allow_incomplete=True",
+            )
+        warnings.warn(
+            f"{path}: incomplete recording ({rec.damage}); using what was written",
+            ImaWarning,
+            stacklevel=2,
+        )
+    series = _series(rec, require, path)
+    camera = _camera(rec) if frames else None
+    if camera is None and FRAMES in require:
+        raise ImaError(f"trial '{rec.name}' has no camera frames on {CAMERA_TOPIC}", file=path)
+    stamps = {name: s for name, (s, _) in series.items()}
+    if camera is not None:
+        stamps[FRAMES] = camera[0]
+    if not stamps:
+        raise ImaError(f"trial '{rec.name}' holds none of the signals {[*SIGNALS]}", file=path)
+    t0, t_end = _time_base(stamps, path, max_gap)
+    ticks = t0 + tau * np.arange(int(np.floor((t_end - t0) / tau + _EPS)) + 1)
+    signals = {name: values[_hold(s, ticks)] for name, (s, values) in series.items()}
+    images = None if camera is None else _frames(rec, camera, ticks, path)
+    metadata: dict[str, Any] = {
+        **rec.metadata,
+        "path": str(path),
+        "complete": rec.complete,
+        "damage": rec.damage,
+        "gaps": rec.gaps,
+        "end": rec.end,
+    }
+    return Trial(rec.name, tau, signals, images, metadata, t0=float(t0))
+
+
+def _series(rec: Recording, require: tuple[str, ...], path: Path) -> dict[str, Any]:
+    """Per signal: (stamps, values) sorted by stamp, yaw unwrapped."""
+    out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    for name, (topic, cls, extract) in SIGNALS.items():
+        msgs = [m for m in rec.messages.get(topic, []) if isinstance(m, cls)]
+        if not msgs:
+            if name in require:
+                present = ", ".join(t for t in rec.topics if rec.log_times[t].size) or "none"
+                raise ImaError(
+                    f"trial '{rec.name}' has no '{name}' signal (topic {topic})",
+                    file=path,
+                    key=topic,
+                    hint=f"topics present: {present}",
+                )
+            continue
+        stamps = np.array([m.header.stamp for m in msgs], dtype=float)
+        order = np.argsort(stamps, kind="stable")
+        values = np.asarray([np.asarray(extract(m), dtype=float) for m in msgs])[order]
+        if name in _UNWRAP:
+            values[:, _UNWRAP[name]] = np.unwrap(values[:, _UNWRAP[name]])
+        if name == "compass":
+            values = np.mod(values, 360.0)
+        out[name] = (stamps[order], values)
+    return out
+
+
+def _time_base(stamps: dict[str, np.ndarray], path: Path, max_gap: float) -> tuple[float, float]:
+    first = min(s[0] for s in stamps.values())
+    t0 = max(s[0] for s in stamps.values())
+    t_end = max(s[-1] for s in stamps.values())
+    for name, s in stamps.items():
+        _check_gaps(path, name, s, first, t_end, max_gap)
+    return t0, t_end
+
+
+def _check_gaps(
+    path: Path, name: str, stamps: np.ndarray, first: float, t_end: float, max_gap: float
+) -> None:
+    edges = np.concatenate([[first], stamps, [t_end]])
+    holes = np.diff(edges)
+    worst = int(np.argmax(holes))
+    if holes[worst] > max_gap:
+        start = edges[worst] - first
+        raise ImaError(
+            f"trial '{path.stem}': signal '{name}' has no sample for {holes[worst]:.2f} s "
+            f"from t={start:.2f} s (into the trial)",
+            file=path,
+            key=name,
+            hint=f"max_gap is {max_gap} s; re-record the trial or raise max_gap",
+        )
+
+
+def _hold(stamps: np.ndarray, ticks: np.ndarray) -> np.ndarray:
+    """Index of the last sample at or before each tick (zero-order hold)."""
+    return np.clip(np.searchsorted(stamps, ticks + _EPS, side="right") - 1, 0, len(stamps) - 1)
+
+
+def _camera(rec: Recording) -> tuple[np.ndarray, list[CompressedImage]] | None:
+    msgs = [m for m in rec.messages.get(CAMERA_TOPIC, []) if isinstance(m, CompressedImage)]
+    if not msgs:
+        return None
+    msgs.sort(key=lambda m: m.header.stamp)
+    return np.array([m.header.stamp for m in msgs], dtype=float), msgs
+
+
+def _frames(
+    rec: Recording,
+    camera: tuple[np.ndarray, list[CompressedImage]],
+    ticks: np.ndarray,
+    path: Path,
+) -> np.ndarray:
+    """The frame held at each tick, each JPEG decoded once."""
+    stamps, msgs = camera
+    picked = _hold(stamps, ticks)
+    decoded = {int(i): decode_image(msgs[i]) for i in np.unique(picked)}
+    shapes = {f.shape for f in decoded.values()}
+    if len(shapes) != 1:
+        raise ImaError(
+            f"trial '{rec.name}': camera frames change size {sorted(shapes)}",
+            file=path,
+            key=CAMERA_TOPIC,
+        )
+    return np.stack([decoded[int(i)] for i in picked])

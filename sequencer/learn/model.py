@@ -1,0 +1,40 @@
+"""The model folder ``ima learn`` writes, and everything downstream reads.
+
+One place decides what a learned route consists of on disk, so that the command, the demo and the
+experiments all leave the same folder behind:
+
+* ``fsm.yaml``: the chain as an FSM file (:mod:`sequencer.fsm.spec`), what the sequencer runs;
+* ``scores.csv``: every score of every candidate at every boundary;
+* ``exemplar.npz``: the mean demonstration (:mod:`sequencer.learn.demonstration`), the yardstick of
+  evaluation and what the baselines follow;
+* ``report.md`` and ``figures/``: the thesis's figures, unless the report is skipped.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from sequencer.learn.compile import write_fsm
+from sequencer.learn.demonstration import exemplar_path, write_exemplar
+from sequencer.learn.scores_table import to_csv
+
+if TYPE_CHECKING:
+    from sequencer.learn.pipeline import LearnResult
+
+FSM_FILE = "fsm.yaml"
+SCORES_FILE = "scores.csv"
+
+
+def write_model(result: LearnResult, out: str | Path, *, report: bool = True) -> Path:
+    """Write the model folder for a learned route; returns the FSM file's path."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    fsm = write_fsm(out / FSM_FILE, result.chain)
+    to_csv(result, out / SCORES_FILE)
+    write_exemplar(out, exemplar_path(result))
+    if report:
+        from sequencer.learn.report import write_report  # matplotlib only when a report is wanted
+
+        write_report(result, out)
+    return fsm

@@ -1,0 +1,107 @@
+"""Is a precursor unique to its boundary? (METHOD.md step 9; the thesis's limitation 4.)
+
+A consistent, correlated feature is useless as a trigger if the same pattern also occurs earlier
+(oscillating light). For the precursor of boundary k, a detector is fitted on the training trials
+(:func:`~sequencer.features.detectors.fit_detector`) and then run, from the start of episode k, over
+the part of the episode that comes before the window W_k, in every trial: it is unique iff it fires
+there in none. Running on into the window tells how often it fires where it should (hit rate) and
+how late (delay in samples after B_k, negative when early).
+
+Windows here are in the raw samples of each trial (the detector runs at the sample period, as it
+will live), centred on the feature's own event ``e = b + lag`` (``lag`` the precursor's z* < 0,
+0 by default): the part before the window is ``[start, e - width//2)``; the fit uses ``before``
+= ``[e - width, e - width//2)`` and ``after`` = ``[e, e + width//2)``, clipped to the episodes.
+Centring on B_k itself would fit a precursor that leads by three samples on values that are
+already half changed. A ``relative`` feature is fitted in the ``change`` form only.
+
+``approach=True`` fits a feature on its approach to B_k alone: ``before`` = ``[b - 2 width,
+b - width)`` and ``after`` = the last ``APPROACH`` samples before ``b``, nothing after the motor
+change, and a fire earlier than ``b - width`` is a false one. The approach looks further back
+than the window: at 3 Hz and 0.25 m/s ten samples are 0.8 m, about how far before the turn a
+side corridor opens, so the closed side must be looked for before that.
+
+This is the trigger of a feature whose largest change is a *response* (the range
+ahead drops fast once the robot turns) but which also moves, consistently across trials, as
+the robot approaches the place of the turn: a level crossing of a function of position, which
+fires at the same place however the operator timed the turn. Nothing after the motor change is
+used, so the detector cannot depend on the turn it is meant to trigger.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sequencer.features.detectors import FORMS, DetectorSpec, first_fire, fit_detector
+
+APPROACH = 2  # samples just before B_k that stand for "at the place of the turn"
+
+
+@dataclass
+class UniquenessResult:
+    feature: str
+    k: int
+    spec: DetectorSpec
+    separation: float
+    unique: bool
+    false_fires: list[str] = field(default_factory=list)
+    hit_rate: float = 0.0
+    delays: list[int | None] = field(default_factory=list)
+
+
+def check(
+    feature: str,
+    k: int,
+    series: Mapping[str, np.ndarray],
+    episodes: Mapping[str, Sequence[tuple[int, int]]],
+    width: int = 10,
+    period: float | None = None,
+    smoothing: int = 3,
+    confirm: int = 2,
+    weight: float = 1.0,
+    lag: int = 0,
+    relative: bool = False,
+    approach: bool = False,
+) -> UniquenessResult:
+    """Fit the detector of ``feature`` at boundary ``k`` (1-based) and test it in every trial.
+
+    ``series`` maps each trial to the feature's raw (T,) values; ``episodes`` to its aligned
+    episodes.
+    """
+    half = width // 2
+    pre, post, entries, spans = [], [], [], []
+    for name, eps in episodes.items():
+        x = np.asarray(series[name], dtype=np.float64)
+        start, end, bk = eps[k - 1][0], eps[k][1], eps[k][0]
+        if approach:
+            e = max(bk - APPROACH, start + 2)
+            guard = max(start + 1, bk - width)
+            pre.append(x[max(start, min(bk - 2 * width, guard - 1)) : guard])
+            post.append(x[e : max(e + 1, bk)])
+        else:
+            e = min(max(bk + min(0, int(lag)), start + 2), end - 1)
+            guard = max(start + 1, e - half)
+            pre.append(x[max(start, min(e - width, guard - 1)) : guard])
+            post.append(x[e : max(e + 1, min(end, e + half))])
+        entries.append(float(x[start]))
+        spans.append((name, start, guard, bk, min(end, bk + half)))
+    forms = ("change",) if relative else FORMS
+    spec, sep = fit_detector(feature, pre, post, entries, period, smoothing, confirm, weight, forms)
+    false_fires, delays = [], []
+    hits = 0
+    for (name, start, guard, b, stop), entry in zip(spans, entries, strict=True):
+        x = np.asarray(series[name], dtype=np.float64)
+        i = first_fire(spec, x[start:stop], entry)
+        if i is not None and start + i < guard:
+            false_fires.append(name)
+            delays.append(start + i - b)
+        elif i is not None:
+            hits += 1
+            delays.append(start + i - b)
+        else:
+            delays.append(None)
+    return UniquenessResult(
+        feature, k, spec, sep, not false_fires, false_fires, hits / max(1, len(spans)), delays
+    )
