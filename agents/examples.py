@@ -16,6 +16,7 @@ from typing import ClassVar
 import numpy as np
 
 from ima.agent import Agent, AgentKind, Input
+from ima.config.types import Count, Hz, NonNegative, Seed
 from ima.messages import Clock, Message, Pose2D, Status, Twist, encode
 
 
@@ -28,8 +29,8 @@ class Talker(Agent):
     @dataclass
     class Params:
         text: str = "hello"
-        rate: float = 10.0
-        count: int = 0
+        rate: Hz = 10.0
+        count: Count = 0
 
     def setup(self) -> None:
         self.said = 0
@@ -71,10 +72,10 @@ class Walker(Agent):
 
     @dataclass
     class Params:
-        rate: float = 20.0
-        seed: int = 0
-        noise: float = 0.05
-        steps: int = 0  # end the graph after this many steps (0: run on)
+        rate: Hz = 20.0
+        seed: Seed = 0
+        noise: NonNegative = 0.05
+        steps: Count = 0  # end the graph after this many steps (0: run on)
 
     def setup(self) -> None:
         self.rng = np.random.default_rng(self.params.seed)
@@ -109,7 +110,7 @@ class Follower(Agent):
     class Params:
         target: float = 1.0
         gain: float = 2.0
-        rate: float = 10.0
+        rate: Hz = 10.0
 
     def tick(self) -> None:
         pose = self.latest.get("pose")

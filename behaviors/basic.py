@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from behaviors.command import STOP, Command
-from behaviors.params import check_numbers
 from behaviors.perception import Perception
+from ima.config import ParamError
 from ima.errors import ImaError
 
 
@@ -57,13 +57,12 @@ class MoveForwardParams:
     min_span: float = 0.8
 
     def __post_init__(self) -> None:
-        check_numbers(self)
         if not 0.0 <= self.look_min < self.look_max:
-            raise ImaError("need 0 <= look_min < look_max", key="look_min")
+            raise ParamError("need 0 <= look_min < look_max", "look_min")
         if not 0.0 <= self.side_min < self.side_max:
-            raise ImaError("need 0 <= side_min < side_max", key="side_min")
+            raise ParamError("need 0 <= side_min < side_max", "side_min")
         if self.min_points < 2:
-            raise ImaError("min_points must be at least 2 to fit a wall", key="min_points")
+            raise ParamError("min_points must be at least 2 to fit a wall", "min_points")
 
 
 @dataclass(frozen=True, slots=True)
@@ -164,9 +163,6 @@ class TurnParams:
     omega: float = 0.5
     v: float = 0.0
 
-    def __post_init__(self) -> None:
-        check_numbers(self)
-
 
 def turn(perception: Perception, params: TurnParams, state: None) -> tuple[Command, None]:
     """Turn left (omega > 0) or right (omega < 0) at a fixed rate."""
@@ -184,9 +180,6 @@ class FollowHeadingParams:
     v: float = 0.3
     k: float = 1.5
     max_omega: float = 0.8
-
-    def __post_init__(self) -> None:
-        check_numbers(self)
 
 
 def follow_heading(

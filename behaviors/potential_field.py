@@ -52,8 +52,8 @@ import numpy as np
 
 from behaviors.command import STOP, Command
 from behaviors.keep_distance import Track, follow_cap, objects, update_tracks
-from behaviors.params import check_numbers
 from behaviors.perception import Perception
+from ima.config import ParamError
 from ima.errors import ImaError
 
 
@@ -96,25 +96,23 @@ class FieldParams:
     period: float = 0.1
 
     def __post_init__(self) -> None:
-        check_numbers(self)
         has_point = self.goal_x is not None or self.goal_y is not None
         if has_point and (self.goal_x is None or self.goal_y is None):
-            raise ImaError("a goal point needs both goal_x and goal_y", key="goal_x")
+            raise ParamError("a goal point needs both goal_x and goal_y", "goal_x")
         if has_point == (self.goal_heading is not None):
-            raise ImaError(
-                "give exactly one goal: a point (goal_x, goal_y) or a goal_heading",
-                key="goal_heading",
+            raise ParamError(
+                "give exactly one goal: a point (goal_x, goal_y) or a goal_heading", "goal_heading"
             )
         if not 0.0 < self.safety < self.influence:
-            raise ImaError("need 0 < safety < influence", key="safety")
+            raise ParamError("need 0 < safety < influence", "safety")
         if self.max_detour <= 0.0:
-            raise ImaError("max_detour must be a positive distance (m)", key="max_detour")
+            raise ParamError("max_detour must be a positive distance (m)", "max_detour")
         if self.max_turn <= 0.0:
-            raise ImaError("max_turn must be a positive angle (rad)", key="max_turn")
+            raise ParamError("max_turn must be a positive angle (rad)", "max_turn")
         if self.window < 2 or self.escape_steps < 1:
-            raise ImaError("window must be >= 2 and escape_steps >= 1", key="window")
+            raise ParamError("window must be >= 2 and escape_steps >= 1", "window")
         if self.period <= 0.0:
-            raise ImaError("period (the step interval) must be positive seconds", key="period")
+            raise ParamError("period (the step interval) must be positive seconds", "period")
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Literal
 
@@ -25,9 +24,9 @@ from behaviors.basic import (
     turn,
 )
 from behaviors.command import Command
-from behaviors.params import from_mapping
 from behaviors.perception import Perception
 from behaviors.potential_field import FieldParams, potential_field
+from ima.config import KeyPath, Located, dotted, validate
 from ima.errors import ImaError
 
 Kind = Literal["behavior", "skill"]
@@ -46,13 +45,12 @@ class BehaviorSpec:
     def make_params(
         self,
         mapping: Mapping[str, Any] | None = None,
-        *,
-        file: str | Path | None = None,
-        line: int | None = None,
-        key: str | None = None,
+        doc: Located | None = None,
+        path: KeyPath = (),
     ) -> Any:
-        """This behaviour's parameters from a YAML mapping; errors name file, line and key."""
-        return from_mapping(self.params, mapping, file=file, line=line, key=key)
+        """This behaviour's parameters from plain values (``doc``/``path``: the YAML they came
+        from, for errors that name file, line and key)."""
+        return validate(self.params, mapping, doc, path)
 
 
 BEHAVIORS: Mapping[str, BehaviorSpec] = MappingProxyType(
@@ -69,17 +67,14 @@ BEHAVIORS: Mapping[str, BehaviorSpec] = MappingProxyType(
 )
 
 
-def get_behavior(
-    name: str, *, file: str | Path | None = None, line: int | None = None, key: str | None = None
-) -> BehaviorSpec:
-    """The behaviour called ``name``, or an :class:`ImaError` listing the known names."""
+def get_behavior(name: str, doc: Located | None = None, path: KeyPath = ()) -> BehaviorSpec:
+    """The behaviour called ``name``, or an :class:`ImaError` listing the known names (located
+    at ``path`` of ``doc`` when the name came from a file)."""
     try:
         return BEHAVIORS[name]
     except (KeyError, TypeError):
-        raise ImaError(
-            f"unknown behaviour {name!r}",
-            file=file,
-            line=line,
-            key=key,
-            hint=f"known behaviours: {', '.join(sorted(BEHAVIORS))}",
-        ) from None
+        what = f"unknown behaviour {name!r}"
+        hint = f"known behaviours: {', '.join(sorted(BEHAVIORS))}"
+        if doc is not None:
+            raise doc.error(what, path, hint=hint) from None
+        raise ImaError(what, key=dotted(path), hint=hint) from None

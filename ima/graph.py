@@ -1,7 +1,10 @@
 """The graph file: agents, their kinds, parameters, rates, connections and restart policies.
 
 A graph is validated as a whole before anything starts, from YAML (with file and line in every
-error) or from a plain dict (the same checks, for commands that assemble graphs in code).
+error) or from a plain dict (the same checks, for commands that assemble graphs in code). The
+file's shape is declared once (:class:`GraphFile`) and checked by the config layer; what needs
+the whole graph (kinds that resolve, connections whose types match, the clock's owner) is
+checked here.
 """
 
 from __future__ import annotations
@@ -10,24 +13,71 @@ import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
+
+from pydantic import Field
 
 from ima.agent import Agent, Policy
-from ima.config.yamltree import KeyPath, Located, read_yaml
+from ima.config import KeyPath, Located, fields_of, read_yaml, to_plain, validate
+from ima.config.types import Count, Hz, PositiveCount, PositiveSeconds, Seconds
 from ima.errors import ImaError
 from ima.messages import Clock, Message
-from ima.params import ParamError, build_params, param_fields, params_to_plain
 from ima.registry import GRAPH_GROUP, KindError, group, resolve_kind
 
 RestartKind = Literal["never", "on-failure", "always"]
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
-_TOP_KEYS = {
-    "graph", "clock", "clock_owner", "lockstep", "lockstep_timeout", "transport", "host",
-    "agents",
-}  # fmt: skip
-_AGENT_KEYS = {"kind", "rate", "params", "inputs", "restart", "description"}
-_RESTART_KEYS = {"policy", "max_restarts", "window", "backoff"}
-_INPUT_KEYS = {"from", "policy", "depth"}
+
+
+# --- the file's shape ------------------------------------------------------------------------
+
+
+@dataclass
+class InputEntry:
+    """``{from: agent/output, policy: latest|queue, depth: N}``."""
+
+    source: Annotated[str, Field(alias="from")]
+    policy: Policy | None = None
+    depth: PositiveCount | None = None
+
+
+@dataclass
+class RestartEntry:
+    policy: RestartKind = "on-failure"
+    max_restarts: Count = 3
+    window: PositiveSeconds = 30.0
+    backoff: Seconds = 0.5
+
+
+@dataclass
+class AgentEntry:
+    kind: str
+    rate: Hz | None = None
+    params: dict[str, Any] | None = None
+    inputs: dict[str, str | InputEntry] | None = None
+    restart: RestartKind | RestartEntry | None = None
+    description: str = ""
+
+
+@dataclass
+class GraphFile:
+    """A graph file as written: see the README's "Agent graphs" for each key."""
+
+    agents: dict[str, AgentEntry]
+    graph: str | None = None
+    clock: Literal["wall", "sim"] = "wall"
+    clock_owner: str | None = None
+    lockstep: bool = False
+    lockstep_timeout: PositiveSeconds = 5.0
+    transport: Literal["ipc", "tcp"] = "ipc"
+    host: str = "127.0.0.1"
+
+
+@dataclass
+class _Rate:
+    rate: Hz
+
+
+# --- the validated graph ---------------------------------------------------------------------
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,7 +153,7 @@ class Graph:
         for name, spec in self.agents.items():
             agents[name] = {
                 "kind": spec.kind,
-                "params": params_to_plain(spec.params),
+                "params": to_plain(spec.params),
                 "inputs": {
                     c.input: {"from": c.address, "policy": c.policy, "depth": c.depth}
                     for c in spec.inputs.values()
@@ -137,10 +187,13 @@ def load_graph(
     """Read and validate a graph from a built-in graph's name, a file path or YAML text."""
     if isinstance(path_or_text, str) and _NAME.match(path_or_text):
         path_or_text = builtin_graph(path_or_text)
-    text, file = _source(path_or_text)
-    located = read_yaml(text, file)
-    graph = _build(located, overrides)
-    return graph
+    if isinstance(path_or_text, Path) or (
+        "\n" not in path_or_text and path_or_text.endswith((".yaml", ".yml"))
+    ):
+        located = read_yaml(Path(path_or_text), what="graph file")
+    else:
+        located = read_yaml(path_or_text)
+    return _build(located, overrides)
 
 
 def builtin_graphs() -> dict[str, Path]:
@@ -166,203 +219,111 @@ def builtin_graph(name: str) -> Path:
     return known[name]
 
 
-def _source(path_or_text: str | Path) -> tuple[str, str | None]:
-    if isinstance(path_or_text, Path) or (
-        "\n" not in path_or_text and path_or_text.endswith((".yaml", ".yml"))
-    ):
-        path = Path(path_or_text)
-        try:
-            return path.read_text(), str(path)
-        except OSError as exc:
-            raise ImaError(f"cannot read graph file: {exc.strerror}", file=path) from None
-    return str(path_or_text), None
-
-
-class _Checker:
-    """Raises errors located by key path, with the file and line when there are any."""
-
-    def __init__(self, located: Located) -> None:
-        self.loc = located
-
-    def fail(self, what: str, path: KeyPath, hint: str | None = None) -> ImaError:
-        return ImaError(
-            what,
-            file=self.loc.file,
-            line=self.loc.line(path),
-            key=".".join(str(p) for p in path) or None,
-            hint=hint,
-        )
-
-    def mapping(self, value: Any, path: KeyPath, what: str) -> dict[str, Any]:
-        if value is None:
-            return {}
-        if not isinstance(value, dict):
-            raise self.fail(f"{what} must be a mapping, got {type(value).__name__}", path)
-        return value
-
-    def unknown_keys(self, value: dict[str, Any], allowed: set[str], path: KeyPath) -> None:
-        for key in value:
-            if key not in allowed:
-                hint = f"allowed: {', '.join(sorted(allowed))}"
-                raise self.fail(f"unknown key '{key}'", (*path, key), hint=hint)
-
-    def choice(self, value: Any, options: tuple[str, ...], path: KeyPath) -> str:
-        if value not in options:
-            raise self.fail(f"expected one of {', '.join(options)}, got {value!r}", path)
-        return value
-
-    def number(self, value: Any, path: KeyPath, positive: bool = True) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(f"expected a number, got {value!r}", path)
-        if positive and value <= 0:
-            raise self.fail(f"expected a positive number, got {value!r}", path)
-        return float(value)
-
-
-def _build(located: Located, overrides: dict[str, dict[str, Any]] | None) -> Graph:
-    ck = _Checker(located)
-    top = located.value
-    if not isinstance(top, dict):
-        raise ck.fail("a graph must be a mapping with an 'agents' section", ())
-    ck.unknown_keys(top, _TOP_KEYS, ())
-    name = top.get("graph", Path(located.file).stem if located.file else "graph")
-    if not isinstance(name, str):
-        raise ck.fail("the graph name must be a string", ("graph",))
-    clock = ck.choice(top.get("clock", "wall"), ("wall", "sim"), ("clock",))
-    transport = ck.choice(top.get("transport", "ipc"), ("ipc", "tcp"), ("transport",))
-    host = top.get("host", "127.0.0.1")
-    if not isinstance(host, str):
-        raise ck.fail("host must be a string such as 127.0.0.1", ("host",))
-    lockstep = top.get("lockstep", False)
-    if not isinstance(lockstep, bool):
-        raise ck.fail("lockstep must be true or false", ("lockstep",))
-    if lockstep and clock != "sim":
-        raise ck.fail("lockstep needs clock: sim", ("lockstep",), hint="set clock: sim")
-    timeout = ck.number(top.get("lockstep_timeout", 5.0), ("lockstep_timeout",))
-    raw_agents = top.get("agents")
-    if not isinstance(raw_agents, dict) or not raw_agents:
-        raise ck.fail("the graph needs a non-empty 'agents' mapping", ("agents",))
+def _build(doc: Located, overrides: dict[str, dict[str, Any]] | None) -> Graph:
+    if not isinstance(doc.value, dict):
+        raise doc.error("a graph must be a mapping with an 'agents' section", ())
+    top = validate(GraphFile, doc.value, doc)
+    name = top.graph or (Path(doc.file).stem if doc.file else "graph")
+    if top.lockstep and top.clock != "sim":
+        raise doc.error("lockstep needs clock: sim", ("lockstep",), hint="set clock: sim")
+    if not top.agents:
+        raise doc.error("the graph needs a non-empty 'agents' mapping", ("agents",))
     overrides = dict(overrides or {})
     for agent in overrides:
-        if agent not in raw_agents:
+        if agent not in top.agents:
             raise ImaError(
                 f"override names unknown agent '{agent}'",
                 key=agent,
-                hint=f"agents: {', '.join(raw_agents)}",
+                hint=f"agents: {', '.join(top.agents)}",
             )
 
     specs: dict[str, AgentSpec] = {}
-    pending_inputs: dict[str, dict[str, Any]] = {}
-    for agent_name, raw in raw_agents.items():
+    for agent_name, entry in top.agents.items():
         path: KeyPath = ("agents", agent_name)
         if not isinstance(agent_name, str) or not _NAME.match(agent_name):
-            raise ck.fail(
+            raise doc.error(
                 f"bad agent name {agent_name!r}", path, hint="letters, digits, '_' and '-'"
             )
-        raw = ck.mapping(raw, path, f"agent '{agent_name}'")
-        ck.unknown_keys(raw, _AGENT_KEYS, path)
-        kind = raw.get("kind")
-        if not isinstance(kind, str):
-            raise ck.fail(f"agent '{agent_name}' needs a 'kind'", (*path, "kind"))
         try:
-            cls = resolve_kind(kind)
+            cls = resolve_kind(entry.kind)
         except KindError as exc:
-            raise ck.fail(str(exc), (*path, "kind")) from None
-        specs[agent_name] = _agent_spec(ck, agent_name, cls, raw, overrides.get(agent_name, {}))
-        pending_inputs[agent_name] = ck.mapping(raw.get("inputs"), (*path, "inputs"), "inputs")
+            raise doc.error(str(exc), (*path, "kind")) from None
+        specs[agent_name] = _agent_spec(doc, agent_name, cls, entry, overrides.get(agent_name, {}))
+    for agent_name, entry in top.agents.items():
+        specs[agent_name].inputs = _connections(doc, agent_name, specs, entry.inputs or {})
 
-    for agent_name, raw_inputs in pending_inputs.items():
-        specs[agent_name].inputs = _connections(ck, agent_name, specs, raw_inputs)
-
-    owner = top.get("clock_owner")
-    if clock == "sim":
+    owner = top.clock_owner
+    if top.clock == "sim":
         if owner is None:
-            raise ck.fail("clock: sim needs clock_owner", ("clock",), hint="name the simulator")
+            raise doc.error("clock: sim needs clock_owner", ("clock",), hint="name the simulator")
         if owner not in specs:
-            raise ck.fail(f"clock_owner '{owner}' is not an agent of the graph", ("clock_owner",))
+            raise doc.error(f"clock_owner '{owner}' is not an agent of the graph", ("clock_owner",))
         if specs[owner].cls.outputs.get("clock") is not Clock:
-            raise ck.fail(
+            raise doc.error(
                 f"clock_owner '{owner}' must declare an output 'clock' of type ima/Clock",
                 ("clock_owner",),
             )
         if specs[owner].rate is None:
-            raise ck.fail(f"clock_owner '{owner}' needs a rate", ("agents", owner))
+            raise doc.error(f"clock_owner '{owner}' needs a rate", ("agents", owner))
     elif owner is not None:
-        raise ck.fail("clock_owner only applies with clock: sim", ("clock_owner",))
+        raise doc.error("clock_owner only applies with clock: sim", ("clock_owner",))
 
     graph = Graph(
         name=name,
         agents=specs,
-        clock=clock,  # type: ignore[arg-type]
+        clock=top.clock,
         clock_owner=owner,
-        lockstep=lockstep,
-        lockstep_timeout=timeout,
-        transport=transport,  # type: ignore[arg-type]
-        host=host,
-        file=located.file,
+        lockstep=top.lockstep,
+        lockstep_timeout=top.lockstep_timeout,
+        transport=top.transport,
+        host=top.host,
+        file=doc.file,
     )
-    graph.order = _order(graph, list(raw_agents))
+    graph.order = _order(graph, list(top.agents))
     return graph
 
 
 def _agent_spec(
-    ck: _Checker, name: str, cls: type[Agent], raw: dict[str, Any], override: dict[str, Any]
+    doc: Located, name: str, cls: type[Agent], entry: AgentEntry, override: dict[str, Any]
 ) -> AgentSpec:
     path: KeyPath = ("agents", name)
-    values = dict(ck.mapping(raw.get("params"), (*path, "params"), "params"))
+    values = dict(entry.params or {})
     override = dict(override)
-    rate = raw.get("rate")
+    rate = entry.rate
     if "rate" in override:  # an override wins over both places a file can give the rate
-        rate = override.pop("rate")
+        rate = validate(_Rate, {"rate": override.pop("rate")}, doc, path).rate
         values.pop("rate", None)
     values.update(override)
-    if rate is not None:
-        rate = ck.number(rate, (*path, "rate"))
-    has_rate_param = "rate" in param_fields(cls.Params)
+    has_rate_param = "rate" in fields_of(cls.Params)
     if has_rate_param and rate is not None:
         if "rate" in values and values["rate"] != rate:
-            raise ck.fail(
+            raise doc.error(
                 f"agent '{name}': rate {rate:g} and params.rate {values['rate']} disagree",
                 (*path, "rate"),
                 hint="give the rate once",
             )
         values["rate"] = rate
-    try:
-        params = build_params(cls.Params, values)
-    except ParamError as exc:
-        raise ck.fail(f"agent '{name}': {exc.what}", (*path, "params", exc.key)) from None
-    if has_rate_param:
-        rate = params.rate
-        if rate is not None:
-            rate = ck.number(rate, (*path, "params", "rate"))
+    params = validate(cls.Params, values, doc, (*path, "params"))
+    if has_rate_param and params.rate is not None:
+        rate = validate(_Rate, {"rate": params.rate}, doc, (*path, "params")).rate
     for service, method in cls.services.items():
         if not callable(getattr(cls, method, None)):
             what = f"{cls.__name__} declares service '{service}' but has no method '{method}'"
-            raise ck.fail(what, path)
-    restart = _restart(ck, raw.get("restart"), (*path, "restart"))
-    return AgentSpec(name, raw["kind"], cls, rate, params, {}, restart)
-
-
-def _restart(ck: _Checker, raw: Any, path: KeyPath) -> RestartPolicy:
-    if raw is None:
-        return RestartPolicy()
-    if isinstance(raw, str):
-        raw = {"policy": raw}
-    raw = ck.mapping(raw, path, "restart")
-    ck.unknown_keys(raw, _RESTART_KEYS, path)
-    policy = ck.choice(raw.get("policy", "on-failure"), ("never", "on-failure", "always"), (
-        *path, "policy"))  # fmt: skip
-    count = raw.get("max_restarts", 3)
-    if isinstance(count, bool) or not isinstance(count, int) or count < 0:
-        raise ck.fail(f"max_restarts must be a whole number >= 0, got {count!r}", (
-            *path, "max_restarts"))  # fmt: skip
-    window = ck.number(raw.get("window", 30.0), (*path, "window"))
-    backoff = ck.number(raw.get("backoff", 0.5), (*path, "backoff"), positive=False)
-    return RestartPolicy(policy, count, window, backoff)  # type: ignore[arg-type]
+            raise doc.error(what, path)
+    restart = entry.restart
+    if restart is None:
+        policy = RestartPolicy()
+    else:
+        if isinstance(restart, str):
+            restart = RestartEntry(policy=restart)
+        policy = RestartPolicy(
+            restart.policy, restart.max_restarts, restart.window, restart.backoff
+        )
+    return AgentSpec(name, entry.kind, cls, rate, params, {}, policy)
 
 
 def _connections(
-    ck: _Checker, name: str, specs: dict[str, AgentSpec], raw_inputs: dict[str, Any]
+    doc: Located, name: str, specs: dict[str, AgentSpec], raw_inputs: dict[str, str | InputEntry]
 ) -> dict[str, Connection]:
     cls = specs[name].cls
     out: dict[str, Connection] = {}
@@ -371,36 +332,32 @@ def _connections(
         declared = cls.inputs.get(input_name)
         if declared is None:
             known = ", ".join(cls.inputs) or "none"
-            raise ck.fail(f"{cls.__name__} has no input '{input_name}' (inputs: {known})", path)
+            raise doc.error(f"{cls.__name__} has no input '{input_name}' (inputs: {known})", path)
         policy, depth = declared.policy, declared.depth
-        if isinstance(raw, dict):
-            ck.unknown_keys(raw, _INPUT_KEYS, path)
-            source = raw.get("from")
-            if "policy" in raw:
-                policy = ck.choice(raw["policy"], ("latest", "queue"), (*path, "policy"))
-                if "depth" not in raw:
+        if isinstance(raw, InputEntry):
+            source = raw.source
+            if raw.policy is not None:
+                policy = raw.policy
+                if raw.depth is None:
                     depth = 1 if policy == "latest" else max(declared.depth, 1000)
-            if "depth" in raw:
-                depth = raw["depth"]
-                if isinstance(depth, bool) or not isinstance(depth, int) or depth < 1:
-                    raise ck.fail(f"depth must be a whole number >= 1, got {depth!r}", (
-                        *path, "depth"))  # fmt: skip
+            if raw.depth is not None:
+                depth = raw.depth
         else:
             source = raw
-        if not isinstance(source, str) or source.count("/") != 1:
-            raise ck.fail(f"input '{input_name}' must name 'agent/output', got {source!r}", path)
+        if source.count("/") != 1:
+            raise doc.error(f"input '{input_name}' must name 'agent/output', got {source!r}", path)
         src_agent, src_output = source.split("/")
         if src_agent not in specs:
-            raise ck.fail(f"input '{input_name}' names unknown agent '{src_agent}'", path)
+            raise doc.error(f"input '{input_name}' names unknown agent '{src_agent}'", path)
         src_cls = specs[src_agent].cls
         out_type = src_cls.outputs.get(src_output)
         if out_type is None:
             known = ", ".join(src_cls.outputs) or "none"
-            raise ck.fail(
+            raise doc.error(
                 f"agent '{src_agent}' has no output '{src_output}' (outputs: {known})", path
             )
         if declared.type is not Message and out_type is not declared.type:
-            raise ck.fail(
+            raise doc.error(
                 f"type mismatch: '{source}' carries {out_type.type_name or out_type.__name__}, "
                 f"input '{input_name}' takes {declared.type.type_name}",
                 path,
@@ -408,7 +365,7 @@ def _connections(
         out[input_name] = Connection(input_name, src_agent, src_output, policy, depth)
     for input_name, declared in cls.inputs.items():
         if declared.required and input_name not in out:
-            raise ck.fail(
+            raise doc.error(
                 f"required input '{input_name}' of agent '{name}' is not connected",
                 ("agents", name),
                 hint=f"add inputs: {{{input_name}: agent/output}}",

@@ -1,20 +1,24 @@
-"""Reading a world file, checked key by key against what a world may hold.
+"""Reading a world file: its shape declared once, then built into a :class:`~sims.world.World`.
 
-Any mistake (an unknown key or material, a malformed number, a route through a wall or too
-close to one, turns that do not match the waypoints) is reported as ``file:line, key
-'routes.route1.waypoints'`` with what to do (see :mod:`ima.config.marked`).
+The shape (:class:`WorldFile`) is checked by the config layer (:mod:`ima.config`); what needs
+the whole world is checked here: materials and lightings that exist, openings that fit their
+walls, routes clear of walls and posts whose declared turns match their waypoints. Any mistake
+is reported as ``file:line, key 'routes.route1.waypoints'`` with what to do.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
+from pydantic import Field
 
-from ima.config.marked import MarkedDict, Reader, load_marked
+from ima.config import KeyPath, Located, read_yaml, validate
+from ima.config.types import Distance, Fraction, NonNegative, Positive
 from ima.errors import ImaError
 from sims.lighting import Lighting, LightZone
 from sims.world import MATERIALS, Anomaly, GroundArea, PersonSpec, Post, Route, Wall, World
@@ -25,144 +29,256 @@ ROUTE_CLEARANCE = 0.45  # m from a route's centre line to anything solid (half t
 TURN_ANGLE = math.radians(20.0)  # a bend sharper than this is a turn
 
 
-_TOP = {
-    "name",
-    "description",
-    "indoor",
-    "wall_height",
-    "floor_colour",
-    "ceiling_colour",
-    "start",
-    "lighting",
-    "walls",
-    "windows",
-    "posts",
-    "boxes",
-    "anomalies",
-    "lightings",
-    "light_zones",
-    "people",
-    "places",
-    "routes",
-    "ground",
-}
+Point = tuple[float, float]
+Channel = Annotated[float, Field(ge=0, le=255)]
+Colour = tuple[Channel, Channel, Channel]
+Height = Annotated[float, Field(ge=0.05, le=1000)]
+
+
+@dataclass
+class _Opening:
+    at: Distance
+    width: Annotated[float, Field(ge=0.1, le=1000)] = 1.0
+    closed: bool = False
+    material: str | None = None
+
+
+@dataclass
+class _Wall:
+    points: Annotated[list[Point], Field(min_length=2)]
+    material: str | None = None
+    colour: Colour | None = None
+    height: Height | None = None
+    openings: list[_Opening] | None = None
+    label: str | None = None
+
+
+@dataclass
+class _Post:
+    at: Point
+    radius: Annotated[float, Field(ge=0.02, le=100)] = 0.2
+    material: str = "bark"
+    colour: Colour | None = None
+    height: Height = 4.0
+    label: str = "post"
+
+
+@dataclass
+class _Box:
+    at: Point
+    size: tuple[Positive, Positive]
+    angle_deg: float = 0.0
+    material: str = "wood"
+    colour: Colour | None = None
+    height: Height = 0.8
+    label: str = "box"
+
+
+@dataclass
+class _Anomaly:
+    at: Point
+    radius: Annotated[float, Field(ge=0.1)]
+    deflection_deg: Annotated[float, Field(ge=-180, le=180)]
+
+
+@dataclass
+class _Lighting:
+    tint: tuple[NonNegative, NonNegative, NonNegative] = (1.0, 1.0, 1.0)
+    brightness: Annotated[float, Field(ge=0, le=4)] = 1.0
+    glare: Fraction = 0.0
+    sunlight: Fraction = 0.3
+    sun_azimuth_deg: float = 0.0
+    sun_elevation_deg: Annotated[float, Field(ge=0, le=90)] = 30.0
+    sky: Colour = (140, 180, 230)
+
+
+@dataclass
+class _Zone:
+    rect: tuple[float, float, float, float]
+    brightness: Annotated[float, Field(ge=0, le=4)]
+
+
+@dataclass
+class _Person:
+    path: Annotated[list[Point], Field(min_length=2)]
+    speed: Annotated[float, Field(ge=0, le=3)] = 1.0
+    loop: bool = True
+    radius: Annotated[float, Field(ge=0.1, le=5)] = 0.25
+    colour: Colour = (60, 80, 120)
+
+
+@dataclass
+class _Area:
+    polygon: Annotated[list[Point], Field(min_length=3)]
+    colour: Colour = (90, 140, 60)
+
+
+@dataclass
+class _Ground:
+    areas: list[_Area] | None = None
+
+
+@dataclass
+class _Route:
+    waypoints: Annotated[list[Point | str], Field(min_length=2)]
+    turns: list[Literal["left", "right"]] | None = None
+    lighting: str | None = None
+    heading_deg: float | None = None
+    description: str = ""
+
+
+@dataclass
+class _Start:
+    at: Point
+    heading_deg: float = 0.0
+
+
+@dataclass
+class WorldFile:
+    """A world file as written; ``sims/worlds/*.yaml`` show every key in use."""
+
+    name: str
+    lightings: dict[str, _Lighting | None]
+    description: str = ""
+    indoor: bool = True
+    wall_height: Annotated[float, Field(ge=0.1, le=1000)] = 2.7
+    floor_colour: Colour = (120, 112, 104)
+    ceiling_colour: Colour = (226, 226, 220)
+    start: str | _Start | None = None
+    lighting: str | None = None
+    walls: list[_Wall] | None = None
+    windows: list[_Wall] | None = None
+    posts: list[_Post] | None = None
+    boxes: list[_Box] | None = None
+    anomalies: list[_Anomaly] | None = None
+    light_zones: list[_Zone] | None = None
+    people: list[_Person] | None = None
+    places: dict[str, Point] | None = None
+    routes: dict[str, _Route] | None = None
+    ground: _Ground | None = None
 
 
 def parse_world(text: str, file: Path) -> World:
     """Build a :class:`World` from the text of a world file."""
-    doc = load_marked(text, file)
-    r = Reader(file)
-    doc = r.mapping(doc, "", 1, _TOP)
-    height = r.number(doc, "wall_height", "wall_height", 2.7, lo=0.1)
-    places = {}
-    for name, (v, ln) in _entries(r, doc, "places").items():
-        x, y = r.vector(v, ln, f"places.{name}", 2)
-        places[name] = (x, y)
-    walls = _walls(r, doc, "walls", "painted", height) + _walls(r, doc, "windows", "glass", height)
-    posts = [_post(r, v, ln, k) for v, ln, k in r.items(doc.get("posts"), "posts", doc.line)]
-    for v, ln, k in r.items(doc.get("boxes"), "boxes", doc.line):
-        walls += _box(r, v, ln, k)
-    lightings = {
-        name: _lighting(r, name, v, ln) for name, (v, ln) in _entries(r, doc, "lightings").items()
-    }
+    return _build(read_yaml(text, file, what="world file"))
+
+
+def _build(doc: Located) -> World:
+    if not isinstance(doc.value, dict):
+        raise doc.error("a world file is a mapping (name: ..., walls: ..., ...)", ())
+    raw = validate(WorldFile, doc.value, doc)
+    lightings = {n: _lighting(n, v or _Lighting()) for n, v in raw.lightings.items()}
     if not lightings:
-        raise r.fail("a world needs at least one lighting condition", doc.line, "lightings")
-    default_lighting = r.text(doc, "lighting", "lighting", next(iter(lightings)))
+        raise doc.error("a world needs at least one lighting condition", ("lightings",))
+    default_lighting = raw.lighting or next(iter(lightings))
     if default_lighting not in lightings:
-        raise r.fail(f"unknown lighting '{default_lighting}'", doc.lines["lighting"], "lighting")
+        raise doc.error(
+            f"unknown lighting '{default_lighting}'",
+            ("lighting",),
+            hint=f"known lightings: {', '.join(lightings)}",
+        )
+    walls = _walls(doc, raw.walls, "walls", "painted", raw.wall_height)
+    walls += _walls(doc, raw.windows, "windows", "glass", raw.wall_height)
+    for i, box in enumerate(raw.boxes or []):
+        walls += _box(doc, box, ("boxes", i))
+    posts = [_post(doc, p, ("posts", i)) for i, p in enumerate(raw.posts or [])]
+    zones = []
+    for i, z in enumerate(raw.light_zones or []):
+        x0, y0, x1, y1 = z.rect
+        if x1 <= x0 or y1 <= y0:
+            raise doc.error(
+                "rect must be [x0, y0, x1, y1] with x1 > x0 and y1 > y0", ("light_zones", i, "rect")
+            )
+        zones.append(LightZone(x0, y0, x1, y1, z.brightness))
     world = World(
-        name=r.text(doc, "name", "name"),
-        file=str(file),
-        indoor=r.flag(doc, "indoor", "indoor", True),
+        name=raw.name,
+        file=str(doc.file),
+        indoor=raw.indoor,
         walls=walls,
         posts=posts,
         anomalies=[
-            _anomaly(r, v, ln, k)
-            for v, ln, k in r.items(doc.get("anomalies"), "anomalies", doc.line)
+            Anomaly(a.at[0], a.at[1], a.radius, math.radians(a.deflection_deg))
+            for a in raw.anomalies or []
         ],
         lightings=lightings,
-        light_zones=[
-            _zone(r, v, ln, k)
-            for v, ln, k in r.items(doc.get("light_zones"), "light_zones", doc.line)
-        ],
+        light_zones=zones,
         people=[
-            _person(r, v, ln, k) for v, ln, k in r.items(doc.get("people"), "people", doc.line)
+            PersonSpec(np.array(p.path, dtype=float), p.speed, p.loop, p.radius, _rgb(p.colour))
+            for p in raw.people or []
         ],
-        places=places,
+        places={name: (float(x), float(y)) for name, (x, y) in (raw.places or {}).items()},
         routes={},
         default_start=(0.0, 0.0, 0.0),
         default_lighting=default_lighting,
-        floor_colour=r.colour(doc, "floor_colour", "floor_colour", (120, 112, 104)),
-        ceiling_colour=r.colour(doc, "ceiling_colour", "ceiling_colour", (226, 226, 220)),
-        description=r.text(doc, "description", "description", ""),
+        floor_colour=_rgb(raw.floor_colour),
+        ceiling_colour=_rgb(raw.ceiling_colour),
+        description=raw.description,
     )
-    if "ground" in doc:
-        world.ground_areas = _ground(r, doc["ground"], doc.lines["ground"])
-    for name, (v, ln) in _entries(r, doc, "routes").items():
-        world.routes[name] = _route(r, world, name, v, ln)
-    world.default_start = _start(r, doc, world)
+    if raw.ground is not None:
+        world.ground_areas = [
+            GroundArea(np.array(a.polygon, dtype=float), _rgb(a.colour))
+            for a in raw.ground.areas or []
+        ]
+    for name, route in (raw.routes or {}).items():
+        world.routes[name] = _route(doc, world, name, route)
+    world.default_start = _start(doc, raw.start, world)
     return world
 
 
-def _entries(r: Reader, doc: MarkedDict, key: str) -> dict[str, tuple[Any, int]]:
-    value = doc.get(key)
-    if value is None:
-        return {}
-    if not isinstance(value, MarkedDict):
-        raise r.fail("expected a mapping of names", doc.lines[key], key)
-    return {str(k): (v, value.lines[k]) for k, v in value.items()}
+def _rgb(c: Colour) -> tuple[int, int, int]:
+    return (int(c[0]), int(c[1]), int(c[2]))
 
 
-def _walls(r: Reader, doc: MarkedDict, key: str, material: str, height: float) -> list[Wall]:
+def _material(doc: Located, name: str, path: KeyPath) -> str:
+    if name not in MATERIALS:
+        raise doc.error(
+            f"unknown material '{name}'", path, hint=f"known materials: {', '.join(MATERIALS)}"
+        )
+    return name
+
+
+def _walls(
+    doc: Located, entries: list[_Wall] | None, key: str, material: str, height: float
+) -> list[Wall]:
     out: list[Wall] = []
-    for v, ln, k in r.items(doc.get(key), key, doc.line):
-        d = r.mapping(v, k, ln, {"points", "material", "colour", "height", "openings", "label"})
-        mat = _material(r, d, "material", k, material)
-        colour = r.colour(d, "colour", k, MATERIALS[mat].colour)
-        h = r.number(d, "height", k, height, lo=0.05)
-        label = r.text(d, "label", k, "window" if mat == "glass" else "wall")
-        pts = r.points(d.get("points"), d.lines.get("points", d.line), f"{k}.points")
-        for p, q, closed in _cut(r, pts, d, k):
+    for i, w in enumerate(entries or []):
+        path: KeyPath = (key, i)
+        mat = _material(doc, w.material or material, (*path, "material"))
+        colour = _rgb(w.colour) if w.colour is not None else MATERIALS[mat].colour
+        h = w.height if w.height is not None else height
+        label = w.label if w.label is not None else ("window" if mat == "glass" else "wall")
+        pts = np.array(w.points, dtype=float)
+        line = doc.line((*path, "points"))
+        for p, q, closed in _cut(doc, pts, w.openings or [], path):
             m = closed or mat
             c = colour if closed is None else MATERIALS[m].colour
             out.append(
-                Wall(
-                    p[0],
-                    p[1],
-                    q[0],
-                    q[1],
-                    m,
-                    c,
-                    h,
-                    label if closed is None else "door",
-                    d.lines.get("points", ln),
-                )
+                Wall(p[0], p[1], q[0], q[1], m, c, h, label if closed is None else "door", line)
             )
     return out
 
 
-def _cut(r: Reader, pts: np.ndarray, d: MarkedDict, key: str) -> list[tuple[Any, Any, str | None]]:
+def _cut(
+    doc: Located, pts: np.ndarray, openings: list[_Opening], path: KeyPath
+) -> list[tuple[Any, Any, str | None]]:
     """Pieces of a polyline with its openings removed (or filled by a closed door)."""
     legs = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     if np.any(legs <= 0):
-        raise r.fail("two consecutive points coincide", d.lines.get("points"), f"{key}.points")
+        raise doc.error("two consecutive points coincide", (*path, "points"))
     cum = np.concatenate([[0.0], np.cumsum(legs)])
     total = float(cum[-1])
     spans: list[tuple[float, float, str | None, bool]] = []
-    for v, ln, k in r.items(d.get("openings"), f"{key}.openings", d.line):
-        o = r.mapping(v, k, ln, {"at", "width", "closed", "material"})
-        at = r.number(o, "at", k, lo=0.0, hi=total)
-        w = r.number(o, "width", k, 1.0, lo=0.1)
-        closed = r.flag(o, "closed", k, False)
-        mat = _material(r, o, "material", k, "door") if closed else None
-        a, b = at - w / 2, at + w / 2
+    for j, o in enumerate(openings):
+        where: KeyPath = (*path, "openings", j)
+        mat = _material(doc, o.material or "door", (*where, "material")) if o.closed else None
+        a, b = o.at - o.width / 2, o.at + o.width / 2
         if a < 0 or b > total:
-            raise r.fail(
-                f"opening [{a:.2f}, {b:.2f}] m runs off the wall (length {total:.2f})", ln, k
+            raise doc.error(
+                f"opening [{a:.2f}, {b:.2f}] m runs off the wall (length {total:.2f})", where
             )
         if spans and a < spans[-1][1]:
-            raise r.fail("openings overlap or are not in order along the wall", ln, k)
-        spans.append((a, b, mat, closed))
+            raise doc.error("openings overlap or are not in order along the wall", where)
+        spans.append((a, b, mat, o.closed))
     ranges: list[tuple[float, float, str | None]] = []
     s = 0.0
     for a, b, mat, closed in spans:
@@ -186,32 +302,20 @@ def _cut(r: Reader, pts: np.ndarray, d: MarkedDict, key: str) -> list[tuple[Any,
     return pieces
 
 
-def _post(r: Reader, v: Any, ln: int, k: str) -> Post:
-    d = r.mapping(v, k, ln, {"at", "radius", "material", "colour", "height", "label"})
-    x, y = r.vector(d.get("at"), d.lines.get("at", ln), f"{k}.at", 2)
-    mat = _material(r, d, "material", k, "bark")
-    return Post(
-        x,
-        y,
-        r.number(d, "radius", k, 0.2, lo=0.02),
-        mat,
-        r.colour(d, "colour", k, MATERIALS[mat].colour),
-        r.number(d, "height", k, 4.0, lo=0.05),
-        r.text(d, "label", k, "post"),
-    )
+def _post(doc: Located, p: _Post, path: KeyPath) -> Post:
+    mat = _material(doc, p.material, (*path, "material"))
+    colour = _rgb(p.colour) if p.colour is not None else MATERIALS[mat].colour
+    return Post(p.at[0], p.at[1], p.radius, mat, colour, p.height, p.label)
 
 
-def _box(r: Reader, v: Any, ln: int, k: str) -> list[Wall]:
-    d = r.mapping(v, k, ln, {"at", "size", "angle_deg", "material", "colour", "height", "label"})
-    x, y = r.vector(d.get("at"), d.lines.get("at", ln), f"{k}.at", 2)
-    w, h = r.vector(d.get("size"), d.lines.get("size", ln), f"{k}.size", 2)
-    mat = _material(r, d, "material", k, "wood")
-    colour = r.colour(d, "colour", k, MATERIALS[mat].colour)
-    corners = box_corners(x, y, w, h, math.radians(r.number(d, "angle_deg", k, 0.0)))
-    height = r.number(d, "height", k, 0.8, lo=0.05)
-    label = r.text(d, "label", k, "box")
+def _box(doc: Located, b: _Box, path: KeyPath) -> list[Wall]:
+    mat = _material(doc, b.material, (*path, "material"))
+    colour = _rgb(b.colour) if b.colour is not None else MATERIALS[mat].colour
+    corners = box_corners(b.at[0], b.at[1], b.size[0], b.size[1], math.radians(b.angle_deg))
+    line = doc.line(path)
     return [
-        Wall(*corners[i], *corners[(i + 1) % 4], mat, colour, height, label, ln) for i in range(4)
+        Wall(*corners[i], *corners[(i + 1) % 4], mat, colour, b.height, b.label, line)
+        for i in range(4)
     ]
 
 
@@ -222,98 +326,51 @@ def box_corners(x: float, y: float, width: float, height: float, angle: float) -
     return half @ np.array([[c, s], [-s, c]]) + np.array([x, y])
 
 
-def _anomaly(r: Reader, v: Any, ln: int, k: str) -> Anomaly:
-    d = r.mapping(v, k, ln, {"at", "radius", "deflection_deg"})
-    x, y = r.vector(d.get("at"), d.lines.get("at", ln), f"{k}.at", 2)
-    return Anomaly(
-        x,
-        y,
-        r.number(d, "radius", k, lo=0.1),
-        math.radians(r.number(d, "deflection_deg", k, lo=-180, hi=180)),
-    )
-
-
-def _lighting(r: Reader, name: str, v: Any, ln: int) -> Lighting:
-    k = f"lightings.{name}"
-    d = r.mapping(
-        v,
-        k,
-        ln,
-        {"tint", "brightness", "glare", "sunlight", "sun_azimuth_deg", "sun_elevation_deg", "sky"},
-    )
-    tint = tuple(r.vector(d["tint"], d.lines["tint"], f"{k}.tint", 3)) if "tint" in d else (1, 1, 1)
-    sky = r.colour(d, "sky", k, (140, 180, 230))
+def _lighting(name: str, d: _Lighting) -> Lighting:
     return Lighting(
         name=name,
-        tint=(float(tint[0]), float(tint[1]), float(tint[2])),
-        brightness=r.number(d, "brightness", k, 1.0, lo=0.0, hi=4.0),
-        glare=r.number(d, "glare", k, 0.0, lo=0.0, hi=1.0),
-        sunlight=r.number(d, "sunlight", k, 0.3, lo=0.0, hi=1.0),
-        sun_azimuth=math.radians(r.number(d, "sun_azimuth_deg", k, 0.0)),
-        sun_elevation=math.radians(r.number(d, "sun_elevation_deg", k, 30.0, lo=0.0, hi=90.0)),
-        sky=(float(sky[0]), float(sky[1]), float(sky[2])),
+        tint=(float(d.tint[0]), float(d.tint[1]), float(d.tint[2])),
+        brightness=d.brightness,
+        glare=d.glare,
+        sunlight=d.sunlight,
+        sun_azimuth=math.radians(d.sun_azimuth_deg),
+        sun_elevation=math.radians(d.sun_elevation_deg),
+        sky=(float(d.sky[0]), float(d.sky[1]), float(d.sky[2])),
     )
 
 
-def _zone(r: Reader, v: Any, ln: int, k: str) -> LightZone:
-    d = r.mapping(v, k, ln, {"rect", "brightness"})
-    x0, y0, x1, y1 = r.vector(d.get("rect"), d.lines.get("rect", ln), f"{k}.rect", 4)
-    if x1 <= x0 or y1 <= y0:
-        raise r.fail("rect must be [x0, y0, x1, y1] with x1 > x0 and y1 > y0", ln, f"{k}.rect")
-    return LightZone(x0, y0, x1, y1, r.number(d, "brightness", k, lo=0.0, hi=4.0))
-
-
-def _person(r: Reader, v: Any, ln: int, k: str) -> PersonSpec:
-    d = r.mapping(v, k, ln, {"path", "speed", "loop", "radius", "colour"})
-    path = r.points(d.get("path"), d.lines.get("path", ln), f"{k}.path")
-    return PersonSpec(
-        path,
-        r.number(d, "speed", k, 1.0, lo=0.0, hi=3.0),
-        r.flag(d, "loop", k, True),
-        r.number(d, "radius", k, 0.25, lo=0.1),
-        r.colour(d, "colour", k, (60, 80, 120)),
-    )
-
-
-def _ground(r: Reader, v: Any, ln: int) -> list[GroundArea]:
-    d = r.mapping(v, "ground", ln, {"areas"})
-    out = []
-    for a, aln, k in r.items(d.get("areas"), "ground.areas", ln):
-        ad = r.mapping(a, k, aln, {"polygon", "colour"})
-        poly = r.points(ad.get("polygon"), ad.lines.get("polygon", aln), f"{k}.polygon", 3)
-        out.append(GroundArea(poly, r.colour(ad, "colour", k, (90, 140, 60))))
-    return out
-
-
-def _route(r: Reader, world: World, name: str, v: Any, ln: int) -> Route:
-    k = f"routes.{name}"
-    d = r.mapping(v, k, ln, {"waypoints", "turns", "lighting", "heading_deg", "description"})
-    wline = d.lines.get("waypoints", ln)
-    pts = r.points(d.get("waypoints"), wline, f"{k}.waypoints", places=world.places)
-    declared = [t for t, _, _ in r.items(d.get("turns"), f"{k}.turns", ln)]
-    for t, tl, tk in r.items(d.get("turns"), f"{k}.turns", ln):
-        if t not in ("left", "right"):
-            raise r.fail(f"a turn is 'left' or 'right', not {t!r}", tl, tk)
+def _route(doc: Located, world: World, name: str, d: _Route) -> Route:
+    path: KeyPath = ("routes", name)
+    points = []
+    for i, w in enumerate(d.waypoints):
+        if isinstance(w, str):
+            if w not in world.places:
+                raise doc.error(
+                    f"unknown place '{w}'",
+                    (*path, "waypoints", i),
+                    hint=f"known places: {', '.join(world.places) or 'none'}",
+                )
+            points.append(world.places[w])
+        else:
+            points.append(w)
+    pts = np.array(points, dtype=float)
+    declared = list(d.turns or [])
     found = route_turns(pts)
     if declared != found:
-        raise r.fail(
+        raise doc.error(
             f"route '{name}' declares turns {declared} but its waypoints turn {found}",
-            d.lines.get("turns", ln),
-            f"{k}.turns",
+            (*path, "turns"),
         )
-    lighting = r.text(d, "lighting", k, world.default_lighting)
+    lighting = d.lighting or world.default_lighting
     if lighting not in world.lightings:
-        raise r.fail(
+        raise doc.error(
             f"unknown lighting '{lighting}'",
-            d.lines["lighting"],
-            f"{k}.lighting",
+            (*path, "lighting"),
             hint=f"known lightings: {', '.join(world.lightings)}",
         )
     dx, dy = pts[1] - pts[0]
-    heading = (
-        math.radians(r.number(d, "heading_deg", k)) if "heading_deg" in d else math.atan2(dy, dx)
-    )
-    _check_clear(r, world, name, pts, wline, f"{k}.waypoints")
+    heading = math.radians(d.heading_deg) if d.heading_deg is not None else math.atan2(dy, dx)
+    _check_clear(doc, world, name, pts, (*path, "waypoints"))
     return Route(
         name,
         (float(pts[0, 0]), float(pts[0, 1]), heading),
@@ -321,8 +378,8 @@ def _route(r: Reader, world: World, name: str, v: Any, ln: int) -> Route:
         (float(pts[-1, 0]), float(pts[-1, 1])),
         found,
         lighting,
-        r.text(d, "description", k, ""),
-        ln,
+        d.description,
+        doc.line(path),
     )
 
 
@@ -337,7 +394,7 @@ def route_turns(pts: np.ndarray) -> list[str]:
     return turns
 
 
-def _check_clear(r: Reader, world: World, name: str, pts: np.ndarray, line: int, key: str) -> None:
+def _check_clear(doc: Located, world: World, name: str, pts: np.ndarray, path: KeyPath) -> None:
     seg = world.segment_array()
     for i, (p, q) in enumerate(itertools.pairwise(pts)):
         gaps = segment_distances(p, q, seg)
@@ -345,27 +402,19 @@ def _check_clear(r: Reader, world: World, name: str, pts: np.ndarray, line: int,
         if j >= 0 and gaps[j] < ROUTE_CLEARANCE:
             w = world.walls[j]
             what = "passes through" if gaps[j] == 0 else f"passes {gaps[j]:.2f} m from"
-            raise r.fail(
+            raise doc.error(
                 f"route '{name}' leg {i} {what} a {w.material} {w.label} "
                 f"(line {w.line}), needs {ROUTE_CLEARANCE} m clearance",
-                line,
-                key,
+                path,
             )
         for post in world.posts:
-            gap = (
-                float(
-                    segment_distances(
-                        np.array([post.x, post.y]), np.array([post.x, post.y]), np.array([[*p, *q]])
-                    )[0]
-                )
-                - post.radius
-            )
+            centre = np.array([post.x, post.y])
+            gap = float(segment_distances(centre, centre, np.array([[*p, *q]]))[0]) - post.radius
             if gap < ROUTE_CLEARANCE:
-                raise r.fail(
+                raise doc.error(
                     f"route '{name}' leg {i} passes {max(gap, 0):.2f} m from the "
                     f"{post.label} at ({post.x}, {post.y})",
-                    line,
-                    key,
+                    path,
                 )
 
 
@@ -393,33 +442,20 @@ def _cross(u: np.ndarray, w: np.ndarray) -> np.ndarray:
     return u[..., 0] * w[..., 1] - u[..., 1] * w[..., 0]
 
 
-def _start(r: Reader, doc: MarkedDict, world: World) -> tuple[float, float, float]:
-    if "start" not in doc:
+def _start(doc: Located, start: str | _Start | None, world: World) -> tuple[float, float, float]:
+    if start is None:
         if world.routes:
             return next(iter(world.routes.values())).start
         return (0.0, 0.0, 0.0)
-    v, ln = doc["start"], doc.lines["start"]
-    if isinstance(v, str):
-        if v not in world.routes:
-            raise r.fail(
-                f"unknown route '{v}'", ln, "start", hint="name a route, or give {at, heading_deg}"
+    if isinstance(start, str):
+        if start not in world.routes:
+            raise doc.error(
+                f"unknown route '{start}'",
+                ("start",),
+                hint="name a route, or give {at, heading_deg}",
             )
-        return world.routes[v].start
-    d = r.mapping(v, "start", ln, {"at", "heading_deg"})
-    x, y = r.vector(d.get("at"), d.lines.get("at", ln), "start.at", 2)
-    return (x, y, math.radians(r.number(d, "heading_deg", "start", 0.0)))
-
-
-def _material(r: Reader, d: MarkedDict, name: str, key: str, default: str) -> str:
-    m = r.text(d, name, key, default)
-    if m not in MATERIALS:
-        raise r.fail(
-            f"unknown material '{m}'",
-            d.lines.get(name, d.line),
-            f"{key}.{name}",
-            hint=f"known materials: {', '.join(MATERIALS)}",
-        )
-    return m
+        return world.routes[start].start
+    return (start.at[0], start.at[1], math.radians(start.heading_deg))
 
 
 def load_world(name_or_path: str | Path) -> World:
@@ -428,7 +464,7 @@ def load_world(name_or_path: str | Path) -> World:
     if path.suffix not in (".yaml", ".yml"):
         builtin = WORLDS_DIR / f"{name_or_path}.yaml"
         if not builtin.exists():
-            known = ", ".join(sorted(p.stem for p in WORLDS_DIR.glob("*.yaml")))
+            known = ", ".join(builtin_worlds())
             raise ImaError(
                 f"no built-in world '{name_or_path}'",
                 hint=f"built-in worlds: {known}; or pass a path to a .yaml file",
@@ -436,7 +472,7 @@ def load_world(name_or_path: str | Path) -> World:
         path = builtin
     if not path.exists():
         raise ImaError(f"world file '{path}' does not exist", file=path)
-    return parse_world(path.read_text(encoding="utf-8"), path)
+    return _build(read_yaml(path, what="world file"))
 
 
 def builtin_worlds() -> list[str]:

@@ -11,8 +11,9 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 from ima.agent import Agent, AgentKind
+from ima.config import ParamError
+from ima.config.types import Hz, Seconds
 from ima.messages import Message, Pose2D, Twist
-from ima.params import ParamError
 
 
 class CruiseAgent(Agent):
@@ -25,9 +26,9 @@ class CruiseAgent(Agent):
     class Params:
         v: float = 0.3
         omega: float = 0.0
-        rate: float = 10.0
-        start: float = 0.0
-        stop: float = 0.0
+        rate: Hz = 10.0
+        start: Seconds = 0.0
+        stop: Seconds = 0.0
         goal: tuple[float, float] | None = None
         goal_frame: str = "world"
 

@@ -23,18 +23,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
+from pydantic import Field
 
 from behaviors.basic import wrap
 from behaviors.perception import Perception
 from behaviors.potential_field import FieldParams, FieldState, potential_field
 from behaviors.sonar_filter import SonarDebounce
 from ima.agent import Agent, AgentKind, Input
+from ima.config import ParamError, validate
+from ima.config.types import Hz, PositiveCount, PositiveSeconds
 from ima.errors import ImaError
 from ima.messages import LaserScan, Message, Odometry, Pose2D, RangeArray, Twist
-from ima.params import ParamError
 
 _FIELD_KEYS = set(FieldParams.__dataclass_fields__) - {"goal_x", "goal_y", "goal_heading"}
 
@@ -62,13 +64,13 @@ class MotorSchemaAgent(Agent):
         (``influence``, ``safety``, ``obstacle_gain``, ``swirl``, ...); ``laser_origin`` and
         ``sonar_origins`` place the sensors on the body."""
 
-        rate: float = 10.0
-        timeout: float = 0.5
-        max_lead: float = math.pi / 2
+        rate: Hz = 10.0
+        timeout: PositiveSeconds = 0.5
+        max_lead: Annotated[float, Field(gt=0, le=math.pi)] = math.pi / 2
         field: dict[str, float] = field(default_factory=dict)
         laser_origin: tuple[float, float] = (0.0, 0.0)
         sonar_origins: list[tuple[float, float]] | None = None
-        sonar_confirm: int = 2
+        sonar_confirm: PositiveCount = 2
 
         def __post_init__(self) -> None:
             for key in self.field:
@@ -77,11 +79,9 @@ class MotorSchemaAgent(Agent):
                     raise ParamError(f"unknown field parameter '{key}' (known: {known})", (
                         f"field.{key}"))  # fmt: skip
             try:
-                FieldParams(goal_heading=0.0, **self.field)
+                validate(FieldParams, {"goal_heading": 0.0, **self.field})
             except ImaError as err:
                 raise ParamError(err.what, f"field.{err.key}") from None
-            if not (self.timeout > 0 and self.rate > 0 and self.max_lead > 0):
-                raise ParamError("rate, timeout and max_lead must be positive", "timeout")
 
     def setup(self) -> None:
         self.state: FieldState | None = None

@@ -13,11 +13,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Annotated, ClassVar
 
 import numpy as np
+from pydantic import Field
 
 from ima.agent import Agent, AgentKind, Input
+from ima.config import ParamError
+from ima.config.types import Hz
 from ima.messages import (
     Compass,
     CompressedImage,
@@ -29,7 +32,6 @@ from ima.messages import (
     Odometry,
     RangeArray,
 )
-from ima.params import ParamError
 from ima.recording.images import decode_image, encode_jpeg
 from sequencer.features.candidates import FeatureParams, available, compute_features, is_candidate
 from sequencer.learn.dataset import SIGNALS
@@ -57,18 +59,14 @@ class FeaturesAgent(Agent):
         features computed (all available ones when empty); ``jpeg_quality`` repeats the
         recorder's compression on raw frames (0: use them as they come)."""
 
-        rate: float = 3.0
+        rate: Hz = 3.0
         names: list[str] = field(default_factory=list)
-        jpeg_quality: int = 90
+        jpeg_quality: Annotated[int, Field(ge=0, le=100)] = 90
 
         def __post_init__(self) -> None:
-            if not (math.isfinite(self.rate) and self.rate > 0):
-                raise ParamError(f"rate must be a positive number of Hz, got {self.rate}", "rate")
             for i, n in enumerate(self.names):
                 if not is_candidate(n):
                     raise ParamError(f"unknown candidate feature '{n}'", f"names[{i}]")
-            if not 0 <= self.jpeg_quality <= 100:
-                raise ParamError("jpeg_quality must be 0 (off) or 1..100", "jpeg_quality")
 
     def setup(self) -> None:
         self._theta: float | None = None  # odometry yaw, unwrapped as the dataset does

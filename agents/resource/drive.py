@@ -44,8 +44,8 @@ from behaviors.perception import Perception
 from behaviors.sonar_filter import SonarDebounce
 from behaviors.turn_guard import turn_blocked
 from ima.agent import Agent, AgentKind, Input
+from ima.config import ParamError
 from ima.messages import LaserScan, Message, Odometry, RangeArray, Status, Twist
-from ima.params import ParamError
 
 # Inputs a graph may connect; the active ones and their order come from the ``layers`` param.
 LAYER_INPUTS = ("reflex", "teleop", "sequencer", "auto", "avoid", "wander", "layer0", "layer1")

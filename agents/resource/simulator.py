@@ -20,6 +20,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ima.agent import Agent, AgentKind, Input
+from ima.config import ParamError
 from ima.errors import ImaError
 from ima.messages import (
     Clock,
@@ -34,7 +35,6 @@ from ima.messages import (
     RangeArray,
     Twist,
 )
-from ima.params import ParamError
 from sims.sensors import laser as laser_model
 from sims.sensors import sonar as sonar_model
 from sims.simulation import SensorRates, Simulation

@@ -24,11 +24,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Annotated, Any, ClassVar
+
+from pydantic import Field
 
 from behaviors.basic import HeadingHold
 from behaviors.perception import Perception
 from ima.agent import Agent, AgentKind, Input
+from ima.config import ParamError
+from ima.config.types import Hz
 from ima.errors import ImaError
 from ima.messages import (
     Compass,
@@ -42,7 +46,6 @@ from ima.messages import (
     Status,
     Twist,
 )
-from ima.params import ParamError
 from sequencer.fsm.runtime import WATCHDOG_FACTOR, Failure, FsmRuntime, Transition
 from sequencer.fsm.spec import read_fsm
 
@@ -74,17 +77,13 @@ class SequencerAgent(Agent):
 
         fsm: str = ""
         start: str = "initial"
-        rate: float = 10.0
-        watchdog: float = WATCHDOG_FACTOR
+        rate: Hz = 10.0
+        watchdog: Annotated[float, Field(gt=0, le=1000)] = WATCHDOG_FACTOR
         stop_graph: bool = True
 
         def __post_init__(self) -> None:
             if not self.fsm:
                 raise ParamError("the sequencer needs an FSM file (fsm: PATH.yaml)", "fsm")
-            if not (math.isfinite(self.rate) and self.rate > 0):
-                raise ParamError(f"rate must be a positive number of Hz, got {self.rate}", "rate")
-            if not (math.isfinite(self.watchdog) and self.watchdog > 0):
-                raise ParamError(f"watchdog must be positive, got {self.watchdog}", "watchdog")
 
     def setup(self) -> None:
         self._load(self.params.fsm, self.params.start)

@@ -17,8 +17,9 @@ import numpy as np
 
 from behaviors.baselines import PursuitParams, pure_pursuit
 from ima.agent import Agent, AgentKind, Input
+from ima.config import ParamError
+from ima.config.types import Hz, PositiveDistance, Speed
 from ima.messages import Message, Odometry, Status, Twist
-from ima.params import ParamError
 from sequencer.learn.demonstration import compose, read_exemplar
 
 
@@ -35,18 +36,15 @@ class OdometryRepeatAgent(Agent):
         (m), ``min_v`` (m/s) and ``goal_tolerance`` (m)."""
 
         exemplar: str = ""
-        rate: float = 10.0
-        lookahead: float = 1.0
-        min_v: float = 0.15
-        goal_tolerance: float = 0.25
+        rate: Hz = 10.0
+        lookahead: PositiveDistance = 1.0
+        min_v: Speed = 0.15
+        goal_tolerance: PositiveDistance = 0.25
         stop_graph: bool = True
 
         def __post_init__(self) -> None:
             if not self.exemplar:
                 raise ParamError("give the model folder or its exemplar.npz", "exemplar")
-            for key in ("rate", "lookahead", "min_v", "goal_tolerance"):
-                if not getattr(self, key) > 0:
-                    raise ParamError(f"{key} must be positive, got {getattr(self, key)}", key)
 
     def setup(self) -> None:
         ex = read_exemplar(self.params.exemplar)

@@ -11,9 +11,12 @@ to its last flushed chunk and is flagged incomplete.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Annotated, Any, ClassVar
+
+from pydantic import Field
 
 from ima.agent import Agent, AgentKind, Input
+from ima.config.types import Count, PositiveSeconds, Seed
 from ima.errors import ImaError
 from ima.messages import (
     Compass,
@@ -61,13 +64,13 @@ class RecorderAgent(Agent):
         world: str = ""
         route: str = ""
         lighting: str = ""
-        seed: int = 0
+        seed: Seed = 0
         operator: str = ""
-        trial: int = 0
-        sample_period: float = 1.0 / 3.0
+        trial: Count = 0
+        sample_period: PositiveSeconds = 1.0 / 3.0
         metadata: dict[str, Any] = field(default_factory=dict)  # anything else about the trial
-        jpeg_quality: int = 90
-        flush_period: float = 1.0  # s of log time between flushes: what a kill can lose
+        jpeg_quality: Annotated[int, Field(ge=1, le=100)] = 90
+        flush_period: PositiveSeconds = 1.0  # s of log time between flushes: what a kill loses
 
     def setup(self) -> None:
         p = self.params

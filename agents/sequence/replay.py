@@ -14,8 +14,9 @@ from typing import ClassVar
 
 from behaviors.baselines import replay_command
 from ima.agent import Agent, AgentKind
+from ima.config import ParamError
+from ima.config.types import Hz
 from ima.messages import Message, Status, Twist
-from ima.params import ParamError
 from sequencer.learn.demonstration import read_exemplar
 
 
@@ -31,14 +32,12 @@ class ReplayAgent(Agent):
         when the profile is over (an evaluation trial), else the agent just falls silent."""
 
         exemplar: str = ""
-        rate: float = 10.0
+        rate: Hz = 10.0
         stop_graph: bool = True
 
         def __post_init__(self) -> None:
             if not self.exemplar:
                 raise ParamError("give the model folder or its exemplar.npz", "exemplar")
-            if not self.rate > 0:
-                raise ParamError(f"rate must be positive, got {self.rate}", "rate")
 
     def setup(self) -> None:
         ex = read_exemplar(self.params.exemplar)

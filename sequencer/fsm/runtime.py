@@ -153,8 +153,8 @@ class FsmRuntime:
                     key=f"{key}.name",
                     hint="letters, digits and '_', not starting with a digit",
                 )
-            b = get_behavior(s.behavior.name, key=f"{key}.behavior.name")
-            params = b.make_params(s.behavior.params, key=f"{key}.behavior.params")
+            b = get_behavior(s.behavior.name, path=("states", i, "behavior", "name"))
+            params = b.make_params(s.behavior.params, path=("states", i, "behavior", "params"))
             self._behaviors[s.name] = (b, params)
             for f in s.signature:
                 if not is_candidate(f):

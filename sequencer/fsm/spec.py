@@ -39,19 +39,25 @@ candidate registry. Errors name the file, the line and the dotted key.
 
 from __future__ import annotations
 
-import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 from itertools import pairwise
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
-import yaml
+from pydantic import Field
 
 from behaviors.registry import BEHAVIORS, get_behavior
-from ima.errors import ImaError
+from ima.config import KeyPath, Located, read_yaml, validate
+from ima.config.types import (
+    Distance,
+    Fraction,
+    NonNegative,
+    PositiveCount,
+    PositiveDistance,
+    PositiveSeconds,
+)
 from sequencer.features.candidates import is_candidate, period_of
-from sequencer.features.detectors import DIRECTIONS, FORMS, DetectorSpec
+from sequencer.features.detectors import DetectorSpec
 
 VERSION = 1
 GUARD_KEYS = (
@@ -127,321 +133,275 @@ class FsmSpec:
 
 
 # --- reading ---------------------------------------------------------------------------------
+# The file's shape, declared once and checked by the config layer; what spans the document
+# (names that must be registered, states that must exist, a route that must end) after it.
 
 
-class _Doc:
-    """The parsed data with the line of every dotted key, for errors that point at the file."""
+@dataclass
+class _Guard:
+    feature: str
+    form: Literal["level", "change"]
+    level: float
+    direction: Literal["rising", "falling"]
+    before: float
+    after: float
+    tolerance: NonNegative
+    smoothing: PositiveCount
+    confirm: PositiveCount
+    weight: NonNegative
 
-    def __init__(self, text: str, file: str | None) -> None:
-        self.file = file
-        self.lines: dict[str, int] = {}
-        try:
-            loader = yaml.SafeLoader(text)
-            try:
-                node = loader.get_single_node()
-                self.data = loader.construct_document(node) if node is not None else None
-            finally:
-                loader.dispose()
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            raise ImaError(
-                f"not valid YAML: {getattr(exc, 'problem', exc)}",
-                file=file,
-                line=mark.line + 1 if mark else None,
-            ) from None
-        if node is not None:
-            self._index(node, "")
 
-    def _index(self, node: yaml.Node, path: str) -> None:
-        self.lines[path] = node.start_mark.line + 1
-        if isinstance(node, yaml.MappingNode):
-            for k, v in node.value:
-                key = f"{path}.{k.value}" if path else str(k.value)
-                self._index(v, key)
-                self.lines[key] = k.start_mark.line + 1
-        elif isinstance(node, yaml.SequenceNode):
-            for i, v in enumerate(node.value):
-                self._index(v, f"{path}[{i}]")
+@dataclass
+class _Stats:
+    mean: NonNegative
+    max: NonNegative
+    std: NonNegative | None = None
 
-    def error(self, key: str, what: str, hint: str | None = None) -> ImaError:
-        probe = key
-        while probe and probe not in self.lines:
-            probe = probe.rsplit(".", 1)[0] if "." in probe else ""
-        return ImaError(
-            what, file=self.file, line=self.lines.get(probe), key=key or None, hint=hint
+
+@dataclass
+class _Behavior:
+    name: str
+    params: dict[str, Any] | None = None
+
+
+@dataclass
+class _Heading:
+    compass: Annotated[float, Field(ge=0.0, le=360.0)]
+    spread: NonNegative
+
+
+@dataclass
+class _Profile:
+    at: Annotated[list[Fraction], Field(min_length=1)]
+    features: Annotated[dict[str, Annotated[list[float], Field(min_length=1)]], Field(min_length=1)]
+
+
+@dataclass
+class _State:
+    name: str
+    behavior: _Behavior
+    duration: _Stats
+    distance: _Stats
+    signature: dict[str, float] | None
+    heading: _Heading | None = None
+    profile: _Profile | None = None
+
+
+@dataclass
+class _Transition:
+    source: str
+    dest: str
+    boundary: PositiveCount
+    vote: Annotated[float, Field(gt=0.0, le=1.0)]
+    guards: list[_Guard]
+    arm_distance: Distance = 0.0
+    max_distance: PositiveDistance | None = None
+
+
+@dataclass
+class _EndDistance:
+    mean: Distance
+    tolerance: Distance
+
+
+@dataclass
+class _End:
+    state: str
+    guards: list[_Guard]
+    distance: _EndDistance
+
+
+@dataclass
+class FsmFile:
+    """An FSM file as written (the schema in the module doc)."""
+
+    ima_fsm: int
+    world: str
+    route: str
+    tau: PositiveSeconds
+    initial: str
+    accepting: Annotated[list[str], Field(min_length=1)]
+    states: Annotated[list[_State], Field(min_length=1)]
+    transitions: list[_Transition]
+    end: _End
+
+
+def parse_fsm(text: str, file: str | Path | None = None) -> FsmSpec:
+    """Validate FSM file text; every problem is an :class:`ImaError` with file, line and key."""
+    return _build(read_yaml(text, file, what="FSM file"))
+
+
+def read_fsm(path: str | Path) -> FsmSpec:
+    """Read and validate an FSM file."""
+    return _build(read_yaml(Path(path), what="FSM file"))
+
+
+def _build(doc: Located) -> FsmSpec:
+    if not isinstance(doc.value, dict):
+        raise doc.error("an FSM file is a mapping (ima_fsm: 1, states: ..., ...)", ())
+    if doc.value.get("ima_fsm") != VERSION:
+        raise doc.error(
+            f"unsupported FSM file version {doc.value.get('ima_fsm')!r}",
+            ("ima_fsm",),
+            hint=f"this reader knows version {VERSION}",
         )
+    raw = validate(FsmFile, doc.value, doc)
+    states = tuple(_state(doc, s, ("states", i)) for i, s in enumerate(raw.states))
+    names = [s.name for s in states]
+    for i, n in enumerate(names):
+        if names.index(n) != i:
+            raise doc.error(f"state '{n}' is defined twice", ("states", i, "name"))
 
+    def ref(name: str, path: KeyPath) -> str:
+        if name not in names:
+            raise doc.error(f"unknown state '{name}'", path, hint=f"states: {', '.join(names)}")
+        return name
 
-def _mapping(
-    doc: _Doc, value: Any, key: str, required: tuple[str, ...], optional: tuple[str, ...] = ()
-) -> Mapping[str, Any]:
-    if not isinstance(value, dict):
-        raise doc.error(key, f"expected a mapping, got {type(value).__name__}")
-    for k in value:
-        if k not in required and k not in optional:
+    transitions = []
+    for i, tr in enumerate(raw.transitions):
+        path: KeyPath = ("transitions", i)
+        if tr.max_distance is not None and tr.max_distance <= tr.arm_distance:
             raise doc.error(
-                f"{key}.{k}" if key else str(k),
-                f"unknown key '{k}'",
-                hint=f"allowed: {', '.join(required + optional)}",
+                f"max_distance {tr.max_distance} is not beyond arm_distance {tr.arm_distance}",
+                (*path, "max_distance"),
+                hint="the guards need some distance in which to fire",
             )
-    for k in required:
-        if k not in value:
-            raise doc.error(key, f"missing key '{k}'")
-    return value
+        transitions.append(
+            TransitionSpec(
+                ref(tr.source, (*path, "source")),
+                ref(tr.dest, (*path, "dest")),
+                tr.boundary,
+                tr.vote,
+                _guards(doc, tr.guards, (*path, "guards")),
+                tr.arm_distance,
+                tr.max_distance,
+            )
+        )
+    spec = FsmSpec(
+        world=raw.world,
+        route=raw.route,
+        tau=raw.tau,
+        initial=ref(raw.initial, ("initial",)),
+        accepting=tuple(ref(a, ("accepting", i)) for i, a in enumerate(raw.accepting)),
+        states=states,
+        transitions=tuple(transitions),
+        end=EndSpec(
+            ref(raw.end.state, ("end", "state")),
+            _guards(doc, raw.end.guards, ("end", "guards")),
+            raw.end.distance.mean,
+            raw.end.distance.tolerance,
+        ),
+    )
+    _check_route_ends(doc, spec)
+    return spec
 
 
-def _number(
-    doc: _Doc,
-    value: Any,
-    key: str,
-    lo: float = -math.inf,
-    hi: float = math.inf,
-    open_lo: bool = False,
-) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise doc.error(key, f"expected a finite number, got {value!r}")
-    if value < lo or value > hi or (open_lo and value == lo):
-        raise doc.error(key, f"{value!r} is out of range", hint=f"allowed: {lo}..{hi}")
-    return float(value)
+def _check_route_ends(doc: Located, spec: FsmSpec) -> None:
+    """The end state is reachable from the initial state, and from every state the robot can
+    get to: a machine that could loop for ever, or never start its last leg, is refused."""
+    after: dict[str, set[str]] = {s.name: set() for s in spec.states}
+    for tr in spec.transitions:
+        after[tr.source].add(tr.dest)
+    reachable = _closure(spec.initial, after)
+    if spec.end.state not in reachable:
+        raise doc.error(
+            f"the end state '{spec.end.state}' cannot be reached from the initial state "
+            f"'{spec.initial}'",
+            ("end", "state"),
+            hint="every leg of the route needs a transition into the next one",
+        )
+    for name in sorted(reachable):
+        if spec.end.state not in _closure(name, after):
+            index = next(i for i, s in enumerate(spec.states) if s.name == name)
+            raise doc.error(
+                f"state '{name}' has no way on to the end state '{spec.end.state}'",
+                ("states", index, "name"),
+                hint="a cycle of transitions with no way out would loop until the time limit",
+            )
 
 
-def _integer(doc: _Doc, value: Any, key: str, lo: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < lo:
-        raise doc.error(key, f"expected an integer >= {lo}, got {value!r}")
-    return int(value)
+def _closure(start: str, after: dict[str, set[str]]) -> set[str]:
+    seen, todo = {start}, [start]
+    while todo:
+        for nxt in after[todo.pop()]:
+            if nxt not in seen:
+                seen.add(nxt)
+                todo.append(nxt)
+    return seen
 
 
-def _text(doc: _Doc, value: Any, key: str) -> str:
-    if not isinstance(value, str):
-        raise doc.error(key, f"expected a string, got {value!r}")
-    return value
-
-
-def _feature(doc: _Doc, value: Any, key: str) -> str:
-    name = _text(doc, value, key)
+def _feature(doc: Located, name: str, path: KeyPath) -> str:
     if not is_candidate(name):
         raise doc.error(
-            key,
             f"unknown feature '{name}'",
+            path,
             hint="features must be registered candidates (sequencer.features.candidates)",
         )
     return name
 
 
-def _guards(doc: _Doc, value: Any, key: str) -> tuple[DetectorSpec, ...]:
-    if not isinstance(value, list):
-        raise doc.error(key, "expected a list of guards")
-    out = []
-    for i, g in enumerate(value):
-        k = f"{key}[{i}]"
-        g = _mapping(doc, g, k, GUARD_KEYS)
-        feature = _feature(doc, g["feature"], f"{k}.feature")
-        form = _text(doc, g["form"], f"{k}.form")
-        if form not in FORMS:
-            raise doc.error(f"{k}.form", f"unknown form '{form}'", hint=f"use {' or '.join(FORMS)}")
-        direction = _text(doc, g["direction"], f"{k}.direction")
-        if direction not in DIRECTIONS:
-            raise doc.error(
-                f"{k}.direction",
-                f"unknown direction '{direction}'",
-                hint=f"use {' or '.join(DIRECTIONS)}",
-            )
-        out.append(
-            DetectorSpec(
-                feature=feature,
-                form=form,
-                direction=direction,
-                level=_number(doc, g["level"], f"{k}.level"),
-                before=_number(doc, g["before"], f"{k}.before"),
-                after=_number(doc, g["after"], f"{k}.after"),
-                tolerance=_number(doc, g["tolerance"], f"{k}.tolerance", 0.0),
-                smoothing=_integer(doc, g["smoothing"], f"{k}.smoothing", 1),
-                confirm=_integer(doc, g["confirm"], f"{k}.confirm", 1),
-                weight=_number(doc, g["weight"], f"{k}.weight", 0.0),
-                period=period_of(feature),
-            )
+def _guards(doc: Located, guards: list[_Guard], path: KeyPath) -> tuple[DetectorSpec, ...]:
+    return tuple(
+        DetectorSpec(
+            feature=_feature(doc, g.feature, (*path, i, "feature")),
+            form=g.form,
+            direction=g.direction,
+            level=g.level,
+            before=g.before,
+            after=g.after,
+            tolerance=g.tolerance,
+            smoothing=g.smoothing,
+            confirm=g.confirm,
+            weight=g.weight,
+            period=period_of(g.feature),
         )
-    return tuple(out)
-
-
-def _stats(doc: _Doc, value: Any, key: str) -> dict[str, float]:
-    m = _mapping(doc, value, key, ("mean", "max"), ("std",))
-    return {k: _number(doc, v, f"{key}.{k}", 0.0) for k, v in m.items()}
-
-
-def _state(doc: _Doc, value: Any, key: str) -> StateSpec:
-    s = _mapping(
-        doc,
-        value,
-        key,
-        ("name", "behavior", "duration", "distance", "signature"),
-        ("heading", "profile"),
+        for i, g in enumerate(guards)
     )
-    b = _mapping(doc, s["behavior"], f"{key}.behavior", ("name", "params"))
-    bname = _text(doc, b["name"], f"{key}.behavior.name")
-    line = doc.lines.get(f"{key}.behavior.name")
-    spec = get_behavior(bname, file=doc.file, line=line, key=f"{key}.behavior.name")
-    params = b["params"] if b["params"] is not None else {}
-    if not isinstance(params, dict):
-        raise doc.error(f"{key}.behavior.params", "expected a mapping of parameters")
-    spec.make_params(
-        params,
-        file=doc.file,
-        line=doc.lines.get(f"{key}.behavior.params"),
-        key=f"{key}.behavior.params",
-    )
-    sig = s["signature"] if s["signature"] is not None else {}
-    if not isinstance(sig, dict):
-        raise doc.error(f"{key}.signature", "expected a mapping of feature values")
+
+
+def _stats(s: _Stats) -> dict[str, float]:
+    out = {"mean": s.mean, "max": s.max}
+    if s.std is not None:
+        out["std"] = s.std
+    return out
+
+
+def _state(doc: Located, s: _State, path: KeyPath) -> StateSpec:
+    spec = get_behavior(s.behavior.name, doc=doc, path=(*path, "behavior", "name"))
+    params = dict(s.behavior.params or {})
+    spec.make_params(params, doc, (*path, "behavior", "params"))
     signature = {
-        _feature(doc, f, f"{key}.signature.{f}"): _number(doc, v, f"{key}.signature.{f}")
-        for f, v in sig.items()
+        _feature(doc, f, (*path, "signature", f)): v for f, v in (s.signature or {}).items()
     }
     heading = None
-    if "heading" in s:
-        h = _mapping(doc, s["heading"], f"{key}.heading", ("compass", "spread"))
-        heading = {
-            "compass": _number(doc, h["compass"], f"{key}.heading.compass", 0.0, 360.0),
-            "spread": _number(doc, h["spread"], f"{key}.heading.spread", 0.0),
-        }
+    if s.heading is not None:
+        heading = {"compass": s.heading.compass, "spread": s.heading.spread}
+    profile = None
+    if s.profile is not None:
+        profile = _profile(doc, s.profile, (*path, "profile"))
     return StateSpec(
-        _text(doc, s["name"], f"{key}.name"),
-        BehaviorRef(bname, dict(params)),
-        _stats(doc, s["duration"], f"{key}.duration"),
-        _stats(doc, s["distance"], f"{key}.distance"),
+        s.name,
+        BehaviorRef(s.behavior.name, params),
+        _stats(s.duration),
+        _stats(s.distance),
         signature,
         heading,
-        _profile(doc, s["profile"], f"{key}.profile") if "profile" in s else None,
+        profile,
     )
 
 
-def _numbers(
-    doc: _Doc, value: Any, key: str, lo: float = -math.inf, hi: float = math.inf
-) -> tuple[float, ...]:
-    if not isinstance(value, list) or not value:
-        raise doc.error(key, "expected a non-empty list of numbers")
-    return tuple(_number(doc, v, f"{key}[{i}]", lo, hi) for i, v in enumerate(value))
-
-
-def _profile(doc: _Doc, value: Any, key: str) -> ProfileSpec:
-    m = _mapping(doc, value, key, ("at", "features"))
-    at = _numbers(doc, m["at"], f"{key}.at", 0.0, 1.0)
+def _profile(doc: Located, p: _Profile, path: KeyPath) -> ProfileSpec:
+    at = tuple(p.at)
     if any(b <= a for a, b in pairwise(at)):
-        raise doc.error(f"{key}.at", "fractions must be strictly ascending")
-    feats = m["features"]
-    if not isinstance(feats, dict) or not feats:
-        raise doc.error(f"{key}.features", "expected a non-empty mapping of feature value lists")
+        raise doc.error("fractions must be strictly ascending", (*path, "at"))
     out = {}
-    for f, vs in feats.items():
-        k = f"{key}.features.{f}"
-        name = _feature(doc, f, k)
-        values = _numbers(doc, vs, k)
+    for f, values in p.features.items():
+        where = (*path, "features", f)
+        name = _feature(doc, f, where)
         if len(values) != len(at):
-            raise doc.error(k, f"{len(values)} values for {len(at)} fractions in '{key}.at'")
-        out[name] = values
+            raise doc.error(f"{len(values)} values for {len(at)} fractions in 'at'", where)
+        out[name] = tuple(values)
     return ProfileSpec(at, out)
 
 
-def parse_fsm(text: str, file: str | Path | None = None) -> FsmSpec:
-    """Validate FSM file text; every problem is an :class:`ImaError` with file, line and key."""
-    doc = _Doc(text, None if file is None else str(file))
-    top = _mapping(
-        doc,
-        doc.data,
-        "",
-        (
-            "ima_fsm",
-            "world",
-            "route",
-            "tau",
-            "initial",
-            "accepting",
-            "states",
-            "transitions",
-            "end",
-        ),
-    )
-    if top["ima_fsm"] != VERSION:
-        raise doc.error(
-            "ima_fsm",
-            f"unsupported FSM file version {top['ima_fsm']!r}",
-            hint=f"this reader knows version {VERSION}",
-        )
-    if not isinstance(top["states"], list) or not top["states"]:
-        raise doc.error("states", "expected a non-empty list of states")
-    states = tuple(_state(doc, s, f"states[{i}]") for i, s in enumerate(top["states"]))
-    names = [s.name for s in states]
-    for i, n in enumerate(names):
-        if names.index(n) != i:
-            raise doc.error(f"states[{i}].name", f"state '{n}' is defined twice")
-
-    def ref(value: Any, key: str) -> str:
-        n = _text(doc, value, key)
-        if n not in names:
-            raise doc.error(key, f"unknown state '{n}'", hint=f"states: {', '.join(names)}")
-        return n
-
-    if not isinstance(top["accepting"], list) or not top["accepting"]:
-        raise doc.error("accepting", "expected a non-empty list of states")
-    if not isinstance(top["transitions"], list):
-        raise doc.error("transitions", "expected a list of transitions")
-    transitions = []
-    for i, t in enumerate(top["transitions"]):
-        k = f"transitions[{i}]"
-        t = _mapping(
-            doc,
-            t,
-            k,
-            ("source", "dest", "boundary", "vote", "guards"),
-            ("arm_distance", "max_distance"),
-        )
-        arm = _number(doc, t.get("arm_distance", 0.0), f"{k}.arm_distance", 0.0)
-        most = t.get("max_distance")
-        if most is not None:
-            most = _number(doc, most, f"{k}.max_distance", 0.0, open_lo=True)
-            if most <= arm:
-                raise doc.error(
-                    f"{k}.max_distance",
-                    f"max_distance {most} is not beyond arm_distance {arm}",
-                    hint="the guards need some distance in which to fire",
-                )
-        transitions.append(
-            TransitionSpec(
-                ref(t["source"], f"{k}.source"),
-                ref(t["dest"], f"{k}.dest"),
-                _integer(doc, t["boundary"], f"{k}.boundary", 1),
-                _number(doc, t["vote"], f"{k}.vote", 0.0, 1.0, open_lo=True),
-                _guards(doc, t["guards"], f"{k}.guards"),
-                arm,
-                most,
-            )
-        )
-    end = _mapping(doc, top["end"], "end", ("state", "guards", "distance"))
-    dist = _mapping(doc, end["distance"], "end.distance", ("mean", "tolerance"))
-    return FsmSpec(
-        world=_text(doc, top["world"], "world"),
-        route=_text(doc, top["route"], "route"),
-        tau=_number(doc, top["tau"], "tau", 0.0, open_lo=True),
-        initial=ref(top["initial"], "initial"),
-        accepting=tuple(ref(a, f"accepting[{i}]") for i, a in enumerate(top["accepting"])),
-        states=states,
-        transitions=tuple(transitions),
-        end=EndSpec(
-            ref(end["state"], "end.state"),
-            _guards(doc, end["guards"], "end.guards"),
-            _number(doc, dist["mean"], "end.distance.mean", 0.0),
-            _number(doc, dist["tolerance"], "end.distance.tolerance", 0.0),
-        ),
-    )
-
-
-def read_fsm(path: str | Path) -> FsmSpec:
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ImaError(f"cannot read FSM file: {exc.strerror}", file=path) from None
-    return parse_fsm(text, path)
-
-
-__all__ = ["BEHAVIORS", "FsmSpec", "parse_fsm", "read_fsm"]
+__all__ = ["BEHAVIORS", "FsmFile", "FsmSpec", "parse_fsm", "read_fsm"]

@@ -13,11 +13,11 @@ from hypothesis import strategies as st
 from agents.resource.drive import DriveAgent
 from agents.resource.simulator import laser_scan, sensor_mounts, sonar_ring
 from behaviors.sonar_filter import SonarDebounce
+from ima.config import validate as build_params
 from ima.errors import ImaError
 from ima.graph import Graph, load_graph
 from ima.inline import InlineRunner
 from ima.messages import Header, Status, Twist
-from ima.params import build_params
 from ima.testing import TestPort
 
 CRUISE = "agents.behavior.cruise:CruiseAgent"
@@ -129,7 +129,11 @@ def test_under_the_emergency_stop_the_robot_can_still_turn_and_back_away() -> No
 
 
 def test_a_nan_command_is_refused_named_by_its_source_and_the_base_stops() -> None:
-    run = Run(sim_graph({"teleop": {"v": math.nan}, "auto": {"v": 0.4}}), 3.0)
+    with pytest.raises(ImaError, match="must be a finite number, got nan"):
+        sim_graph({"teleop": {"v": math.nan}})  # a NaN written in a graph is refused at load
+    g = sim_graph({"teleop": {"v": 0.0}, "auto": {"v": 0.4}})
+    g.agents["teleop"].params.v = math.nan  # a source gone wrong at run time
+    run = Run(g, 3.0)
     assert all(c.v == 0.0 and c.omega == 0.0 for c in run.cmds)  # auto does not take over
     assert run.speed_after(0.0) < 1e-3
     status = run.statuses[-1].data

@@ -9,11 +9,11 @@ import pytest
 
 from agents.behavior.motor_schema import MotorSchemaAgent
 from agents.resource.simulator import laser_scan, sensor_mounts
+from ima.config import validate as build_params
 from ima.errors import ImaError
 from ima.graph import Graph, load_graph
 from ima.inline import InlineRunner
 from ima.messages import Header, Odometry, Twist
-from ima.params import build_params
 from ima.testing import TestPort
 
 CRUISE = "agents.behavior.cruise:CruiseAgent"

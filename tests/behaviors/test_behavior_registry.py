@@ -1,13 +1,12 @@
 """The registry: behaviours by name, their kinds, and parameters built from a YAML mapping."""
 
-import math
-
 import pytest
 
 from behaviors.basic import FollowHeadingParams, TurnParams
 from behaviors.command import Command
 from behaviors.perception import Perception
 from behaviors.registry import BEHAVIORS, get_behavior
+from ima.config import read_yaml
 from ima.errors import ImaError
 
 
@@ -34,20 +33,24 @@ def test_a_registered_step_runs_from_its_params() -> None:
 
 def test_an_unknown_name_lists_the_known_ones() -> None:
     with pytest.raises(ImaError) as err:
-        get_behavior("move_fwd", file="route.fsm.yaml", line=12, key="states.s1.behavior")
+        doc = read_yaml("\n" * 10 + "states:\n  s1: {behavior: move_fwd}\n", "route.fsm.yaml")
+        get_behavior("move_fwd", doc, ("states", "s1", "behavior"))
     text = err.value.render()
     assert "route.fsm.yaml:12" in text and "move_forward" in text and "follow_heading" in text
 
 
 def test_bad_parameters_are_refused_where_they_were_written() -> None:
     spec = get_behavior("follow_heading")
+    doc = read_yaml("\n\nparams: {headng: 1.0}\n", "g.yaml")
     with pytest.raises(ImaError) as err:
-        spec.make_params({"headng": 1.0}, file="g.yaml", line=3, key="params")
-    assert err.value.key == "params.headng" and "heading" in err.value.render()
-    for bad in (math.nan, "north", None, True):
+        spec.make_params(doc.value["params"], doc, ("params",))
+    assert err.value.key == "params.headng" and err.value.line == 3
+    assert "heading" in err.value.render()
+    for bad in (".nan", "north", "null", "true", ".inf"):
+        doc = read_yaml(f"\n\n\nparams:\n  heading: {bad}\n", "g.yaml")
         with pytest.raises(ImaError) as err:
-            spec.make_params({"heading": bad}, file="g.yaml", line=4, key="params")
-        assert err.value.key == "params.heading" and err.value.line == 4
+            spec.make_params(doc.value["params"], doc, ("params",))
+        assert err.value.key == "params.heading" and err.value.line == 5
     with pytest.raises(ImaError):
         spec.make_params([1, 2])
     assert spec.make_params(None) == FollowHeadingParams()

@@ -95,21 +95,21 @@ def test_a_dict_gives_the_same_graph_and_the_same_checks(tmp_path: Path) -> None
         (GOOD + "  walker:\n    kind: agents.examples:Walker\n", 17, "agents.walker",
          "duplicate key"),
         (GOOD.replace("target: 2.0", "target: far"), 14, "agents.follower.params.target",
-         "expected float"),
+         "must be a valid number, got 'far'"),
         (GOOD.replace("target: 2.0", "targte: 2.0"), 14, "agents.follower.params.targte",
-         "unknown parameter 'targte'"),
+         "unknown key 'targte' (known here: gain, rate, target)"),
         (GOOD.replace("{seed: 3}", "{seed: 3.5}"), 9, "agents.walker.params.seed",
-         "expected int"),
-        (GOOD.replace("rate: 20", "rate: -1"), 8, "agents.walker.rate", "positive"),
+         "must be a valid integer, got 3.5"),
+        (GOOD.replace("rate: 20", "rate: -1"), 8, "agents.walker.rate", "must be greater than 0"),
         (GOOD.replace("{seed: 3}", "{seed: 3, rate: 5}"), 8, "agents.walker.rate", "disagree"),
         (GOOD.replace("policy: queue", "policy: newest"), 16,
-         "agents.follower.inputs.pose.policy", "latest, queue"),
+         "agents.follower.inputs.pose.policy", "'latest' or 'queue'"),
         (GOOD.replace("clock_owner: walker", "clock_owner: follower"), 3, "clock_owner",
          "output 'clock'"),
         (GOOD.replace("lockstep: true", "lockstep: true\ncolour: red"), 5, "colour",
          "unknown key"),
         (GOOD.replace("    params: {seed: 3}\n", "    params: {seed: 3}\n    restart: sometimes\n"),
-         10, "agents.walker.restart.policy", "never, on-failure, always"),
+         10, "agents.walker.restart", "'never', 'on-failure' or 'always'"),
     ],
 )  # fmt: skip
 def test_each_mistake_names_file_line_and_key(
@@ -141,7 +141,7 @@ def test_nothing_in_the_file_is_executed(tmp_path: Path) -> None:
     assert "tag 'tag:yaml.org,2002:python/object/apply:os.system' is not allowed" in err.what
     assert err.line == 1
     err = error_of(tmp_path, "agents:\n  a: {kind: !!python/name:os.system x}\n")
-    assert "bad value" in err.what and err.line == 2
+    assert "python/name:os.system' is not allowed" in err.what and err.line == 2
 
 
 def test_ima_prints_the_error_without_traceback_and_exits_2(

@@ -73,23 +73,23 @@ CASES = [
         "unknown feature 'os.system'",
         "transitions[0].guards[0].feature",
     ),
-    (("transitions", 0, "guards", 0, "form"), "eval", "unknown form 'eval'", None),
-    (("transitions", 0, "guards", 0, "direction"), "up", "unknown direction 'up'", None),
-    (("transitions", 0, "guards", 0, "tolerance"), -1.0, "out of range", None),
-    (("transitions", 0, "guards", 0, "confirm"), 0, "integer >= 1", None),
-    (("transitions", 0, "guards", 0, "level"), "high", "finite number", None),
+    (("transitions", 0, "guards", 0, "form"), "eval", "must be 'level' or 'change'", None),
+    (("transitions", 0, "guards", 0, "direction"), "up", "must be 'rising' or 'falling'", None),
+    (("transitions", 0, "guards", 0, "tolerance"), -1.0, "greater than or equal to 0", None),
+    (("transitions", 0, "guards", 0, "confirm"), 0, "greater than or equal to 1", None),
+    (("transitions", 0, "guards", 0, "level"), "high", "must be a valid number", None),
     (("transitions", 0, "dest"), "e9", "unknown state 'e9'", "transitions[0].dest"),
-    (("transitions", 0, "vote"), 0.0, "out of range", None),
+    (("transitions", 0, "vote"), 0.0, "greater than 0", None),
     (("initial",), "nowhere", "unknown state 'nowhere'", "initial"),
-    (("tau",), 0.0, "out of range", "tau"),
-    (("end", "distance", "mean"), KeyError, "missing key 'mean'", "end.distance"),
+    (("tau",), 0.0, "greater than 0", "tau"),
+    (("end", "distance", "mean"), KeyError, "missing required key 'mean'", "end.distance.mean"),
     (("states", 1, "behavior", "params"), {"omega": "fast"}, "omega", None),
-    (("world",), KeyError, "missing key 'world'", None),
+    (("world",), KeyError, "missing required key 'world'", None),
     (("states", 0, "profile", "at"), [0.5, 0.25], "strictly ascending", "states[0].profile.at"),
-    (("states", 0, "profile", "at"), [0.5, 1.5], "out of range", "states[0].profile.at[1]"),
+    (("states", 0, "profile", "at"), [0.5, 1.5], "less than or equal to 1", "states[0].profile.at[1]"),
     (("states", 0, "profile", "features"), {"os.system": [1.0]}, "unknown feature", None),
     (("states", 0, "profile", "features"), {"laser.front": [1.0]}, "1 values for", None),
-    (("states", 0, "profile", "features"), {}, "non-empty mapping", "states[0].profile.features"),
+    (("states", 0, "profile", "features"), {}, "must not be empty", "states[0].profile.features"),
 ]
 
 
@@ -122,12 +122,12 @@ def test_a_behaviour_named_os_system_is_rejected_never_imported(tmp_path, data):
 
 
 def test_python_tags_are_not_constructed():
-    with pytest.raises(ImaError, match="not valid YAML"):
+    with pytest.raises(ImaError, match="python/object/apply:os.system' is not allowed"):
         parse_fsm("ima_fsm: !!python/object/apply:os.system ['true']\n")
 
 
 def test_not_yaml_and_missing_file(tmp_path):
-    with pytest.raises(ImaError, match="not valid YAML"):
+    with pytest.raises(ImaError, match="malformed YAML"):
         parse_fsm("states: [a, b\n", "x.yaml")
     with pytest.raises(ImaError, match="cannot read FSM file"):
         read_fsm(tmp_path / "none.yaml")
@@ -137,3 +137,24 @@ def test_write_fsm_then_read(tmp_path):
     chain = learn(make_trials(3, seed=9, frames=False, spurious=None)).chain
     spec = read_fsm(write_fsm(tmp_path / "m" / "fsm.yaml", chain))
     assert spec.world == "synthetic" and spec.route == "route1"
+
+
+def test_a_route_that_cannot_end_is_refused(data):
+    names = [s["name"] for s in data["states"]]
+    assert [(t["source"], t["dest"]) for t in data["transitions"]] == list(zip(names, names[1:]))
+    first = data["transitions"][0]["source"]
+    # only a self-loop out of the initial state: the end is never reached
+    looped = _mutate(data, ("transitions", 0, "dest"), first)
+    with pytest.raises(ImaError, match="cannot be reached from the initial state") as err:
+        parse_fsm(_text(looped), "f.yaml")
+    assert err.value.key == "end.state" and err.value.line is not None
+    # the second leg leads back to the first: a cycle with no way out
+    cycle = _mutate(data, ("transitions", 1, "dest"), first)
+    with pytest.raises(ImaError, match="cannot be reached"):
+        parse_fsm(_text(cycle), "f.yaml")
+    # the end moved to the middle state: the last state, reachable, cannot get back to it
+    early = _mutate(data, ("end", "state"), names[1])
+    early = _mutate(early, ("accepting",), [names[1]])
+    with pytest.raises(ImaError, match=f"state '{names[2]}' has no way on") as err:
+        parse_fsm(_text(early), "f.yaml")
+    assert err.value.key == "states[2].name"
