@@ -6,18 +6,17 @@ No I/O, no sockets, no clocks: agents wrap these, tests call them directly.
 from behaviors.arbiter import Arbiter, Rejection
 from behaviors.command import STOP, Command, Limits, validate
 from behaviors.emergency_stop import emergency_stop
-from behaviors.perception import SCOOTER, Footprint, Perception
+from behaviors.perception import Mounts, Perception
 from behaviors.registry import BEHAVIORS, BehaviorSpec, get_behavior
 
 __all__ = [
     "BEHAVIORS",
-    "SCOOTER",
     "STOP",
     "Arbiter",
     "BehaviorSpec",
     "Command",
-    "Footprint",
     "Limits",
+    "Mounts",
     "Perception",
     "Rejection",
     "emergency_stop",

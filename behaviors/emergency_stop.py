@@ -9,7 +9,8 @@ centre, so ``stop_distance`` is the free gap left in front of the body.
 
 Only the linear speed is cut; omega passes, so turning in place and backing away from a wall
 stay possible. A direction no range sensor looks into is treated as blocked (fail safe): with
-no sonar, Scooter cannot back up under this reflex.
+no sonar, Scooter cannot back up under this reflex. The body is the robot description's
+footprint.
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ from __future__ import annotations
 import math
 
 from behaviors.command import Command
-from behaviors.perception import SCOOTER, Perception
+from behaviors.perception import Perception
 from ima.errors import ImaError
+from ima.robot import Footprint
 
 STOP_DISTANCE = 0.5
 
@@ -26,17 +28,18 @@ STOP_DISTANCE = 0.5
 def emergency_stop(
     cmd: Command,
     perception: Perception,
+    body: Footprint,
     stop_distance: float = STOP_DISTANCE,
-    half_width: float = SCOOTER.half_width,
-    half_length: float = SCOOTER.half_length,
+    side_margin: float = 0.0,
 ) -> Command:
-    """``cmd`` with its linear speed cut to 0 when the way it drives is blocked."""
+    """``cmd`` with its linear speed cut to 0 when the way it drives is blocked; the swept lane
+    is the body's width plus ``side_margin`` on each side."""
     if not math.isfinite(stop_distance) or stop_distance < 0.0:
         raise ImaError(f"stop_distance must be >= 0 m, got {stop_distance}", key="stop_distance")
     if cmd.v == 0.0:
         return cmd
     direction = 1 if cmd.v > 0.0 else -1
-    if blocked(perception, direction, stop_distance, half_width, half_length):
+    if blocked(perception, direction, body, stop_distance, side_margin):
         return Command(0.0, cmd.omega)
     return cmd
 
@@ -44,12 +47,13 @@ def emergency_stop(
 def blocked(
     perception: Perception,
     direction: int,
+    body: Footprint,
     stop_distance: float = STOP_DISTANCE,
-    half_width: float = SCOOTER.half_width,
-    half_length: float = SCOOTER.half_length,
+    side_margin: float = 0.0,
 ) -> bool:
     """Whether driving straight in ``direction`` (+1 forward, -1 back) is refused."""
     if not perception.sees(direction):
         return True
-    gap = perception.min_range_ahead(direction, half_width=half_width, half_length=half_length)
+    half_width = body.half_width + side_margin
+    gap = perception.min_range_ahead(direction, half_width, body.half_length)
     return gap < stop_distance

@@ -115,7 +115,7 @@ def trial_graph(
     lighting = plan.lighting or route.lighting
     world.lighting(lighting)  # an unknown lighting fails here, naming the known ones
     path = plan.out / f"trial_{index:03d}.mcap"
-    rates = {k: SENSOR_RATE for k in ("laser", "sonar", "odometry", "dmu", "compass", "camera")}
+    rates = {k: SENSOR_RATE for k in ("laser", "sonar", "odom", "dmu", "compass", "camera")}
     rates["pose"] = EYE_RATE
     meta: dict[str, Any] = {
         "start": list(start),

@@ -15,6 +15,7 @@ from ima.agent import Agent
 AGENT_GROUP = "ima.agents"
 COMMAND_GROUP = "ima.commands"
 GRAPH_GROUP = "ima.graphs"
+ROBOT_GROUP = "ima.robots"
 
 _cache: dict[tuple[str, tuple[str, ...]], dict[str, EntryPoint]] = {}
 

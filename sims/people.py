@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pymunk
 
-from sims.robot import PERSON
+from sims.body import PERSON
 from sims.world import PersonSpec
 
 

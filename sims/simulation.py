@@ -1,53 +1,42 @@
-"""The simulated Scooter in its world: one physics step at a time, sensors sampled as they come due.
+"""A robot in its world: one physics step at a time, sensors sampled as they come due.
 
 A :class:`Simulation` owns a pymunk space (walls, boxes and posts static, people kinematic, the
 robot dynamic), the ray-casting :class:`~sims.sensors.raycast.Scene` mirroring it, and one model
-per sensor. :meth:`Simulation.step` applies a twist for ``1 / physics_hz`` seconds and returns
-the readings due at that step, each sampling the state *after* the step. All noise comes from
-child streams of one ``SeedSequence`` (one per sensor), so a seeded run repeats to the bit.
+per sensor the robot's description has (Scooter's by default). :meth:`Simulation.step` applies
+a twist for ``1 / physics_hz`` seconds and returns the readings due at that step, each sampling
+the state *after* the step. All noise comes from child streams of one ``SeedSequence`` (one per
+sensor), so a seeded run repeats to the bit.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pymunk
 
 from ima.errors import ImaError
-from sims import robot as base
+from ima.geometry import wrap
+from ima.robot import Robot, load_robot
+from sims import body as base
 from sims.lighting import ambient
 from sims.people import Walker
 from sims.sensors.camera import Appearance, Camera
 from sims.sensors.compass import Compass
 from sims.sensors.dmu import Dmu
-from sims.sensors.laser import LASER_ANGLES, Laser, reference_scan
+from sims.sensors.laser import Laser, reference_scan
 from sims.sensors.odometry import Odometry
 from sims.sensors.raycast import Scene
-from sims.sensors.sonar import SONAR_ANGLES, Sonar
+from sims.sensors.sonar import Sonar
 from sims.world import FABRIC, MATERIALS, PersonSpec, Wall, World
 from sims.world_file import box_corners
 
-_STREAMS = ("laser", "sonar", "odometry", "dmu", "compass", "camera", "people")
-
-
-@dataclass(frozen=True)
-class SensorRates:
-    """Sampling rate of each reading in Hz (0 turns it off); the thesis recorded all at 3 Hz.
-
-    ``contact`` reports whether the bumpers touched anything since its previous report.
-    """
-
-    laser: float = 3.0
-    sonar: float = 3.0
-    odometry: float = 3.0
-    dmu: float = 3.0
-    compass: float = 3.0
-    camera: float = 3.0
-    pose: float = 3.0
-    contact: float = 3.0
+_NOISE = ("laser", "sonar", "odometry", "dmu", "compass", "camera", "people")  # seed streams
+TRUTH_RATE = 3.0  # Hz of the ground-truth streams (pose, contact) unless given
+TRUTH = ("pose", "contact")  # what only a simulator knows: the true pose, and touching
 
 
 @dataclass(frozen=True)
@@ -60,16 +49,13 @@ class Collision:
     other: str
 
 
-def wrap(angle: float) -> float:
-    """An angle in [-pi, pi)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
 class Simulation:
-    SONAR_ANGLES = SONAR_ANGLES
-    LASER_ANGLES = LASER_ANGLES
-    MAX_V = base.MAX_V
-    MAX_OMEGA = base.MAX_OMEGA
+    """A robot (its description: the body, the limits, the sensors) in a world.
+
+    ``rates`` are sampling rates in Hz by stream: the robot's sensors (``laser``, ``odom``, ...,
+    each at its described rate unless given; 0 turns one off) and the simulator's own ``pose``
+    (ground truth) and ``contact`` (whether the bumpers touched anything since the previous
+    report), 3 Hz unless given."""
 
     def __init__(
         self,
@@ -79,9 +65,10 @@ class Simulation:
         people: bool = True,
         start: tuple[float, float, float] | None = None,
         physics_hz: float = 30.0,
-        rates: SensorRates | None = None,
+        rates: Mapping[str, float] | None = None,
         camera: bool = True,
         slip: float = 0.0,
+        robot: Robot | None = None,
     ) -> None:
         if physics_hz < 30.0:
             raise ImaError(
@@ -90,13 +77,12 @@ class Simulation:
                 hint="contacts need a step of 1/30 s or finer",
             )
         self.world = world
+        self.robot = robot = robot if robot is not None else load_robot("scooter")
         self.seed = seed
         self.physics_hz = float(physics_hz)
         self.dt = 1.0 / self.physics_hz
-        self.rates = rates or SensorRates()
-        streams = dict(
-            zip(_STREAMS, np.random.SeedSequence(seed).spawn(len(_STREAMS)), strict=True)
-        )
+        self.rates = self._rates(rates or {})
+        streams = dict(zip(_NOISE, np.random.SeedSequence(seed).spawn(len(_NOISE)), strict=True))
         rng = {name: np.random.default_rng(s) for name, s in streams.items()}
 
         self.space = pymunk.Space()
@@ -120,16 +106,26 @@ class Simulation:
             self._add_static(shape, base.WALL, p.label)
         self.walkers: list[Walker] = []
         x, y, theta = world.default_start if start is None else start
-        self.base = base.Base(self.space, x, y, theta)
+        self.base = base.Base(self.space, robot.base, x, y, theta)
 
-        self.laser = Laser(rng["laser"])
-        self.sonar = Sonar(rng["sonar"])
+        s = robot.sensors
+        self.laser = Laser(rng["laser"], s.laser) if s.laser is not None else None
+        self.sonar = Sonar(rng["sonar"], s.sonar) if s.sonar is not None else None
         self.odometry = Odometry(rng["odometry"], slip=slip)
         self.dmu = Dmu(rng["dmu"])
-        self.compass = Compass(rng["compass"], world.anomalies)
+        noise = s.compass.noise_deg if s.compass is not None else 0.0
+        self.compass = Compass(rng["compass"], world.anomalies, noise)
         self._lighting = world.lighting(lighting)
-        self.camera_model = Camera(world, rng["camera"], self._lighting)
-        self.camera_on = camera
+        self.camera_model = None
+        if s.camera is not None:
+            if s.camera.mount.z <= 0:
+                raise ImaError(
+                    "the camera's mount z must be above the floor",
+                    file=robot.file or None,
+                    key="sensors.camera.mount.z",
+                )
+            self.camera_model = Camera(world, rng["camera"], self._lighting, s.camera)
+        self.camera_on = camera and self.camera_model is not None
         self._posts = np.array([[p.x, p.y, p.radius] for p in world.posts]).reshape(-1, 3)
         self.scene = Scene(np.zeros((0, 4)))
         self._rebuild_scene()
@@ -224,7 +220,8 @@ class Simulation:
 
     def set_lighting(self, name: str) -> None:
         self._lighting = self.world.lighting(name)
-        self.camera_model.set_lighting(self._lighting)
+        if self.camera_model is not None:
+            self.camera_model.set_lighting(self._lighting)
 
     @property
     def lighting(self) -> str:
@@ -243,15 +240,30 @@ class Simulation:
         self._touching = max(0, self._touching - 1)
 
     # ---- time -------------------------------------------------------------------------------
+    def _rates(self, given: Mapping[str, float]) -> dict[str, float]:
+        """Each stream's rate: the given one, else the described one (truth: 3 Hz)."""
+        present = self.robot.present
+        known = [*present, *TRUTH]
+        for name, rate in given.items():
+            if name not in known:
+                raise ImaError(
+                    f"robot '{self.robot.name}' has no sensor '{name}'",
+                    key=f"rates.{name}",
+                    hint=f"streams: {', '.join(known)}",
+                )
+            if not (math.isfinite(rate) and rate >= 0):
+                raise ImaError(f"sensor rate {rate} is not a number >= 0", key=f"rates.{name}")
+        out = {name: float(spec.rate) for name, spec in present.items()}
+        out.update(dict.fromkeys(TRUTH, TRUTH_RATE))
+        out.update({k: float(v) for k, v in given.items()})
+        return out
+
     def _make_schedule(self) -> list[list[Any]]:
-        """[next step due, name, samples so far, rate] per sensor that is on."""
+        """[next step due, name, samples so far, rate] per stream that is on."""
         out = []
-        for f in fields(self.rates):
-            rate = float(getattr(self.rates, f.name))
-            if rate < 0 or not math.isfinite(rate):
-                raise ImaError(f"sensor rate {rate} is not a positive number", key=f.name)
-            if rate > 0 and not (f.name == "camera" and not self.camera_on):
-                out.append([self._due_step(1, rate), f.name, 0, rate])
+        for name, rate in self.rates.items():
+            if rate > 0 and not (name == "camera" and not self.camera_on):
+                out.append([self._due_step(1, rate), name, 0, rate])
         return out
 
     def _due_step(self, n: int, rate: float) -> int:
@@ -272,7 +284,7 @@ class Simulation:
 
     def step(self, v: float, omega: float) -> dict[str, Any]:
         """Drive with (v, omega) for one physics step; return the readings that came due."""
-        v, omega = base.clamp(float(v), float(omega))
+        v, omega = base.clamp(self.robot.base, float(v), float(omega))
         for w in self.walkers:
             w.advance(self.dt)
         body = self.base.body
@@ -305,7 +317,7 @@ class Simulation:
             return self.laser_scan()
         if name == "sonar":
             return self.sonar_sweep()
-        if name == "odometry":
+        if name == "odom":
             return self.odometry.reading()
         if name == "dmu":
             return self.dmu.reading()
@@ -322,17 +334,24 @@ class Simulation:
 
     # ---- sample one sensor now --------------------------------------------------------------
     def laser_scan(self) -> np.ndarray:
-        return self.laser.scan(self.scene, *self.base.pose)
+        return self._need(self.laser, "laser").scan(self.scene, *self.base.pose)
 
     def sonar_sweep(self) -> np.ndarray:
-        return self.sonar.sweep(self.scene, *self.base.pose)
+        return self._need(self.sonar, "sonar").sweep(self.scene, *self.base.pose)
 
     def camera_frame(self) -> np.ndarray:
         x, y, a = self.base.pose
         lit = ambient(self.world.light_zones, x, y)
-        return self.camera_model.render(self.scene, self.look, x, y, a, lit)
+        camera = self._need(self.camera_model, "camera")
+        return camera.render(self.scene, self.look, x, y, a, lit)
 
     def reference_laser_scan(self) -> np.ndarray:
         """The laser's beams cast with pymunk segment queries (noise-free), for comparison."""
+        laser = self._need(self.laser, "laser")
         f = pymunk.ShapeFilter(mask=pymunk.ShapeFilter.ALL_MASKS() ^ base.ROBOT_CATEGORY)
-        return reference_scan(self.space, *self.base.pose, f)
+        return reference_scan(self.space, laser.spec, *self.base.pose, f)
+
+    def _need(self, model: Any, name: str) -> Any:
+        if model is None:
+            raise ImaError(f"robot '{self.robot.name}' has no {name}")
+        return model

@@ -21,6 +21,7 @@ the drive's deadman then stops the base, so avoidance never keeps a robot moving
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Annotated, Any, ClassVar
@@ -29,7 +30,7 @@ import numpy as np
 from pydantic import Field
 
 from behaviors.basic import wrap
-from behaviors.perception import Perception
+from behaviors.perception import Mounts, Perception
 from behaviors.potential_field import FieldParams, FieldState, potential_field
 from behaviors.sonar_filter import SonarDebounce
 from ima.agent import Agent, AgentKind, Input
@@ -37,6 +38,7 @@ from ima.config import ParamError, validate
 from ima.config.types import Hz, PositiveCount, PositiveSeconds
 from ima.errors import ImaError
 from ima.messages import LaserScan, Message, Odometry, Pose2D, RangeArray, Twist
+from ima.robot import load_robot
 
 _FIELD_KEYS = set(FieldParams.__dataclass_fields__) - {"goal_x", "goal_y", "goal_heading"}
 
@@ -60,16 +62,16 @@ class MotorSchemaAgent(Agent):
 
     @dataclass
     class Params:
-        """``field`` overrides :class:`~behaviors.potential_field.FieldParams` gains and distances
-        (``influence``, ``safety``, ``obstacle_gain``, ``swirl``, ...); ``laser_origin`` and
-        ``sonar_origins`` place the sensors on the body."""
+        """``robot`` names the description the body, its speed limit and the sensor mounts come
+        from; ``field`` overrides :class:`~behaviors.potential_field.FieldParams` gains and
+        distances (``influence``, ``safety``, ``obstacle_gain``, ``swirl``, ...)."""
+
+        robot: str = "scooter"
 
         rate: Hz = 10.0
         timeout: PositiveSeconds = 0.5
         max_lead: Annotated[float, Field(gt=0, le=math.pi)] = math.pi / 2
         field: dict[str, float] = field(default_factory=dict)
-        laser_origin: tuple[float, float] = (0.0, 0.0)
-        sonar_origins: list[tuple[float, float]] | None = None
         sonar_confirm: PositiveCount = 2
 
         def __post_init__(self) -> None:
@@ -90,11 +92,11 @@ class MotorSchemaAgent(Agent):
         self._warned = False
         self._debounce = SonarDebounce(self.params.sonar_confirm)
         self._sonar: np.ndarray | None = None
-        self._origins = (
-            None
-            if self.params.sonar_origins is None
-            else np.asarray(self.params.sonar_origins, dtype=float)
-        )
+        robot = load_robot(self.params.robot)
+        self.mounts = Mounts.of(robot)
+        body = robot.base.footprint
+        self.body = {"half_length": body.half_length, "half_width": body.half_width}
+        self.max_v = robot.base.max_v
 
     def tick(self) -> None:
         now = self.now()
@@ -124,8 +126,8 @@ class MotorSchemaAgent(Agent):
         if isinstance(goal, Pose2D) and goal.header.frame_id == "world":
             frame = "world"
         where = self._where(frame)
-        fp: dict[str, Any] = dict(self.params.field)
-        fp["max_v"] = min(desired.v, fp.get("max_v", 0.5))
+        fp: dict[str, Any] = {**self.body, **self.params.field}
+        fp["max_v"] = min(desired.v, fp.get("max_v", self.max_v))
         fp.setdefault("period", 1.0 / self.params.rate)  # the lead's speed is per step
         if isinstance(goal, Pose2D):
             if where is None:
@@ -164,20 +166,11 @@ class MotorSchemaAgent(Agent):
         return None if not isinstance(pose, Pose2D) else (pose.x, pose.y, pose.theta)
 
     def _perception(self, odom: tuple[float, float, float] | None) -> Perception:
-        scan = self.latest.get("laser")
-        sonar = self.latest.get("sonar")
-        kw: dict[str, Any] = {"odom": odom, "laser_origin": self.params.laser_origin}
-        if odom is None:
-            kw["yaw"] = 0.0
-        if isinstance(scan, LaserScan):
-            ranges = np.asarray(scan.ranges, dtype=float)
-            kw["laser_ranges"] = ranges
-            kw["laser_angles"] = scan.angle_min + np.arange(len(ranges)) * scan.angle_increment
-            kw["laser_max"] = scan.range_max if scan.range_max > 0 else 8.0
-        if isinstance(sonar, RangeArray) and self._sonar is not None:
-            kw["sonar_ranges"] = self._sonar
-            kw["sonar_angles"] = np.asarray(sonar.angles, dtype=float)
-            kw["sonar_max"] = sonar.range_max if sonar.range_max > 0 else 10.0
-            if self._origins is not None and len(self._origins) == len(sonar.ranges):
-                kw["sonar_origins"] = self._origins
-        return Perception(**kw)
+        scan, sonar = self.latest.get("laser"), self.latest.get("sonar")
+        seen = Perception.from_messages(
+            scan=scan if isinstance(scan, LaserScan) else None,
+            sonar=sonar if isinstance(sonar, RangeArray) and self._sonar is not None else None,
+            mounts=self.mounts,
+            sonar_ranges=self._sonar,
+        )
+        return dataclasses.replace(seen, odom=odom, yaw=0.0 if odom is None else None)

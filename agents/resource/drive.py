@@ -40,12 +40,14 @@ import numpy as np
 from behaviors.arbiter import DEADMAN_TIMEOUT, Arbiter
 from behaviors.command import Command, Limits
 from behaviors.emergency_stop import STOP_DISTANCE, emergency_stop
-from behaviors.perception import Perception
+from behaviors.perception import Mounts, Perception
 from behaviors.sonar_filter import SonarDebounce
 from behaviors.turn_guard import turn_blocked
 from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError
+from ima.config.types import Distance, Hz, PositiveCount, PositiveSeconds, Seconds
 from ima.messages import LaserScan, Message, Odometry, RangeArray, Status, Twist
+from ima.robot import load_robot
 
 # Inputs a graph may connect; the active ones and their order come from the ``layers`` param.
 LAYER_INPUTS = ("reflex", "teleop", "sequencer", "auto", "avoid", "wander", "layer0", "layer1")
@@ -76,27 +78,21 @@ class DriveAgent(Agent):
 
     @dataclass
     class Params:
-        """``layers`` highest priority first; ``half_length``/``half_width`` the body from its
-        centre of rotation (the simulated Scooter's by default), ``side_margin`` widened onto
-        the swept lane; ``laser_origin`` and ``sonar_origins`` where the sensors sit."""
+        """``robot`` names the description the body, the limits and the sensor mounts come
+        from; ``layers`` highest priority first; ``side_margin`` widens the body onto the swept
+        lane."""
 
+        robot: str = "scooter"
         layers: list[str] = field(default_factory=lambda: ["teleop", "auto", "wander"])
-        rate: float = 20.0
-        timeout: float = DEADMAN_TIMEOUT
-        stop_distance: float = STOP_DISTANCE
-        max_v: float = 0.5
-        max_v_back: float = 0.3
-        max_omega: float = 1.0
-        half_length: float = 0.5
-        half_width: float = 0.35
-        side_margin: float = 0.05
-        laser_origin: tuple[float, float] = (0.0, 0.0)
-        sonar_origins: list[tuple[float, float]] | None = None
-        sonar_confirm: int = 2
+        rate: Hz = 20.0
+        timeout: PositiveSeconds = DEADMAN_TIMEOUT
+        stop_distance: Distance = STOP_DISTANCE
+        side_margin: Distance = 0.05
+        sonar_confirm: PositiveCount = 2
         estop: bool = True
         turn_guard: bool = True
-        turn_margin: float = 0.05
-        echo_memory: float = 6.0
+        turn_margin: Distance = 0.05
+        echo_memory: Seconds = 6.0
 
         def __post_init__(self) -> None:
             if not self.layers:
@@ -109,20 +105,14 @@ class DriveAgent(Agent):
                     )
             if len(set(self.layers)) != len(self.layers):
                 raise ParamError(f"layers repeat in {self.layers}", "layers")
-            for key in ("rate", "timeout", "max_v", "max_v_back", "max_omega"):
-                value = getattr(self, key)
-                if not math.isfinite(value) or value <= 0:
-                    raise ParamError(f"{key} must be a positive number, got {value}", key)
-            for key in ("stop_distance", "half_length", "half_width", "side_margin"):
-                value = getattr(self, key)
-                if not math.isfinite(value) or value < 0:
-                    raise ParamError(f"{key} must be >= 0 m, got {value}", key)
-            if self.sonar_confirm < 1:
-                raise ParamError("sonar_confirm must be at least 1 sweep", "sonar_confirm")
 
     def setup(self) -> None:
         p = self.params
-        limits = Limits(max_v=p.max_v, max_omega=p.max_omega, max_v_back=p.max_v_back)
+        self.robot = robot = load_robot(p.robot)
+        base = robot.base
+        self.body = base.footprint
+        self.mounts = Mounts.of(robot)
+        limits = Limits(max_v=base.max_v, max_omega=base.max_omega, max_v_back=base.reverse_limit)
         self.arbiter = Arbiter(p.layers, timeout=p.timeout, limits=limits)
         self.debounce = SonarDebounce(p.sonar_confirm)
         self.sonar_ranges: np.ndarray | None = None
@@ -186,35 +176,18 @@ class DriveAgent(Agent):
         pts = np.concatenate([e[1] for e in self._echoes])
         pts = (pts - (odom.x, odom.y)) @ np.array([[c, -s], [s, c]])
         # in front of the laser, today's scan has measured again what was there
-        return pts[pts[:, 0] < self.params.laser_origin[0]]
+        return pts[pts[:, 0] < self.mounts.laser[0]]
 
     def perception(self) -> Perception:
         """The range sensors as the emergency stop sees them (sonar debounced)."""
-        p = self.params
-        scan = self.latest.get("laser")
-        sonar = self.latest.get("sonar")
-        laser_ranges = laser_angles = None
-        laser_max = 8.0
-        if isinstance(scan, LaserScan):
-            laser_ranges = np.asarray(scan.ranges, dtype=float)
-            laser_angles = scan.angle_min + np.arange(len(laser_ranges)) * scan.angle_increment
-            laser_max = scan.range_max if scan.range_max > 0 else laser_max
-        sonar_angles = origins = None
-        sonar_max = 10.0
-        if isinstance(sonar, RangeArray) and self.sonar_ranges is not None:
-            sonar_angles = np.asarray(sonar.angles, dtype=float)
-            sonar_max = sonar.range_max if sonar.range_max > 0 else sonar_max
-            if p.sonar_origins is not None:
-                origins = np.asarray(p.sonar_origins, dtype=float)
-        return Perception(
-            laser_ranges=laser_ranges,
-            laser_angles=laser_angles,
-            sonar_ranges=self.sonar_ranges if sonar_angles is not None else None,
-            sonar_angles=sonar_angles,
-            laser_max=laser_max,
-            sonar_max=sonar_max,
-            laser_origin=p.laser_origin,
-            sonar_origins=origins,
+        scan, sonar = self.latest.get("laser"), self.latest.get("sonar")
+        return Perception.from_messages(
+            scan=scan if isinstance(scan, LaserScan) else None,
+            sonar=sonar
+            if isinstance(sonar, RangeArray) and self.sonar_ranges is not None
+            else None,
+            mounts=self.mounts,
+            sonar_ranges=self.sonar_ranges,
         )
 
     def decide(self, now: float) -> DriveState:
@@ -224,13 +197,7 @@ class DriveAgent(Agent):
         estop = blocked = False
         if p.estop and (cmd.v != 0.0 or cmd.omega != 0.0):
             seen = self.perception()
-            safe = emergency_stop(
-                cmd,
-                seen,
-                stop_distance=p.stop_distance,
-                half_width=p.half_width + p.side_margin,
-                half_length=p.half_length,
-            )
+            safe = emergency_stop(cmd, seen, self.body, p.stop_distance, p.side_margin)
             estop = safe.v != cmd.v
             if p.turn_guard and safe.omega != 0.0:
                 safe, blocked = self._guard_turn(seen, safe)
@@ -240,12 +207,12 @@ class DriveAgent(Agent):
     def _guard_turn(self, seen: Perception, cmd: Command) -> tuple[Command, bool]:
         """``cmd`` if its arc is clear; else straight on (already checked by the emergency
         stop), else turning on the spot, else standing still."""
-        p = self.params
+        p, body = self.params, self.body
         points = np.concatenate([seen.obstacles(), self.remembered()])
 
         def hits(c: Command) -> bool:
             return turn_blocked(
-                points, c.omega, p.half_length, p.half_width, margin=p.turn_margin, v=c.v
+                points, c.omega, body.half_length, body.half_width, margin=p.turn_margin, v=c.v
             )
 
         if not hits(cmd):

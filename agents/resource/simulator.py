@@ -1,12 +1,17 @@
-"""The simulated Scooter as one resource agent: its whole hardware, and the graph's clock.
+"""The simulated robot as one resource agent: its whole hardware, and the graph's clock.
 
-On the real robot each device (laser, sonar ring, odometry, DMU, compass, camera, drive base) is
-its own resource agent. In simulation they all read one physics state, and splitting that state
-across processes would only add a round trip per step and lose the bit-for-bit repeatability of
-a seeded run; so one agent owns the :class:`~sims.simulation.Simulation` and publishes every
-device's output under the name and type the real device's agent would use. Each tick is one
-physics step with the newest base command; the readings that came due are published after it,
-stamped with the simulated time the agent has just moved the clock to.
+On a real robot each device (laser, sonar ring, odometry, IMU, compass, camera, drive base) is
+its own driver behind a topic. In simulation they all read one physics state, and splitting that
+state across processes would only add a round trip per step and lose the bit-for-bit
+repeatability of a seeded run; so one agent owns the :class:`~sims.simulation.Simulation` of the
+robot its description names and publishes every sensor's output under the stream name and frame
+the description gives. Each tick is one physics step with the newest base command; the readings
+that came due are published after it, stamped with the simulated time the agent has just moved
+the clock to.
+
+Like a real base controller, the simulated base stops by itself when commands stop: ``cmd``
+older than the base's ``cmd_timeout`` (0.5 s of simulated time for Scooter) is replaced by a
+stop, whoever stopped sending.
 """
 
 from __future__ import annotations
@@ -15,12 +20,14 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
+from pydantic import Field
 
 from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError
+from ima.config.types import Hz, RateOrOff, Seed
 from ima.errors import ImaError
 from ima.messages import (
     Clock,
@@ -35,17 +42,15 @@ from ima.messages import (
     RangeArray,
     Twist,
 )
-from sims.sensors import laser as laser_model
-from sims.sensors import sonar as sonar_model
-from sims.simulation import SensorRates, Simulation
+from ima.robot import Laser, Robot, Sonar, load_robot
+from sims.simulation import TRUTH, Simulation
 from sims.world_file import load_world
 
-_RATE_KEYS = tuple(SensorRates.__dataclass_fields__)
 _TRACE_COLUMNS = "wall,t,x,y,theta,v,omega,cmd_v,cmd_omega"
 
 
 class SimulatorAgent(Agent):
-    """Scooter's hardware in a pymunk world: sensors out, the drive base's twist in."""
+    """A robot's hardware in a pymunk world: sensors out, the drive base's twist in."""
 
     kind = AgentKind.RESOURCE
     inputs: ClassVar[dict[str, Input]] = {"cmd": Input(Twist)}
@@ -63,23 +68,25 @@ class SimulatorAgent(Agent):
 
     @dataclass
     class Params:
-        """``rate`` is the physics rate (one step per tick); ``rates`` the sensors' rates in Hz
-        by name (laser, sonar, odometry, dmu, compass, camera, pose, contact), 3 Hz if unset.
+        """``robot`` a built-in robot or a description file; ``rate`` the physics rate (one step
+        per tick); ``rates`` the streams' rates in Hz by name (the robot's sensors, at their
+        described rates if unset, and the simulator's ``pose`` and ``contact``, 3 Hz).
         ``boxes`` are ``[x, y, width, height]`` (centre and size, metres); ``walkers`` extra
         people as ``{path: [[x, y], ...], speed, loop}``. ``trace`` names a CSV file that gets
         the true pose, twist and command of every step when the graph stops."""
 
         world: str = "fgh3"
+        robot: str = "scooter"
         route: str = ""
         start: tuple[float, float, float] | None = None
-        seed: int = 1
+        seed: Seed = 1
         lighting: str | None = None
         people: bool = True
-        physics_hz: float = 30.0
-        rate: float | None = None
-        rates: dict[str, float] = field(default_factory=dict)
+        physics_hz: Annotated[float, Field(ge=30.0, le=1000.0)] = 30.0
+        rate: Hz | None = None
+        rates: dict[str, RateOrOff] = field(default_factory=dict)
         camera: bool = True
-        slip: float = 0.0
+        slip: Annotated[float, Field(ge=0.0, lt=0.5)] = 0.0
         boxes: list[tuple[float, float, float, float]] = field(default_factory=list)
         walkers: list[dict[str, Any]] = field(default_factory=list)
         trace: str = ""
@@ -95,13 +102,11 @@ class SimulatorAgent(Agent):
                         "rate",
                     )
                 self.physics_hz = self.rate
-            for key, value in self.rates.items():
-                if key not in _RATE_KEYS:
-                    raise ParamError(
-                        f"unknown sensor '{key}' (sensors: {', '.join(_RATE_KEYS)})", f"rates.{key}"
-                    )
-                if not math.isfinite(value) or value < 0:
-                    raise ParamError(f"sensor rate must be >= 0 Hz, got {value}", f"rates.{key}")
+            streams = [*load_robot(self.robot).present, *TRUTH]
+            for key in self.rates:
+                if key not in streams:
+                    what = f"unknown sensor '{key}' (streams: {', '.join(streams)})"
+                    raise ParamError(what, f"rates.{key}")
             for i, b in enumerate(self.boxes):
                 if not all(math.isfinite(c) for c in b) or b[2] <= 0 or b[3] <= 0:
                     what = f"box {list(b)} needs finite numbers and a size > 0"
@@ -114,7 +119,7 @@ class SimulatorAgent(Agent):
         if start is None and p.route:
             route = world.route(p.route)
             start = route.start
-        rates = SensorRates(**{**{k: 3.0 for k in _RATE_KEYS}, **p.rates})
+        self.robot: Robot = load_robot(p.robot)
         self.sim = Simulation(
             world,
             seed=p.seed,
@@ -122,15 +127,17 @@ class SimulatorAgent(Agent):
             people=p.people,
             start=start,
             physics_hz=p.physics_hz,
-            rates=rates,
+            rates=p.rates,
             camera=p.camera,
             slip=p.slip,
+            robot=self.robot,
         )
         for x, y, w, h in p.boxes:
             self.sim.add_box(x, y, w, h)
         for i, spec in enumerate(p.walkers):
             self._add_walker(i, spec)
         self.cmd = (0.0, 0.0)
+        self._cmd_at = -math.inf  # when the last command arrived (graph time)
         self._collisions = 0
         self._trace: list[tuple[float, ...]] = []
 
@@ -159,9 +166,13 @@ class SimulatorAgent(Agent):
         else:
             self.log.warning("non-finite twist from %s: base stopped", msg.header.source)
             self.cmd = (0.0, 0.0)
+        self._cmd_at = self.now()
 
     def tick(self) -> None:
         sim = self.sim
+        if self.cmd != (0.0, 0.0) and sim.time - self._cmd_at > self.robot.base.cmd_timeout:
+            self.log.warning("no command for %.2f s: base stopped", sim.time - self._cmd_at)
+            self.cmd = (0.0, 0.0)  # the base controller's own deadman
         readings = sim.step(*self.cmd)
         self.publish("clock", Clock(time=sim.time))
         for name, value in readings.items():
@@ -175,24 +186,31 @@ class SimulatorAgent(Agent):
             self._trace.append((time.time(), sim.time, x, y, theta, *sim.twist, *self.cmd))
 
     def _publish_reading(self, name: str, value: Any) -> None:
-        if name == "laser":
-            self.publish("laser", laser_scan(value))
-        elif name == "sonar":
-            self.publish("sonar", sonar_ring(value))
-        elif name == "odometry":
+        s = self.robot.sensors
+        msg: Message
+        if name == "laser" and s.laser is not None:
+            msg = laser_scan(s.laser, value)
+        elif name == "sonar" and s.sonar is not None:
+            msg = sonar_ring(s.sonar, value)
+        elif name == "odom" and s.odom is not None:
             x, y, theta, v, omega = (float(c) for c in value)
-            self.publish("odom", _odometry(x, y, theta, v, omega))
-        elif name == "dmu":
-            self.publish("dmu", Dmu(values=np.asarray(value, dtype=float)))
-        elif name == "compass":
-            self.publish("compass", Compass(heading_deg=float(value)))
-        elif name == "camera":
-            self.publish("camera", Image(encoding="rgb8", data=value))
+            msg = Odometry(x=x, y=y, theta=theta, v=v, omega=omega)
+            msg.header.frame_id = s.odom.frame_id
+        elif name == "dmu" and s.dmu is not None:
+            msg = Dmu(values=np.asarray(value, dtype=float))
+            msg.header.frame_id = s.dmu.frame_id
+        elif name == "compass" and s.compass is not None:
+            msg = Compass(heading_deg=float(value))
+            msg.header.frame_id = s.compass.frame_id
+        elif name == "camera" and s.camera is not None:
+            msg = Image(encoding="rgb8", data=value)
+            msg.header.frame_id = s.camera.frame_id
         elif name == "pose":
             msg = Pose2D(x=float(value[0]), y=float(value[1]), theta=float(value[2]))
             msg.header.frame_id = "world"
-            self.publish("pose", msg)
-        # "contact" readings (touched since the last one) are covered by the Contact messages
+        else:  # "contact" readings (touched since the last one): the Contact messages say so
+            return
+        self.publish(name, msg)
 
     def teardown(self) -> None:
         if self.params.trace and hasattr(self, "sim"):
@@ -200,41 +218,28 @@ class SimulatorAgent(Agent):
             np.savetxt(Path(self.params.trace), rows, delimiter=",", header=_TRACE_COLUMNS)
 
 
-def laser_scan(ranges: np.ndarray) -> LaserScan:
-    """The SICK LMS-200's scan as a ``LaserScan``: beam 0 on the right, 1 degree apart."""
-    return LaserScan(
-        angle_min=-math.pi / 2,
-        angle_max=math.pi / 2,
-        angle_increment=math.pi / 180,
-        range_min=0.0,
-        range_max=laser_model.MAX_RANGE,
+def laser_scan(spec: Laser, ranges: np.ndarray) -> LaserScan:
+    """A scan as ``sensor_msgs/LaserScan``, its angles and range from the description."""
+    msg = LaserScan(
+        angle_min=float(spec.angles[0]),
+        angle_max=float(spec.angles[-1]),
+        angle_increment=spec.increment,
+        range_min=spec.range_min,
+        range_max=spec.range_max,
         ranges=np.asarray(ranges, dtype=np.float32),
     )
-
-
-def sonar_ring(ranges: np.ndarray) -> RangeArray:
-    """The 17 Polaroid readings with each transducer's bearing from the robot's x axis."""
-    return RangeArray(
-        range_min=sonar_model.MIN_RANGE,
-        range_max=sonar_model.MAX_RANGE,
-        field_of_view=sonar_model.CONE,
-        ranges=np.asarray(ranges, dtype=np.float32),
-        angles=np.asarray(sonar_model.SONAR_ANGLES, dtype=np.float32),
-    )
-
-
-def _odometry(x: float, y: float, theta: float, v: float, omega: float) -> Odometry:
-    msg = Odometry(x=x, y=y, theta=theta, v=v, omega=omega)
-    msg.header.frame_id = "odom"
+    msg.header.frame_id = spec.frame_id
     return msg
 
 
-def sensor_mounts() -> dict[str, Any]:
-    """Where the simulated body carries its range sensors (robot frame), for the drive's params."""
-    return {
-        "laser_origin": (laser_model.MOUNT_X, 0.0),
-        "sonar_origins": [
-            (float(x), float(y))
-            for x, y in zip(sonar_model.SONAR_X, sonar_model.SONAR_Y, strict=True)
-        ],
-    }
+def sonar_ring(spec: Sonar, ranges: np.ndarray) -> RangeArray:
+    """One sweep with each transducer's bearing in ``base_link``."""
+    msg = RangeArray(
+        range_min=spec.range_min,
+        range_max=spec.range_max,
+        field_of_view=math.radians(spec.cone_deg),
+        ranges=np.asarray(ranges, dtype=np.float32),
+        angles=np.asarray(spec.angles, dtype=np.float32),
+    )
+    msg.header.frame_id = spec.frame_id
+    return msg

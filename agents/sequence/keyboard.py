@@ -24,9 +24,10 @@ from dataclasses import dataclass
 from typing import ClassVar, Literal, TextIO
 
 from ima.agent import Agent, AgentKind, Input
+from ima.config.types import Hz, PositiveSeconds, Speed, TurnRate
 from ima.errors import ImaError
 from ima.messages import Message, Odometry, Pose2D, Twist
-from sims import robot
+from ima.robot import load_robot
 
 Key = Literal["up", "down", "left", "right", "stop", "quit"]
 
@@ -127,21 +128,17 @@ class KeyboardTeleopAgent(Agent):
 
     @dataclass
     class Params:
-        rate: float = 10.0
-        v_step: float = 0.05  # m/s per up/down press
-        omega_step: float = 0.1  # rad/s per left/right press
-        max_v: float = robot.MAX_V
-        max_omega: float = robot.MAX_OMEGA
+        robot: str = "scooter"  # whose speed limits the keys drive up to
+        rate: Hz = 10.0
+        v_step: Speed = 0.05  # m/s per up/down press
+        omega_step: TurnRate = 0.1  # rad/s per left/right press
         terminal: str = ""  # a tty device to read; empty: standard input
-        status_period: float = 0.2  # s of graph time between two status lines
+        status_period: PositiveSeconds = 0.2  # s of graph time between two status lines
 
     def setup(self) -> None:
         p = self.params
-        for key in ("v_step", "omega_step", "max_v", "max_omega"):
-            value = getattr(p, key)
-            if not (math.isfinite(value) and value > 0):
-                raise ImaError(f"{key} = {value} must be a positive number", key=key)
-        self.state = TeleopState(p.v_step, p.omega_step, p.max_v, p.max_omega)
+        base = load_robot(p.robot).base
+        self.state = TeleopState(p.v_step, p.omega_step, base.max_v, base.max_omega)
         self.decoder = KeyDecoder()
         self._terminal = _Terminal.open(p.terminal)
         self._start: float | None = None

@@ -22,7 +22,7 @@ import numpy as np
 from ima.agent import Agent, AgentKind, Input
 from ima.errors import ImaError
 from ima.messages import Message, Pose2D, Twist
-from sims import robot
+from ima.robot import load_robot
 from sims.operators import ScriptedOperator
 from sims.world_file import load_world
 
@@ -48,8 +48,7 @@ class ScriptedOperatorAgent(Agent):
         style: str = "careful"
         seed: int = 0
         rate: float = 10.0
-        max_v: float = robot.MAX_V
-        max_omega: float = robot.MAX_OMEGA
+        robot: str = "scooter"  # whose speed limits the operator drives within
         linger: float = 1.0  # s of stop sent after the operator stopped, before the graph ends
         time_limit: float = 0.0  # s; 0: 3x the route's length at the style's cruise speed
 
@@ -65,8 +64,14 @@ class ScriptedOperatorAgent(Agent):
                 hint=f"routes: {', '.join(world.routes)}",
             )
         self.route = route
+        base = load_robot(p.robot).base
         self.operator = ScriptedOperator(
-            route.waypoints, route.target, p.style, p.seed, max_v=p.max_v, max_omega=p.max_omega
+            route.waypoints,
+            route.target,
+            p.style,
+            p.seed,
+            max_v=base.max_v,
+            max_omega=base.max_omega,
         )
         cruise = float(self.operator.habits["cruise_speed"])  # type: ignore[arg-type]
         self.time_limit = p.time_limit or route_time_limit(route.length, cruise)

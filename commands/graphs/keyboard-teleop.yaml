@@ -17,13 +17,15 @@ agents:
       route: route1
       seed: 0
       lighting: day
-      rates: {laser: 3, sonar: 3, odometry: 3, dmu: 3, compass: 3, camera: 3, pose: 10}
+      robot: scooter
+      rates: {laser: 3, sonar: 3, odom: 3, dmu: 3, compass: 3, camera: 3, pose: 10}
     inputs:
       cmd: drive/cmd
   drive:
     kind: drive
     rate: 20
     params:
+      robot: scooter
       layers: [teleop]
       timeout: 0.5
     inputs:
@@ -34,6 +36,7 @@ agents:
     kind: keyboard-teleop
     rate: 10
     params:
+      robot: scooter
       v_step: 0.05
       omega_step: 0.1
     inputs:

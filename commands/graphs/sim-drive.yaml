@@ -1,4 +1,4 @@
-# The simulated Scooter under its reflexes: a commanding layer (here a cruise at a fixed twist;
+# A simulated robot (Scooter, robots/scooter.yaml) under its reflexes: a commanding layer (here a cruise at a fixed twist;
 # the sequencer or a teleoperator in other graphs) -> motor schema (avoidance) -> drive base
 # (subsumption, deadman, emergency stop, limits) -> simulator.
 #   ima launch sim-drive
@@ -16,7 +16,8 @@ agents:
       seed: 1
       people: false
       camera: false
-      rates: {laser: 10, sonar: 10, odometry: 10, pose: 10, dmu: 3, compass: 3}
+      robot: scooter               # body, limits and sensors from robots/scooter.yaml
+      rates: {laser: 10, sonar: 10, odom: 10, pose: 10, dmu: 3, compass: 3}
       boxes: [[9.0, 0.5, 0.5, 0.5], [14.0, -0.5, 0.5, 0.5]]
     inputs: {cmd: drive/cmd}
   cruise:
@@ -25,13 +26,8 @@ agents:
   avoid:
     kind: motor-schema
     params:
+      robot: scooter
       rate: 10
-      laser_origin: [0.30, 0.0]
-      sonar_origins: &sonar_origins
-        [[0.4385, -0.2853], [0.45, -0.2598], [0.4601, -0.2229], [0.4685, -0.1763],
-         [0.4748, -0.122], [0.4787, -0.0624], [0.48, 0.0], [0.4787, 0.0624], [0.4748, 0.122],
-         [0.4685, 0.1763], [0.4601, 0.2229], [0.45, 0.2598], [0.4385, 0.2853], [0.0, 0.35],
-         [-0.5, 0.2], [-0.5, -0.2], [0.0, -0.35]]
     inputs:
       desired: cruise/cmd
       goal: cruise/goal
@@ -42,13 +38,10 @@ agents:
     kind: drive
     rate: 20
     params:
+      robot: scooter               # the body and where the range sensors sit
       layers: [teleop, auto]       # highest priority first
       timeout: 0.5                 # deadman, seconds of graph clock
       stop_distance: 0.5           # the emergency stop: a behaviour parameter, fixed here
-      half_length: 0.5             # the simulated body, 1.0 m x 0.7 m
-      half_width: 0.35
-      laser_origin: [0.30, 0.0]
-      sonar_origins: *sonar_origins
     inputs:
       auto: avoid/cmd
       laser: sim/laser

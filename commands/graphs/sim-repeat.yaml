@@ -15,13 +15,14 @@ agents:
     rate: 30                       # physics steps per simulated second
     params:
       world: fgh3
+      robot: scooter               # body, limits and sensors from robots/scooter.yaml
       route: route1                # start at the route's start pose
       seed: 0
       lighting: day
       rates:                       # range sensors and headings fast for the closed loops;
         laser: 10                  # the features agent samples them at tau all the same
         sonar: 10
-        odometry: 10
+        odom: 10
         dmu: 10
         compass: 3
         camera: 3
@@ -58,17 +59,10 @@ agents:
     kind: drive
     rate: 20
     params:
+      robot: scooter               # the body and where the range sensors sit
       layers: [teleop, auto]       # highest priority first; the FSM drives 'auto'
       timeout: 0.5                 # deadman: the base stops when the sequencer goes quiet
       stop_distance: 0.5
-      half_length: 0.5
-      half_width: 0.35
-      laser_origin: [0.30, 0.0]
-      sonar_origins:
-        [[0.4385, -0.2853], [0.45, -0.2598], [0.4601, -0.2229], [0.4685, -0.1763],
-         [0.4748, -0.122], [0.4787, -0.0624], [0.48, 0.0], [0.4787, 0.0624], [0.4748, 0.122],
-         [0.4685, 0.1763], [0.4601, 0.2229], [0.45, 0.2598], [0.4385, 0.2853], [0.0, 0.35],
-         [-0.5, 0.2], [-0.5, -0.2], [0.0, -0.35]]
     inputs:
       auto: sequencer/cmd
       laser: simulator/laser

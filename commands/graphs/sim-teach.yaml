@@ -13,13 +13,14 @@ agents:
     rate: 30                     # physics steps per simulated second
     params:
       world: fgh3
+      robot: scooter             # body, limits and sensors from robots/scooter.yaml
       route: route1              # start at the route's start pose
       seed: 0
       lighting: day
       rates:                     # the thesis logged every sensor at 3 Hz
         laser: 3
         sonar: 3
-        odometry: 3
+        odom: 3
         dmu: 3
         compass: 3
         camera: 3
@@ -30,6 +31,7 @@ agents:
     kind: drive
     rate: 20
     params:
+      robot: scooter
       layers: [teleop]
       timeout: 0.5               # deadman: the base stops when the operator goes quiet
     inputs:
@@ -42,6 +44,7 @@ agents:
     params:
       world: fgh3
       route: route1
+      robot: scooter
       style: careful
       seed: 0
     inputs:

@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 
-from agents.resource.simulator import sensor_mounts
 from behaviors.baselines import arclength
 from commands.harness.graphs import POLICIES, policy_graph
 from ima.errors import ImaError
@@ -346,7 +345,6 @@ def evaluate(
     path = ex.in_world(r.start)
     starts = start_poses(path, ex.episode(0), trials, seed, noise)
     limit = time_limit(ex)
-    mounts = sensor_mounts()
     outcomes = []
     for i, start in enumerate(starts):
         wall0 = time.monotonic()
@@ -362,7 +360,6 @@ def evaluate(
             lighting,
             people,
             slip,
-            mounts,
         )
         watch, reason, duration = run_inline(graph, limit, watched)
         finished = reason not in ("", None) and not reason.startswith(("reached", "stalled"))

@@ -20,7 +20,7 @@ from ima.graph import Graph, builtin_graph, load_graph
 REPEAT_GRAPH = builtin_graph("sim-repeat")
 POLICIES = ("learned", "replay", "odometry")
 BASELINE_KINDS = {"replay": "replay-baseline", "odometry": "odometry-repeat"}
-SENSOR_RATES = {"laser": 10.0, "sonar": 10.0, "odometry": 10.0, "pose": 10.0, "contact": 10.0}
+SENSOR_RATES = {"laser": 10.0, "sonar": 10.0, "odom": 10.0, "pose": 10.0, "contact": 10.0}
 
 
 def simulator_params(
@@ -47,7 +47,6 @@ def baseline_graph(
     policy: str,
     model: Path,
     sim: dict[str, Any],
-    mounts: dict[str, Any],
 ) -> Graph:
     """Simulator -> baseline policy -> drive (``auto`` layer, under teleop) -> simulator."""
     inputs = {"odom": "simulator/odom"} if policy == "odometry" else {}
@@ -77,10 +76,9 @@ def baseline_graph(
                 "kind": "drive",
                 "rate": 20,
                 "params": {
+                    "robot": sim.get("robot", "scooter"),
                     "layers": ["teleop", "auto"],
                     "timeout": 0.5,
-                    "laser_origin": list(mounts["laser_origin"]),
-                    "sonar_origins": [list(o) for o in mounts["sonar_origins"]],
                 },
                 "inputs": {
                     "auto": "policy/cmd",
@@ -126,10 +124,9 @@ def policy_graph(
     lighting: str | None,
     people: bool,
     slip: float,
-    mounts: dict[str, Any],
 ) -> tuple[Graph, list[str]]:
     """One evaluation trial's graph and the addresses whose state/status messages to watch."""
     sim = simulator_params(world, start, seed, lighting, people, slip)
     if policy == "learned":
         return learned_graph(fsm, sim)
-    return baseline_graph(policy, fsm.parent, sim, mounts), ["policy/status"]
+    return baseline_graph(policy, fsm.parent, sim), ["policy/status"]

@@ -1,4 +1,5 @@
-"""Scooter's camera: a 160 x 120 RGB view rendered from the 2D world, one ray per column.
+"""An RGB camera as its robot describes it (Scooter's: 160 x 120, 85 degrees across), rendered
+from the 2D world, one ray per column.
 
 Each column casts one ray (the shared ray caster); the first surface it meets is drawn as a
 vertical span whose height falls with depth, coloured by its material and textured by where the
@@ -19,14 +20,12 @@ from typing import Any
 import cv2
 import numpy as np
 
+from ima.geometry import to_world
+from ima.robot import Camera as CameraSpec
 from sims.lighting import Lighting
 from sims.sensors.raycast import Scene
 from sims.world import BARK, BRICK, CONCRETE, DOOR, FABRIC, FLAT, GLASS, STEEL, WOOD, World
 
-WIDTH, HEIGHT = 160, 120
-HFOV = math.radians(85.0)
-CAMERA_HEIGHT = 1.0  # m above the floor
-MOUNT_X = 0.2  # m ahead of the robot's centre
 FAR = 60.0  # m; nothing beyond is drawn
 GROUND_RES = 0.2  # m per ground-raster cell
 SUN = np.array([255.0, 244.0, 214.0], dtype=np.float32)
@@ -42,18 +41,24 @@ class Appearance:
 
 
 class Camera:
-    def __init__(self, world: World, rng: np.random.Generator, lighting: Lighting) -> None:
+    def __init__(
+        self, world: World, rng: np.random.Generator, lighting: Lighting, spec: CameraSpec
+    ) -> None:
         self.rng = rng
+        self.spec = spec
+        self.width, self.height, self.hfov = spec.width, spec.height, math.radians(spec.hfov_deg)
+        self.eye = spec.mount.z if spec.mount.z > 0 else 1.0  # m above the floor
+        w, h = self.width, self.height
         self.indoor = world.indoor
-        self.f = (WIDTH / 2) / math.tan(HFOV / 2)
-        self.horizon = HEIGHT / 2
-        cols = np.arange(WIDTH) + 0.5
-        self.tan_a = (WIDTH / 2 - cols) / self.f  # positive to the left
+        self.f = (w / 2) / math.tan(self.hfov / 2)
+        self.horizon = h / 2
+        cols = np.arange(w) + 0.5
+        self.tan_a = (w / 2 - cols) / self.f  # positive to the left
         self.alpha = np.arctan(self.tan_a)
         self.cos_a = np.cos(self.alpha)
-        self.rows = (np.arange(HEIGHT, dtype=np.float32) + 0.5)[:, None]
-        self.floor_rows = np.arange(int(self.horizon), HEIGHT)
-        self.floor_dist = self.f * CAMERA_HEIGHT / (self.floor_rows + 0.5 - self.horizon)
+        self.rows = (np.arange(h, dtype=np.float32) + 0.5)[:, None]
+        self.floor_rows = np.arange(int(self.horizon), h)
+        self.floor_dist = self.f * self.eye / (self.floor_rows + 0.5 - self.horizon)
         self._ground = _ground_raster(world) if world.ground_areas else None
         self.floor_colour = np.array(world.floor_colour, dtype=np.float32)
         self.ceiling_colour = np.array(world.ceiling_colour, dtype=np.float32)
@@ -68,16 +73,16 @@ class Camera:
         """Ceiling or sky above the horizon, floor below, channel-first (3, H, W)."""
         r = self.rows[:, 0]
         above = r < self.horizon
-        bg = np.empty((HEIGHT, 3), dtype=np.float32)
+        bg = np.empty((self.height, 3), dtype=np.float32)
         if self.indoor:
             bg[above] = self.ceiling_colour * (0.75 + 0.25 * (r[above] / self.horizon))[:, None]
         else:
             sky = np.array(self.lighting.sky, dtype=np.float32)
             lift = (r[above] / self.horizon)[:, None]  # paler towards the horizon
             bg[above] = sky * (1 - 0.35 * lift) + 235.0 * 0.35 * lift
-        depth = (r[~above] - self.horizon) / (HEIGHT - self.horizon)
+        depth = (r[~above] - self.horizon) / (self.height - self.horizon)
         bg[~above] = self.floor_colour * (0.6 + 0.4 * depth)[:, None]
-        return np.ascontiguousarray(np.broadcast_to(bg.T[:, :, None], (3, HEIGHT, WIDTH)))
+        return np.ascontiguousarray(np.broadcast_to(bg.T[:, :, None], (3, self.height, self.width)))
 
     def render(
         self,
@@ -88,18 +93,18 @@ class Camera:
         theta: float,
         ambient: float = 1.0,
     ) -> np.ndarray:
-        """One (120, 160, 3) uint8 RGB frame from the robot's pose."""
+        """One (height, width, 3) uint8 RGB frame from the robot's pose."""
         c, s = math.cos(theta), math.sin(theta)
-        ox, oy = x + MOUNT_X * c, y + MOUNT_X * s
+        ox, oy = to_world((x, y, theta), self.spec.mount.xy)
         ang = theta + self.alpha
         dx, dy = np.cos(ang), np.sin(ang)
-        dist, index = scene.cast(ox, oy, dx, dy, FAR, reach=math.inf, forward=(c, s), fov=HFOV)
+        dist, index = scene.cast(ox, oy, dx, dy, FAR, reach=math.inf, forward=(c, s), fov=self.hfov)
         hit = index >= 0
         z = np.maximum(dist * self.cos_a, 0.05).astype(np.float32)
         k = np.where(hit, index, 0)
         height = np.where(hit, look.height[k], 0.0).astype(np.float32)
-        top = self.horizon - self.f * (height - CAMERA_HEIGHT) / z
-        bottom = np.where(hit, self.horizon + self.f * CAMERA_HEIGHT / z, -1.0)
+        top = self.horizon - self.f * (height - self.eye) / z
+        bottom = np.where(hit, self.horizon + self.f * self.eye / z, -1.0)
         wall = ((self.rows >= top) & (self.rows < bottom)).astype(np.float32)
 
         if self._ground is not None:
@@ -108,8 +113,8 @@ class Camera:
         else:
             bg = self.background
         hx, hy = ox + dist * dx, oy + dist * dy
-        yw = CAMERA_HEIGHT + (self.horizon - self.rows) * (z / self.f)  # height on the surface
-        shade = np.ones((HEIGHT, WIDTH), dtype=np.float32)
+        yw = self.eye + (self.horizon - self.rows) * (z / self.f)  # height on the surface
+        shade = np.ones((self.height, self.width), dtype=np.float32)
         glow = None
         normals = None if self.indoor else scene.normals(index, hx, hy)
         u = None
@@ -151,7 +156,7 @@ class Camera:
     ) -> np.ndarray:
         """Where along the surface each ray struck (m), for textures."""
         n = scene.n_segments
-        u = np.zeros(WIDTH)
+        u = np.zeros(self.width)
         seg = hit & (index < n)
         i = index[seg]
         u[seg] = np.hypot(hx[seg] - scene.x0[i], hy[seg] - scene.y0[i])
@@ -168,7 +173,7 @@ class Camera:
         gy = oy + fwd * (s + self.tan_a[None, :] * c)
         ix = np.clip(((gx - x_min) / GROUND_RES).astype(np.int32), 0, raster.shape[2] - 1)
         iy = np.clip(((gy - y_min) / GROUND_RES).astype(np.int32), 0, raster.shape[1] - 1)
-        depth = ((self.floor_rows + 0.5 - self.horizon) / (HEIGHT - self.horizon))[:, None]
+        depth = ((self.floor_rows + 0.5 - self.horizon) / (self.height - self.horizon))[:, None]
         shade = (0.7 + 0.3 * depth).astype(np.float32)
         row0 = int(self.floor_rows[0])
         for ch in range(3):
@@ -182,18 +187,18 @@ class Camera:
         sun_col = None
         if not self.indoor:
             rel = (self.lighting.sun_azimuth - theta + math.pi) % (2 * math.pi) - math.pi
-            if abs(rel) < HFOV / 2 + 0.3:
-                sun_col = WIDTH / 2 - self.f * math.tan(rel)
+            if abs(rel) < self.hfov / 2 + 0.3:
+                sun_col = self.width / 2 - self.f * math.tan(rel)
         if glow is None and sun_col is None:
             return 0.12 * g
-        profile = np.full(WIDTH, 0.12 * g, dtype=np.float32)
+        profile = np.full(self.width, 0.12 * g, dtype=np.float32)
         if glow is not None:
             kernel = np.ones(15, dtype=np.float32) / 15
             profile += g * np.convolve(glow.max(axis=0), kernel, mode="same")
-        haze = np.broadcast_to(profile[None, :], (HEIGHT, WIDTH)).copy()
+        haze = np.broadcast_to(profile[None, :], (self.height, self.width)).copy()
         if sun_col is not None:
             sun_row = self.horizon - self.f * math.tan(self.lighting.sun_elevation)
-            cols = np.arange(WIDTH)[None, :]
+            cols = np.arange(self.width)[None, :]
             r2 = ((cols - sun_col) / 30.0) ** 2 + ((self.rows - sun_row) / 30.0) ** 2
             haze += 0.8 * g * np.exp(-r2).astype(np.float32)
         return np.minimum(haze, 0.95)

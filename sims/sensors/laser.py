@@ -1,9 +1,10 @@
-"""The SICK LMS-200: 181 beams over the front half-plane, 8 m, 10 mm resolution, ~5 mm noise.
+"""A planar laser as its robot describes it (Scooter's: a SICK LMS-200, 181 beams over the
+front half-plane, 8 m, 10 mm resolution, ~5 mm noise).
 
-Beam ``i`` points at ``-pi/2 + i * pi/180`` in the robot frame (beam 0 to the right, 90 straight
-ahead, 180 to the left). A beam that meets nothing within range reads the maximum range.
-:func:`reference_scan` casts the same beams with pymunk's own segment queries; the benchmark
-compares speed against it and a test checks that both agree.
+Beam ``i`` points at ``angles[i]`` from the laser's own axis, which sits at its mount on the
+body. A beam that meets nothing within range reads the maximum range. :func:`reference_scan`
+casts the same beams with pymunk's own segment queries; the benchmark compares speed against it
+and a test checks that both agree.
 """
 
 from __future__ import annotations
@@ -13,44 +14,50 @@ import math
 import numpy as np
 import pymunk
 
+from ima.geometry import to_world
+from ima.robot import Laser as LaserSpec
 from sims.sensors.raycast import Scene
-
-LASER_ANGLES = -math.pi / 2 + np.arange(181) * (math.pi / 180)
-MAX_RANGE = 8.0
-RESOLUTION = 0.01
-NOISE_SD = 0.005
-MOUNT_X = 0.30  # m ahead of the robot's centre, on the front deck
-
-_COS, _SIN = np.cos(LASER_ANGLES), np.sin(LASER_ANGLES)
 
 
 class Laser:
     """Scans a :class:`Scene` from the robot's pose."""
 
-    def __init__(self, rng: np.random.Generator, noise_sd: float = NOISE_SD) -> None:
+    def __init__(self, rng: np.random.Generator, spec: LaserSpec) -> None:
         self.rng = rng
-        self.noise_sd = noise_sd
+        self.spec = spec
+        angles = spec.angles + spec.mount.yaw  # in the body frame
+        self._cos, self._sin = np.cos(angles), np.sin(angles)
 
     def scan(self, scene: Scene, x: float, y: float, theta: float) -> np.ndarray:
+        spec = self.spec
         c, s = math.cos(theta), math.sin(theta)
-        dx, dy = _COS * c - _SIN * s, _SIN * c + _COS * s
-        dist, _ = scene.cast(x + MOUNT_X * c, y + MOUNT_X * s, dx, dy, MAX_RANGE)
-        hit = dist < MAX_RANGE
-        noisy = dist + self.rng.normal(0.0, self.noise_sd, dist.shape)
-        out = np.where(hit, np.round(noisy / RESOLUTION) * RESOLUTION, MAX_RANGE)
-        return np.clip(out, 0.0, MAX_RANGE).astype(np.float32)
+        dx, dy = self._cos * c - self._sin * s, self._sin * c + self._cos * s
+        ox, oy = to_world((x, y, theta), spec.mount.xy)
+        dist, _ = scene.cast(ox, oy, dx, dy, spec.range_max)
+        hit = dist < spec.range_max
+        if spec.noise > 0:
+            dist = dist + self.rng.normal(0.0, spec.noise, dist.shape)
+        if spec.resolution > 0:
+            dist = np.round(dist / spec.resolution) * spec.resolution
+        out = np.where(hit, dist, spec.range_max)
+        return np.clip(out, spec.range_min, spec.range_max).astype(np.float32)
 
 
 def reference_scan(
-    space: pymunk.Space, x: float, y: float, theta: float, shape_filter: pymunk.ShapeFilter
+    space: pymunk.Space,
+    spec: LaserSpec,
+    x: float,
+    y: float,
+    theta: float,
+    shape_filter: pymunk.ShapeFilter,
 ) -> np.ndarray:
     """Noise-free ranges from pymunk ``segment_query_first``, one query per beam."""
-    c, s = math.cos(theta), math.sin(theta)
-    ox, oy = x + MOUNT_X * c, y + MOUNT_X * s
-    out = np.full(len(LASER_ANGLES), MAX_RANGE)
-    for i, a in enumerate(LASER_ANGLES):
-        end = (ox + MAX_RANGE * math.cos(theta + a), oy + MAX_RANGE * math.sin(theta + a))
+    ox, oy = to_world((x, y, theta), spec.mount.xy)
+    far = spec.range_max
+    out = np.full(spec.beams, far)
+    for i, a in enumerate(spec.angles + spec.mount.yaw):
+        end = (ox + far * math.cos(theta + a), oy + far * math.sin(theta + a))
         hit = space.segment_query_first((ox, oy), end, 0.0, shape_filter)
         if hit is not None:
-            out[i] = hit.alpha * MAX_RANGE
+            out[i] = hit.alpha * far
     return out

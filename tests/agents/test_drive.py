@@ -11,16 +11,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from agents.resource.drive import DriveAgent
-from agents.resource.simulator import laser_scan, sensor_mounts, sonar_ring
+from agents.resource.simulator import laser_scan, sonar_ring
 from behaviors.sonar_filter import SonarDebounce
 from ima.config import validate as build_params
 from ima.errors import ImaError
 from ima.graph import Graph, load_graph
 from ima.inline import InlineRunner
 from ima.messages import Header, Status, Twist
+from ima.robot import load_robot
 from ima.testing import TestPort
 
 CRUISE = "agents.behavior.cruise:CruiseAgent"
+SCOOTER = load_robot("scooter")
 WALL_X = 41.2  # the east end of fgh3's south corridor
 
 
@@ -35,13 +37,13 @@ def sim_graph(
             "kind": "simulator",
             "rate": 30,
             "params": {"world": "fgh3", "start": list(start), "people": False, "camera": False,
-                       "rates": {"laser": 10, "sonar": 10, "odometry": 10, "pose": 30}},
+                       "rates": {"laser": 10, "sonar": 10, "odom": 10, "pose": 30}},
             "inputs": {"cmd": "drive/cmd"},
         },
         "drive": {
             "kind": "drive",
             "rate": 20,
-            "params": {"layers": ["teleop", "auto"], **sensor_mounts(), **(drive or {})},
+            "params": {"layers": ["teleop", "auto"], **(drive or {})},
             "inputs": {"laser": "sim/laser", "sonar": "sim/sonar",
                        **{layer: f"{layer}/cmd" for layer in sources}},
         },
@@ -144,7 +146,7 @@ def test_a_nan_command_is_refused_named_by_its_source_and_the_base_stops() -> No
 
 def drive_alone(**params: Any) -> tuple[DriveAgent, TestPort]:
     port = TestPort()
-    values = {**sensor_mounts(), **params}
+    values = dict(params)
     agent = DriveAgent("drive", build_params(DriveAgent.Params, values), port)
     agent.setup()
     return agent, port
@@ -179,15 +181,17 @@ def clear_scan() -> np.ndarray:
 
 def test_a_lone_short_sonar_echo_does_not_stop_the_base_but_a_repeated_one_does() -> None:
     agent, _ = drive_alone(layers=["auto"])
-    agent._deliver("laser", laser_scan(clear_scan()))
+    agent._deliver("laser", laser_scan(SCOOTER.sensors.laser, clear_scan()))
     ring = np.full(17, 10.0, dtype=np.float32)
     short = ring.copy()
     short[6] = 0.5  # straight ahead at the sonar's shortest range: 0.48 m from the bumper
-    agent._deliver("sonar", sonar_ring(ring))
-    agent._deliver("sonar", sonar_ring(short))  # cross-talk: one sweep
+    agent._deliver("sonar", sonar_ring(SCOOTER.sensors.sonar, ring))
+    agent._deliver("sonar", sonar_ring(SCOOTER.sensors.sonar, short))  # cross-talk: one sweep
     offer(agent, "auto", 0.4, 0.0, 0.0)
     assert agent.decide(0.0).command.v == 0.4
-    agent._deliver("sonar", sonar_ring(short))  # the echo repeats: a real obstacle
+    agent._deliver(
+        "sonar", sonar_ring(SCOOTER.sensors.sonar, short)
+    )  # the echo repeats: a real obstacle
     state = agent.decide(0.0)
     assert state.command.v == 0.0 and state.estop
 
@@ -196,12 +200,12 @@ def test_the_laser_stops_the_base_at_once_without_waiting_for_a_second_scan() ->
     agent, _ = drive_alone(layers=["auto"])
     scan = clear_scan()
     scan[85:96] = 0.2 + 0.45  # 0.45 m in front of the bumper (laser 0.3 m ahead of 0.5)
-    agent._deliver("laser", laser_scan(scan))
+    agent._deliver("laser", laser_scan(SCOOTER.sensors.laser, scan))
     offer(agent, "auto", 0.5, 0.2, 0.0)
     state = agent.decide(0.1)
     assert (state.command.v, state.command.omega, state.estop) == (0.0, 0.2, True)
     scan[85:96] = 0.2 + 0.6
-    agent._deliver("laser", laser_scan(scan))
+    agent._deliver("laser", laser_scan(SCOOTER.sensors.laser, scan))
     assert agent.decide(0.1).command.v == 0.5
 
 
@@ -218,8 +222,8 @@ def test_sonar_debounce_keeps_the_longer_of_the_last_two_sweeps() -> None:
         ("layers: [teleop, joystick]", "agents.drive.params.layers[1]", "unknown layer"),
         ("layers: [auto, auto]", "agents.drive.params.layers", "repeat"),
         ("layers: []", "agents.drive.params.layers", "at least one layer"),
-        ("timeout: 0", "agents.drive.params.timeout", "positive"),
-        ("stop_distance: -0.1", "agents.drive.params.stop_distance", ">= 0 m"),
+        ("timeout: 0", "agents.drive.params.timeout", "greater than 0"),
+        ("stop_distance: -0.1", "agents.drive.params.stop_distance", "greater than or equal to 0"),
     ],
 )
 def test_bad_drive_parameters_name_the_line_and_key(params: str, key: str, text: str) -> None:
@@ -254,19 +258,19 @@ def test_a_box_drawn_level_with_the_rear_still_blocks_the_corner_swing_with_odom
     from ima.messages import Odometry
 
     agent, _ = drive_alone(layers=["auto"], estop=True)
-    sonar = sonar_ring(np.full(17, 10.0, dtype=np.float32))
+    sonar = sonar_ring(SCOOTER.sensors.sonar, np.full(17, 10.0, dtype=np.float32))
     agent._deliver("sonar", sonar)
     agent._deliver("sonar", sonar)
     scan = clear_scan()
     scan[55] = 0.87  # 35 degrees right of the laser: the box at (1.01, -0.50) from the centre
     if wired:
         agent._deliver("odom", Odometry(Header(0.0, 0, "sim"), 0.0, 0.0, 0.0))
-    first = laser_scan(scan)
+    first = laser_scan(SCOOTER.sensors.laser, scan)
     first.header.stamp = 0.0
     agent._deliver("laser", first)
     if wired:
         agent._deliver("odom", Odometry(Header(2.8, 0, "sim"), 1.4, 0.0, 0.0))
-    later = laser_scan(clear_scan())
+    later = laser_scan(SCOOTER.sensors.laser, clear_scan())
     later.header.stamp = 2.8
     agent._deliver("laser", later)
     offer(agent, "auto", 0.0, 1.0, 2.8)
@@ -288,14 +292,14 @@ def test_a_remembered_echo_the_laser_sees_again_is_taken_from_the_new_scan(
     from ima.messages import Odometry
 
     agent, _ = drive_alone(layers=["auto"], estop=True)
-    sonar = sonar_ring(np.full(17, 10.0, dtype=np.float32))
+    sonar = sonar_ring(SCOOTER.sensors.sonar, np.full(17, 10.0, dtype=np.float32))
     agent._deliver("sonar", sonar)
     agent._deliver("sonar", sonar)
     near = clear_scan()
     near[26] = 0.47  # 64 degrees right of the laser: (0.51, -0.42) from the centre
     for t in (0.0, 0.1):
         agent._deliver("odom", Odometry(Header(t, 0, "sim"), 0.0, 0.0, 0.0))
-        scan = laser_scan(near if t == 0.0 or still_there else clear_scan())
+        scan = laser_scan(SCOOTER.sensors.laser, near if t == 0.0 or still_there else clear_scan())
         scan.header.stamp = t
         agent._deliver("laser", scan)
     offer(agent, "auto", 0.0, -1.0, 0.1)

@@ -8,19 +8,19 @@ from typing import Any
 import pytest
 
 from agents.behavior.motor_schema import MotorSchemaAgent
-from agents.resource.simulator import laser_scan, sensor_mounts
+from agents.resource.simulator import laser_scan
 from ima.config import validate as build_params
 from ima.errors import ImaError
 from ima.graph import Graph, load_graph
 from ima.inline import InlineRunner
 from ima.messages import Header, Odometry, Twist
+from ima.robot import load_robot
 from ima.testing import TestPort
 
 CRUISE = "agents.behavior.cruise:CruiseAgent"
 
 
 def avoid_graph(boxes: list[list[float]], cruise: dict[str, Any], seed: int = 1) -> Graph:
-    mounts = sensor_mounts()
     return Graph.from_dict({
         "clock": "sim",
         "clock_owner": "sim",
@@ -29,17 +29,17 @@ def avoid_graph(boxes: list[list[float]], cruise: dict[str, Any], seed: int = 1)
                 "kind": "simulator", "rate": 30,
                 "params": {"world": "fgh3", "start": [3.0, 0.0, 0.0], "people": False,
                            "camera": False, "seed": seed, "boxes": boxes,
-                           "rates": {"laser": 10, "sonar": 10, "odometry": 10, "pose": 10}},
+                           "rates": {"laser": 10, "sonar": 10, "odom": 10, "pose": 10}},
                 "inputs": {"cmd": "drive/cmd"},
             },
             "cruise": {"kind": CRUISE, "params": cruise},
             "avoid": {
-                "kind": "motor-schema", "params": {"rate": 10, **mounts},
+                "kind": "motor-schema", "params": {"rate": 10},
                 "inputs": {"desired": "cruise/cmd", "goal": "cruise/goal", "pose": "sim/pose",
                            "odom": "sim/odom", "laser": "sim/laser", "sonar": "sim/sonar"},
             },
             "drive": {
-                "kind": "drive", "rate": 20, "params": {"layers": ["auto"], **mounts},
+                "kind": "drive", "rate": 20, "params": {"layers": ["auto"]},
                 "inputs": {"auto": "avoid/cmd", "laser": "sim/laser", "sonar": "sim/sonar"},
             },
         },
@@ -89,7 +89,7 @@ def test_with_nothing_near_the_desired_command_passes_through() -> None:
     import numpy as np
 
     agent, port = schema()
-    agent._deliver("laser", laser_scan(np.full(181, 8.0)))
+    agent._deliver("laser", laser_scan(load_robot("scooter").sensors.laser, np.full(181, 8.0)))
     agent._deliver("odom", Odometry(x=0.0, y=0.0, theta=0.0))
     agent._deliver("desired", Twist(Header(0.0, 0, "seq"), 0.4, 0.0))
     agent.tick()

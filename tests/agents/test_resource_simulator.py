@@ -42,7 +42,7 @@ def run(g: Graph, seconds: float) -> tuple[InlineRunner, dict[str, list[Message]
 
 
 def test_every_reading_comes_at_its_rate_stamped_with_the_simulated_time() -> None:
-    _, seen = run(graph({"rates": {"laser": 10, "sonar": 5, "odometry": 10, "pose": 2}}), 2.0)
+    _, seen = run(graph({"rates": {"laser": 10, "sonar": 5, "odom": 10, "pose": 2}}), 2.0)
     clocks = [m for m in seen["clock"] if isinstance(m, Clock)]
     assert [c.time for c in clocks[:3]] == pytest.approx([1 / 30, 2 / 30, 3 / 30])
     assert len(clocks) == 60
@@ -70,7 +70,7 @@ def test_the_laser_sees_the_corridor_walls_where_they_are() -> None:
 
 
 def test_a_commanded_twist_moves_the_base_and_odometry_follows() -> None:
-    rates = {"odometry": 10, "pose": 10}
+    rates = {"odom": 10, "pose": 10}
     _, seen = run(graph({"rates": rates}, {"v": 0.3, "omega": 0.0, "rate": 10}), 4.0)
     pose = seen["pose"][-1]
     odom = seen["odom"][-1]
@@ -120,7 +120,7 @@ def test_seeded_runs_repeat_to_the_bit() -> None:
     ("params", "key", "text"),
     [
         ("rates: {lidar: 10}", "agents.sim.params.rates.lidar", "unknown sensor 'lidar'"),
-        ("rates: {laser: -1}", "agents.sim.params.rates.laser", ">= 0 Hz"),
+        ("rates: {laser: -1}", "agents.sim.params.rates.laser", "greater than or equal to 0"),
         ("boxes: [[1, 2, 0, 1]]", "agents.sim.params.boxes[0]", "size > 0"),
         ("physics_hz: 60", "agents.sim.params.rate", "disagree"),
     ],

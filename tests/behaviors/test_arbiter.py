@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from world2d import RANGES, SCOOTER
 
 from behaviors.arbiter import Arbiter
 from behaviors.command import STOP, Command
@@ -121,10 +122,10 @@ def test_configuration_errors() -> None:
 def test_emergency_stop_constrains_whatever_wins() -> None:
     wall = np.full(181, 8.0)
     wall[80:101] = 0.39 + 0.3  # a wall 0.3 m in front of the bumper
-    seen = Perception(laser_ranges=wall)
+    seen = Perception(**RANGES, laser_ranges=wall)
     arb = Arbiter(LAYERS)
     arb.offer("teleop", 0.5, 0.0, stamp=0.0)
     cmd, layer = arb.output(0.0)
-    assert layer == "teleop" and emergency_stop(cmd, seen) == STOP
+    assert layer == "teleop" and emergency_stop(cmd, seen, SCOOTER) == STOP
     arb.offer("teleop", 0.5, 0.8, stamp=0.1)
-    assert emergency_stop(arb.output(0.1)[0], seen) == Command(0.0, 0.8)
+    assert emergency_stop(arb.output(0.1)[0], seen, SCOOTER) == Command(0.0, 0.8)

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from world2d import RANGES
 
 from behaviors.keep_distance import (
     COAST_STEPS,
@@ -115,7 +116,7 @@ def test_the_schema_behind_a_slow_walker_matches_its_speed_and_keeps_the_gap() -
         ranges = np.full(181, 8.0)
         beams = np.round(np.degrees(np.arctan2(pts[:, 1], pts[:, 0]))).astype(int) + 90
         np.minimum.at(ranges, beams, np.hypot(pts[:, 0], pts[:, 1]))
-        seen = Perception(laser_ranges=ranges, odom=(x, 0.0, 0.0))
+        seen = Perception(**RANGES, laser_ranges=ranges, odom=(x, 0.0, 0.0))
         cmd, state = potential_field(seen, params, state)
         x += cmd.v * PERIOD
         speeds.append(cmd.v)

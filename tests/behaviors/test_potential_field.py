@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from world2d import World, box, drive, integrate
+from world2d import RANGES, SCOOTER, World, box, drive, integrate
 
 from behaviors.command import STOP, Command
 from behaviors.emergency_stop import emergency_stop
@@ -18,14 +18,14 @@ def clear_scan() -> np.ndarray:
 
 
 def test_goal_straight_ahead_and_no_obstacle_drives_straight_at_full_speed() -> None:
-    p = Perception(laser_ranges=clear_scan(), odom=(0.0, 0.0, 0.0))
+    p = Perception(**RANGES, laser_ranges=clear_scan(), odom=(0.0, 0.0, 0.0))
     cmd, state = potential_field(p, FieldParams(goal_x=5.0, goal_y=0.0), None)
     assert cmd == Command(0.5, 0.0)
     assert state.mode == "seek"
 
 
 def test_goal_to_the_left_turns_left_and_goal_behind_turns_on_the_spot() -> None:
-    p = Perception(laser_ranges=clear_scan(), odom=(0.0, 0.0, 0.0))
+    p = Perception(**RANGES, laser_ranges=clear_scan(), odom=(0.0, 0.0, 0.0))
     left, _ = potential_field(p, FieldParams(goal_x=3.0, goal_y=1.0), None)
     bearing = math.atan2(1.0, 3.0)
     assert left.omega == pytest.approx(1.5 * bearing)
@@ -37,10 +37,10 @@ def test_goal_to_the_left_turns_left_and_goal_behind_turns_on_the_spot() -> None
 def test_an_obstacle_ahead_left_steers_right() -> None:
     scan = clear_scan()
     scan[110:121] = 1.0  # 20-30 degrees left, 1 m away
-    p = Perception(laser_ranges=scan, yaw=0.0)
+    p = Perception(**RANGES, laser_ranges=scan, yaw=0.0)
     cmd, _ = potential_field(p, FieldParams(goal_heading=0.0), None)
     assert cmd.omega < -0.05 and cmd.v > 0.0
-    mirrored = Perception(laser_ranges=scan[::-1].copy(), yaw=0.0)
+    mirrored = Perception(**RANGES, laser_ranges=scan[::-1].copy(), yaw=0.0)
     assert potential_field(mirrored, FieldParams(goal_heading=0.0), None)[0].omega == pytest.approx(
         -cmd.omega
     )
@@ -75,7 +75,7 @@ def test_a_wall_seen_as_many_echoes_repels_like_a_few_obstacles() -> None:
 
 
 def test_the_goal_reached_stops_the_robot() -> None:
-    p = Perception(laser_ranges=clear_scan(), odom=(4.9, 0.1, 1.0))
+    p = Perception(**RANGES, laser_ranges=clear_scan(), odom=(4.9, 0.1, 1.0))
     cmd, state = potential_field(p, FieldParams(goal_x=5.0, goal_y=0.0), FieldState(mode="escape"))
     assert cmd == STOP and state.mode == "seek"
 
@@ -108,7 +108,7 @@ def run_field(world: World, start, params: FieldParams, steps: int, reached):
     def ctl(p: Perception) -> Command:
         cmd, state[0] = potential_field(p, params, state[0])
         modes.append(state[0].mode)
-        return emergency_stop(cmd, p)
+        return emergency_stop(cmd, p, SCOOTER)
 
     return drive(world, start, ctl, steps, until=reached), state[0], modes
 
@@ -146,6 +146,7 @@ def test_escape_without_odometry_is_bounded_in_time() -> None:
     for _ in range(600):
         seen = world.perceive(pose)
         blind = Perception(
+            **RANGES,
             laser_ranges=seen.laser_ranges,
             sonar_ranges=seen.sonar_ranges,
             sonar_angles=seen.sonar_angles,
@@ -153,7 +154,7 @@ def test_escape_without_odometry_is_bounded_in_time() -> None:
         )
         cmd, state = potential_field(blind, params, state)
         escaping.append(state.steps if state.mode == "escape" else 0)
-        pose = integrate(pose, emergency_stop(cmd, blind), 0.1)
+        pose = integrate(pose, emergency_stop(cmd, blind, SCOOTER), 0.1)
         worst = min(worst, world.clearance(pose))
     assert state.escapes >= 1
     assert max(escaping) == params.escape_steps - 1  # each escape ends on its time bound
@@ -186,7 +187,7 @@ def test_an_escape_that_has_lost_ground_ends_and_flips_the_side(max_detour, stil
     # the robot began its escape 5 m from the goal; the followed wall has led it to 10 m off
     params = FieldParams(goal_x=10.0, goal_y=0.0, max_detour=max_detour)
     escaping = FieldState(mode="escape", side=-1, entry=-5.0, steps=50, escapes=1)
-    seen = Perception(laser_ranges=wall_on_the_right(), odom=(0.0, 0.0, 0.0))
+    seen = Perception(**RANGES, laser_ranges=wall_on_the_right(), odom=(0.0, 0.0, 0.0))
     _, state = potential_field(seen, params, escaping)
     assert (state.mode == "escape") == still_escaping
     assert state.side == (-1 if still_escaping else 1)
@@ -207,7 +208,7 @@ def test_an_escape_that_has_gone_round_a_loop_ends_and_flips_the_side(
     escaping = FieldState(
         mode="escape", side=-1, entry=-10.0, steps=50, escapes=1, turned=turned_before, heading=0.0
     )
-    seen = Perception(laser_ranges=wall_on_the_right(), odom=(0.0, 0.0, 0.2))
+    seen = Perception(**RANGES, laser_ranges=wall_on_the_right(), odom=(0.0, 0.0, 0.2))
     _, state = potential_field(seen, params, escaping)
     assert (state.mode == "escape") == still_escaping
     assert state.side == (-1 if still_escaping else 1)

@@ -13,7 +13,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from behaviors.command import Command
-from behaviors.perception import LASER_ANGLES, SCOOTER, Perception
+from behaviors.perception import Perception
+from ima.robot import load_robot
+
+SCOOTER = load_robot("scooter").base.footprint  # the body the clearance is measured for
+LASER_ANGLES = -math.pi / 2 + np.arange(181) * (math.pi / 180)
+#: what a Perception needs to read Scooter's ranges: beam angles, and the maxima (no echo)
+RANGES = {"laser_angles": LASER_ANGLES, "laser_max": 8.0, "sonar_max": 10.0}
 
 # Scooter's 17 sonars: 13 across the front, one on each side, two at the back. A Polaroid
 # transducer hears the nearest echo in a cone about 25 degrees wide: cast a fan of rays.
@@ -58,6 +64,7 @@ class World:
 
     def perceive(self, pose: np.ndarray, sonar: bool = True, yaw: bool = True) -> Perception:
         return Perception(
+            **RANGES,
             laser_ranges=self.cast(pose, LASER_ANGLES, 8.0),
             sonar_ranges=self.sonar(pose) if sonar else None,
             sonar_angles=SONAR_ANGLES if sonar else None,

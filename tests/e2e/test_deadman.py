@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.resource.simulator import sensor_mounts
 from ima.graph import Graph
 from ima.launcher import Launcher, LaunchResult
 
@@ -31,7 +30,7 @@ def deadman_graph(trace: Path) -> Graph:
                 "kind": "simulator", "rate": 30,
                 "params": {"world": "fgh3", "start": [3.0, 0.0, 0.0], "people": False,
                            "camera": False, "trace": str(trace),
-                           "rates": {"laser": 10, "sonar": 10, "odometry": 10, "pose": 10}},
+                           "rates": {"laser": 10, "sonar": 10, "odom": 10, "pose": 10}},
                 "inputs": {"cmd": "drive/cmd"},
             },
             "cruise": {
@@ -42,7 +41,7 @@ def deadman_graph(trace: Path) -> Graph:
             },
             "drive": {
                 "kind": "drive", "rate": 20,
-                "params": {"layers": ["auto"], "timeout": TIMEOUT, **sensor_mounts()},
+                "params": {"layers": ["auto"], "timeout": TIMEOUT},
                 "inputs": {"auto": "cruise/cmd", "laser": "sim/laser", "sonar": "sim/sonar"},
             },
         },

@@ -8,7 +8,6 @@ import json
 import numpy as np
 import pytest
 
-from agents.resource.simulator import sensor_mounts
 from commands.demo import run_demo
 from commands.harness.evaluation import StartNoise, run_processes, start_poses
 from commands.harness.graphs import policy_graph
@@ -46,7 +45,6 @@ def test_demo_teaches_learns_and_the_learned_chain_beats_the_replay(tmp_path):
             None,
             True,
             0.0,
-            sensor_mounts(),
         )[0]
 
     g = graph()

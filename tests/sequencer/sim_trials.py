@@ -52,7 +52,10 @@ def drive(world: World, route_name: str, d: Drive, name: str | None = None) -> T
         sy + rng.normal(0, 0.1),
         th0 + rng.normal(0, 0.03) + d.heading_error,
     )
-    sim = Simulation(world, seed=d.seed, start=start, people=d.people, lighting=d.lighting)
+    thesis = dict.fromkeys(("laser", "sonar", "odom", "dmu", "compass", "camera", "pose"), 3.0)
+    sim = Simulation(
+        world, seed=d.seed, start=start, people=d.people, lighting=d.lighting, rates=thesis
+    )
     op = ScriptedOperator(wp, route.target, d.style, seed=d.seed)
     rows: dict[str, list] = {k: [] for k in SIGNALS}
     frames = []
@@ -67,7 +70,7 @@ def drive(world: World, route_name: str, d: Drive, name: str | None = None) -> T
             rows["cmd"].append(cmd)
             rows["laser"].append(r["laser"])
             rows["sonar"].append(r["sonar"])
-            rows["odom"].append(r["odometry"][:3])
+            rows["odom"].append(r["odom"][:3])
             rows["dmu"].append(r["dmu"])
             rows["compass"].append(r["compass"])
             rows["pose"].append(r["pose"])

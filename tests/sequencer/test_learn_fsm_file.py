@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 import yaml
 from synthetic import make_trials
@@ -86,7 +88,12 @@ CASES = [
     (("states", 1, "behavior", "params"), {"omega": "fast"}, "omega", None),
     (("world",), KeyError, "missing required key 'world'", None),
     (("states", 0, "profile", "at"), [0.5, 0.25], "strictly ascending", "states[0].profile.at"),
-    (("states", 0, "profile", "at"), [0.5, 1.5], "less than or equal to 1", "states[0].profile.at[1]"),
+    (
+        ("states", 0, "profile", "at"),
+        [0.5, 1.5],
+        "less than or equal to 1",
+        "states[0].profile.at[1]",
+    ),
     (("states", 0, "profile", "features"), {"os.system": [1.0]}, "unknown feature", None),
     (("states", 0, "profile", "features"), {"laser.front": [1.0]}, "1 values for", None),
     (("states", 0, "profile", "features"), {}, "must not be empty", "states[0].profile.features"),
@@ -122,7 +129,7 @@ def test_a_behaviour_named_os_system_is_rejected_never_imported(tmp_path, data):
 
 
 def test_python_tags_are_not_constructed():
-    with pytest.raises(ImaError, match="python/object/apply:os.system' is not allowed"):
+    with pytest.raises(ImaError, match=r"python/object/apply:os\.system' is not allowed"):
         parse_fsm("ima_fsm: !!python/object/apply:os.system ['true']\n")
 
 
@@ -141,7 +148,9 @@ def test_write_fsm_then_read(tmp_path):
 
 def test_a_route_that_cannot_end_is_refused(data):
     names = [s["name"] for s in data["states"]]
-    assert [(t["source"], t["dest"]) for t in data["transitions"]] == list(zip(names, names[1:]))
+    assert [(t["source"], t["dest"]) for t in data["transitions"]] == list(
+        itertools.pairwise(names)
+    )
     first = data["transitions"][0]["source"]
     # only a self-loop out of the initial state: the end is never reached
     looped = _mutate(data, ("transitions", 0, "dest"), first)

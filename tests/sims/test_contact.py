@@ -1,9 +1,12 @@
 import numpy as np
 import pytest
 
-from sims.robot import LENGTH
-from sims.sensors.laser import MOUNT_X
+from ima.robot import load_robot
 from sims.simulation import Simulation
+
+SCOOTER = load_robot("scooter")
+LENGTH = SCOOTER.base.footprint.length
+MOUNT_X = SCOOTER.sensors.laser.mount.x
 
 
 def test_driven_into_a_wall_the_robot_is_stopped_and_the_collision_recorded(box):
@@ -26,9 +29,9 @@ def test_driven_into_a_wall_the_robot_is_stopped_and_the_collision_recorded(box)
 def test_commands_are_clamped_to_scooters_limits(box):
     sim = Simulation(box, seed=1, start=(2.0, 3.0, 0.0))
     sim.step(3.0, 0.0)
-    assert sim.twist[0] == pytest.approx(Simulation.MAX_V, rel=1e-6)
+    assert sim.twist[0] == pytest.approx(SCOOTER.base.max_v, rel=1e-6)
     sim.step(0.0, -9.0)
-    assert sim.twist[1] == pytest.approx(-Simulation.MAX_OMEGA, rel=1e-3)
+    assert sim.twist[1] == pytest.approx(-SCOOTER.base.max_omega, rel=1e-3)
 
 
 def test_a_box_stops_the_robot(box):

@@ -1,12 +1,12 @@
 import numpy as np
 
-from sims.simulation import SensorRates, Simulation
+from sims.simulation import Simulation
 from sims.world_file import load_world
 
 
 def run(seed: int) -> list[dict]:
     world = load_world("fgh3")
-    sim = Simulation(world, seed=seed, rates=SensorRates(laser=10, sonar=5, camera=2))
+    sim = Simulation(world, seed=seed, rates={"laser": 10, "sonar": 5, "camera": 2})
     out = []
     for k in range(240):
         out.append(sim.step(0.4, 0.2 * np.sin(k / 30)))
@@ -33,10 +33,12 @@ def test_another_seed_gives_other_noise():
 
 def test_readings_come_at_their_rates():
     world = load_world("fgh3")
-    sim = Simulation(world, seed=1, rates=SensorRates(laser=10, sonar=5, camera=0, pose=30))
+    sim = Simulation(
+        world, seed=1, rates={"laser": 10, "sonar": 5, "camera": 0, "pose": 30, "odom": 3}
+    )
     counts: dict[str, int] = {}
     for _ in range(90):  # 3 s at 30 Hz
         for key in sim.step(0.0, 0.0):
             counts[key] = counts.get(key, 0) + 1
     assert counts["laser"] == 30 and counts["sonar"] == 15 and counts["pose"] == 90
-    assert counts["odometry"] == 9 and "camera" not in counts
+    assert counts["odom"] == 9 and "camera" not in counts

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from exemplar_fixture import START, route1_exemplar
 
-from agents.resource.simulator import sensor_mounts
 from commands.harness.evaluation import run_processes
 from commands.harness.graphs import policy_graph
 from ima.inline import InlineRunner
@@ -16,9 +15,7 @@ from sequencer.learn.demonstration import write_exemplar
 
 
 def _graph(model: Path, policy: str):
-    return policy_graph(
-        policy, "fgh3", "route1", model / "fsm.yaml", START, 0, None, True, 0.0, sensor_mounts()
-    )[0]
+    return policy_graph(policy, "fgh3", "route1", model / "fsm.yaml", START, 0, None, True, 0.0)[0]
 
 
 @pytest.mark.e2e

@@ -1,11 +1,16 @@
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from sims.sensors.laser import LASER_ANGLES, MAX_RANGE, MOUNT_X, Laser
+from ima.robot import load_robot
+from sims.sensors.laser import Laser
 from sims.simulation import Simulation
 from sims.world_file import load_world
+
+SPEC = load_robot("scooter").sensors.laser
+LASER_ANGLES, MAX_RANGE, MOUNT_X = SPEC.angles, SPEC.range_max, SPEC.mount.x
 
 
 def box_ranges(x: float, y: float, theta: float) -> np.ndarray:
@@ -60,7 +65,7 @@ def test_noise_is_about_five_millimetres_and_quantised(box):
 def test_vectorised_caster_agrees_with_pymunk_segment_queries():
     world = load_world("fgh3")
     sim = Simulation(world, seed=1, people=True)
-    quiet = Laser(np.random.default_rng(0), noise_sd=0.0)
+    quiet = Laser(np.random.default_rng(0), dataclasses.replace(SPEC, noise=0.0))
     for route in world.routes.values():
         for x, y in route.waypoints:
             for theta in (0.0, 1.0, 2.5, -2.0):

@@ -360,17 +360,20 @@ def test_drives_the_pymunk_base_along_the_route():
     """The operator closes the loop on Scooter's pymunk body, as the simulator will run it."""
     import pymunk
 
-    from sims.robot import Base, clamp
+    from ima.robot import load_robot
+    from sims.body import Base, clamp
+
+    spec = load_robot("scooter").base
 
     wp, target = l_route(1)
     for style in STYLES:
         space = pymunk.Space()
-        base = Base(space, 0.0, 0.0, 0.0)
+        base = Base(space, spec, 0.0, 0.0, 0.0)
         op = ScriptedOperator(wp, target, style, seed=11)
         path, t = [], 0.0
         for step in range(3000):
             t = step * 0.05
-            base.drive(*clamp(*op.command(t, np.array(base.pose))))
+            base.drive(*clamp(spec, *op.command(t, np.array(base.pose))))
             space.step(0.05)
             path.append(base.pose)
             if op.done:
@@ -387,8 +390,9 @@ def drive_simulation(
     """Run the operator at 10 Hz against the simulator's 30 Hz physics, no camera, no people."""
     route = world.routes[route_name]
     sim = Simulation(world, seed=seed, start=route.start, camera=False, people=False)
+    base = sim.robot.base
     op = ScriptedOperator(
-        route.waypoints, route.target, style, seed, max_v=sim.MAX_V, max_omega=sim.MAX_OMEGA
+        route.waypoints, route.target, style, seed, max_v=base.max_v, max_omega=base.max_omega
     )
     v = omega = 0.0
     path = []

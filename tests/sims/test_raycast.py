@@ -4,9 +4,11 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sims.sensors.camera import HFOV
+from ima.robot import load_robot
 from sims.sensors.raycast import Scene
 from sims.world_file import load_world
+
+HFOV = math.radians(load_robot("scooter").sensors.camera.hfov_deg)
 
 FGH3 = Scene(load_world("fgh3").segment_array(), np.array([[20.0, 0.0, 0.25]]))
 

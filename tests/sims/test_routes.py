@@ -3,7 +3,7 @@
 import pytest
 from drive import follow
 
-from sims.simulation import SensorRates, Simulation
+from sims.simulation import Simulation
 from sims.world_file import builtin_worlds, load_world
 
 ROUTES = [(w, r) for w in builtin_worlds() for r in load_world(w).routes]
@@ -13,7 +13,8 @@ ROUTES = [(w, r) for w in builtin_worlds() for r in load_world(w).routes]
 def test_route_is_drivable(world_name, route_name):
     world = load_world(world_name)
     route = world.routes[route_name]
-    off = SensorRates(laser=0, sonar=0, odometry=0, dmu=0, compass=0, camera=0, pose=0, contact=0)
+    streams = ("laser", "sonar", "odom", "dmu", "compass", "camera", "pose", "contact")
+    off = dict.fromkeys(streams, 0.0)
     sim = Simulation(world, seed=1, start=route.start, rates=off, camera=False, people=True)
     error = follow(sim, route)
     assert sim.collisions == []

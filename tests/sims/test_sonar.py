@@ -3,9 +3,14 @@ import math
 import numpy as np
 import pytest
 
+from ima.robot import load_robot
 from sims.sensors.raycast import Scene
-from sims.sensors.sonar import MAX_RANGE, SONAR_ANGLES, SONAR_X, SONAR_Y, Sonar
+from sims.sensors.sonar import Sonar
 from sims.simulation import Simulation
+
+SPEC = load_robot("scooter").sensors.sonar
+SONAR_ANGLES, MAX_RANGE = SPEC.angles, SPEC.range_max
+SONAR_X, SONAR_Y = SPEC.origins[:, 0], SPEC.origins[:, 1]
 
 
 def test_layout_is_scooters():
@@ -38,9 +43,9 @@ def test_grazing_incidence_misses():
     # wall at more than 60 deg from its normal, so no echo comes back.
     centre = (y + SONAR_Y[5]) / math.sin(-SONAR_ANGLES[5])
     assert centre < MAX_RANGE
-    quiet = Sonar(np.random.default_rng(1), crosstalk=0.0, multipath=0.0)
+    quiet = Sonar(np.random.default_rng(1), SPEC, crosstalk=0.0, multipath=0.0)
     assert quiet.sweep(scene, 0.0, y, 0.0)[5] == MAX_RANGE
-    bouncy = Sonar(np.random.default_rng(1), crosstalk=0.0, multipath=1.0)
+    bouncy = Sonar(np.random.default_rng(1), SPEC, crosstalk=0.0, multipath=1.0)
     reading = bouncy.sweep(scene, 0.0, y, 0.0)[5]
     assert 1.5 * centre * 0.99 <= reading <= MAX_RANGE
     # Transducer 1 (-60 deg) meets the same wall near its normal and reads it.
@@ -50,12 +55,12 @@ def test_grazing_incidence_misses():
 
 def test_crosstalk_reads_short_at_its_rate(box):
     scene = Scene(np.array([[0, 0, 10, 0], [10, 0, 10, 6], [10, 6, 0, 6], [0, 6, 0, 0]], float))
-    clean = Sonar(np.random.default_rng(3), crosstalk=0.0).sweep(scene, 5.0, 3.0, 0.0)
-    noisy = Sonar(np.random.default_rng(4), crosstalk=0.2)
+    clean = Sonar(np.random.default_rng(3), SPEC, crosstalk=0.0).sweep(scene, 5.0, 3.0, 0.0)
+    noisy = Sonar(np.random.default_rng(4), SPEC, crosstalk=0.2)
     sweeps = np.array([noisy.sweep(scene, 5.0, 3.0, 0.0) for _ in range(300)])
     short = sweeps < clean[None, :] * 0.97
     assert 0.15 < short.mean() < 0.25
-    quiet = Sonar(np.random.default_rng(4), crosstalk=0.0)
+    quiet = Sonar(np.random.default_rng(4), SPEC, crosstalk=0.0)
     assert not np.any(
         np.array([quiet.sweep(scene, 5.0, 3.0, 0.0) for _ in range(50)]) < clean * 0.97
     )

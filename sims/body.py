@@ -1,11 +1,11 @@
-"""Scooter's base (an RWI ATRV-Jr) in pymunk: a 1.0 m x 0.7 m box driven as a unicycle.
+"""The robot's body in pymunk: the box of its description's footprint, driven as a unicycle.
 
 Each physics step sets the body's velocity from the commanded twist (in pymunk's velocity
 update, before contacts are solved) (thesis eq. 7.1:
 x' = v cos(theta), y' = v sin(theta), theta' = omega) and lets pymunk integrate and resolve
 contacts, so a wall stops the robot instead of letting it pass. The commanded twist is clamped
-to what Scooter could do: 0.5 m/s forward or back and 1.0 rad/s of turn (a skid-steer base
-turning on the spot; teleoperated turns in the thesis are far slower).
+to the base's limits (Scooter, an RWI ATRV-Jr: 0.5 m/s forward, 0.3 back and 1.0 rad/s of turn,
+a skid-steer base turning on the spot; teleoperated turns in the thesis are far slower).
 """
 
 from __future__ import annotations
@@ -14,28 +14,30 @@ import math
 
 import pymunk
 
-MAX_V = 0.5  # m/s
-MAX_OMEGA = 1.0  # rad/s
-LENGTH = 1.0  # m, along x
-WIDTH = 0.7  # m, along y
-MASS = 45.0  # kg
+from ima.robot import Base as BaseSpec
 
 ROBOT, WALL, PERSON, BOX = 1, 2, 3, 4  # pymunk collision types
 ROBOT_CATEGORY = 0b1  # shape-filter category, so sensors can ignore the robot's own body
 
 
-def clamp(v: float, omega: float) -> tuple[float, float]:
-    return max(-MAX_V, min(MAX_V, v)), max(-MAX_OMEGA, min(MAX_OMEGA, omega))
+def clamp(spec: BaseSpec, v: float, omega: float) -> tuple[float, float]:
+    """The twist within the base's limits."""
+    back, top = spec.reverse_limit, spec.max_v
+    return max(-back, min(top, v)), max(-spec.max_omega, min(spec.max_omega, omega))
 
 
 class Base:
     """The robot body in a pymunk space."""
 
-    def __init__(self, space: pymunk.Space, x: float, y: float, theta: float) -> None:
-        half_l, half_w = LENGTH / 2, WIDTH / 2
+    def __init__(
+        self, space: pymunk.Space, spec: BaseSpec, x: float, y: float, theta: float
+    ) -> None:
+        self.spec = spec
+        fp = spec.footprint
+        half_l, half_w = fp.half_length, fp.half_width
         corners = [(-half_l, -half_w), (half_l, -half_w), (half_l, half_w), (-half_l, half_w)]
-        moment = pymunk.moment_for_box(MASS, (LENGTH, WIDTH))
-        self.body = pymunk.Body(MASS, moment)
+        moment = pymunk.moment_for_box(spec.mass, (fp.length, fp.width))
+        self.body = pymunk.Body(spec.mass, moment)
         self.shape = pymunk.Poly(self.body, corners)
         self.shape.collision_type = ROBOT
         self.shape.friction = 0.0
