@@ -1,122 +1,344 @@
 """The learning report: the thesis's figures (Agg) and a Markdown page that links them.
 
-* ``signals.png``: every salient feature, episode-normalised, of every trial, their mean, and the
-  boundaries (thesis Figs. 50-55), a panel per feature;
-* ``salient_b<k>.png``: each salient feature of B_k against the motor component that changes
-  there, in a span around its window (Figs. 56-58);
+* ``signals.png`` (``signals_p<i>.png`` when there are more salient features than fit one page):
+  every salient feature, episode-normalised, of every trial, their mean, and the boundaries
+  (thesis Figs. 50-55), a panel per feature;
+* ``salient_b<k>.png`` (or ``salient_b<k>_p<i>.png``): each salient feature of B_k against the
+  motor component that changes there, in a span around its window (Figs. 56-58);
 * ``consistency_b<k>.png``: CI and VI per sample of every scored feature at B_k (Figs. 98-99);
 * ``paths.png``: the demonstrated paths from ``pose`` (or ``odom``), Fig. 49.
+
+Each figure is built by a function that returns it unsaved (:func:`report_figures` yields them
+all), so what is drawn can be checked without reading pixels back. Panels are at least
+:data:`MIN_AXES` inches of plot area at :data:`DPI`, at most :data:`PER_PAGE` to a page, every
+axis labelled with its unit (:func:`~sequencer.learn.units.feature_unit`), and circular features
+unwrapped along time, so a heading that passes north is drawn as the turn it is.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.transforms import blended_transform_factory
+
+from sequencer.learn.units import MOTOR_UNITS, feature_unit
+
+if TYPE_CHECKING:
+    from matplotlib.typing import RcKeyType
+
+    from sequencer.learn.pipeline import LearnResult
+
+DPI = 100
+PANEL = (5.4, 3.7)  # inches per grid cell: room for the tick and axis labels around MIN_AXES
+MIN_AXES = (4.0, 2.8)  # inches of plot area a panel keeps
+COLUMNS = 2
+PER_PAGE = 8
+FEATURE_ROW = 0.28  # inches per feature in the consistency chart: two bars and an 8 pt name
+STYLE: dict[RcKeyType, float] = {
+    "font.size": 9,
+    "axes.titlesize": 10,
+    "axes.labelsize": 9,
+    "xtick.labelsize": 8,
+    "ytick.labelsize": 8,
+    "legend.fontsize": 8,
+    "figure.titlesize": 11,
+}
+MEAN = "mean of the trials (exemplar)"
+BOUNDARY = "episode boundary"
+BOUNDARY_COLOUR = "0.3"
+TITLE_PAD = 16  # points between a panel and its title: room for the boundary names
 
 
-def _grid(n: int, width: float = 4.0, height: float = 2.2):
-    cols = min(3, max(1, n))
-    rows = (n + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows), squeeze=False)
+@dataclass(frozen=True)
+class ReportFigure:
+    """One figure of the report: its file under ``figures/``, how the page shows it, the figure."""
+
+    file: str
+    alt: str
+    caption: str
+    figure: Figure
+
+
+def _figure(width: float, height: float) -> Figure:
+    fig = Figure(figsize=(width, height), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _grid(n: int, legend_entries: int) -> tuple[Figure, list[Axes], int]:
+    """A figure of n panels in up to COLUMNS columns, with room below them for the legend they
+    share (the same series in every panel: one legend, not one covering each panel's data)."""
+    cols = min(COLUMNS, max(1, n))
+    rows = math.ceil(n / cols)
+    ncol = min(legend_entries, 4 * cols)
+    legend = 0.6 + 0.22 * math.ceil(legend_entries / ncol)
+    fig = _figure(PANEL[0] * cols, PANEL[1] * rows + legend)
+    axes = fig.subplots(rows, cols, squeeze=False)
     for ax in axes.flat[n:]:
         ax.set_visible(False)
-    return fig, list(axes.flat[:n])
+    return fig, list(axes.flat[:n]), ncol
 
 
-def _signals(result: Any, features: list[str], path: Path) -> None:
-    """Figs. 50-55: every trial's episode-normalised feature, their mean, the boundaries."""
-    nz, ex = result.normalised, result.exemplar
-    fig, axes = _grid(len(features))
-    for ax, feature in zip(axes, features, strict=True):
-        j = nz.column(feature)
-        ax.plot(nz.data[:, :, j].T, lw=0.7, alpha=0.6)
-        ax.plot(ex.mean[:, j], "k", lw=1.8)
-        for b in nz.boundaries:
-            ax.axvline(b - 0.5, color="r", ls="--", lw=0.8)
-        ax.set_title(feature, fontsize=8)
-        ax.tick_params(labelsize=6)
-    fig.suptitle("Episode-normalised trials (thin) and their mean (black)", fontsize=9)
-    fig.subplots_adjust(hspace=0.5, wspace=0.25)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+def pages(features: Sequence[str], per_page: int | None = None) -> list[list[str]]:
+    """Features split into pages of at most ``per_page`` (PER_PAGE), as evenly as that allows:
+    7 + 7 reads better than 8 + 6."""
+    per_page = per_page or PER_PAGE
+    n = len(features)
+    count = max(1, math.ceil(n / per_page))
+    size = math.ceil(n / count) if n else 0
+    return [list(features[i : i + size]) for i in range(0, n, size)] if n else []
 
 
-def _against_motor(result: Any, k: int, features: list[str], path: Path) -> None:
-    """Figs. 56-58: each salient feature of B_k against the motor component that changes."""
+def page_name(stem: str, i: int, count: int) -> str:
+    """``stem.png`` for a figure of one page, ``stem_p<i>.png`` for page i of several."""
+    return f"{stem}.png" if count == 1 else f"{stem}_p{i}.png"
+
+
+def time_label(tau: float) -> str:
+    return f"normalised time (samples at tau = {tau:.3g} s)"
+
+
+def value_label(feature: str, period: float) -> str:
+    unit = feature_unit(feature)
+    return f"{feature} ({unit}, unwrapped)" if np.isfinite(period) else f"{feature} ({unit})"
+
+
+def unwrapped(mean: np.ndarray, trials: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
+    """A circular feature's mean (L,) and trials (M, L) unwrapped along time, for plotting.
+
+    The mean keeps its recorded turn when it fits one (a compass steady at 200 deg stays there),
+    else it is centred on zero (a heading dithering about north is drawn about 0, not split
+    between 0 and 360); each trial is put on the mean's turn, so they overlay.
+    """
+    m = np.unwrap(mean, period=period)
+    shift = math.ceil(-float(m.min()) / period)
+    if m.max() + shift * period >= period:
+        shift = -round(float(m.max() + m.min()) / 2 / period)
+    m = m + shift * period
+    t = np.unwrap(trials, period=period, axis=-1)
+    t = t - period * np.round((t - m).mean(axis=-1, keepdims=True) / period)
+    return m, t
+
+
+def _curves(result: LearnResult, feature: str) -> tuple[np.ndarray, np.ndarray, float]:
+    """(mean (L,), trials (M, L), period) of a feature as plotted: circular ones unwrapped."""
+    nz = result.normalised
+    j = nz.column(feature)
+    mean, trials, period = result.exemplar.mean[:, j], nz.data[:, :, j], float(nz.periods[j])
+    if np.isfinite(period):
+        mean, trials = unwrapped(mean, trials, period)
+    return mean, trials, period
+
+
+def _mark_boundaries(ax: Axes, boundaries: dict[int, int], label: str = BOUNDARY) -> None:
+    """A dashed line at every boundary B_k (k: first sample after it) with one legend entry for
+    them all, named just above the panel, in the strip TITLE_PAD keeps free, where no curve
+    can hide the name."""
+    above = blended_transform_factory(ax.transData, ax.transAxes)
+    for i, (k, b) in enumerate(boundaries.items()):
+        ax.axvline(b - 0.5, color=BOUNDARY_COLOUR, ls="--", lw=1.1, label=None if i else label)
+        ax.text(
+            b - 0.5, 1.01, f"B{k}", transform=above, ha="center", va="bottom", color=BOUNDARY_COLOUR
+        )
+
+
+def signals_figures(result: LearnResult, features: Sequence[str]) -> list[Figure]:
+    """Figs. 50-55: every trial's episode-normalised feature, their mean, the boundaries; a
+    page per PER_PAGE features."""
+    nz = result.normalised
+    tau = result.chain.tau
+    split = pages(features)
+    out = []
+    for i, names in enumerate(split, 1):
+        entries = len(nz.trials) + 2
+        fig, axes, ncol = _grid(len(names), entries)
+        for ax, feature in zip(axes, names, strict=True):
+            mean, trials, period = _curves(result, feature)
+            for trial, row in zip(nz.trials, trials, strict=True):
+                ax.plot(row, lw=0.8, alpha=0.7, label=trial)
+            ax.plot(mean, color="k", lw=2.0, label=MEAN)
+            _mark_boundaries(ax, {k: int(b) for k, b in enumerate(nz.boundaries, 1)})
+            ax.set_title(feature, pad=TITLE_PAD)
+            ax.set_xlabel(time_label(tau))
+            ax.set_ylabel(value_label(feature, period))
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncol=ncol)
+        page = f" (page {i} of {len(split)})" if len(split) > 1 else ""
+        fig.suptitle(f"Salient features, episode-normalised: trials and their mean{page}")
+        out.append(fig)
+    return out
+
+
+def against_motor_figures(result: LearnResult, k: int, features: Sequence[str]) -> list[Figure]:
+    """Figs. 56-58: each salient feature of B_k against the motor component that changes there,
+    in a span of one window width either side of W_k; a page per PER_PAGE features."""
     bs = result.scores.boundaries[k - 1]
+    sel = result.selection
     nz, ex = result.normalised, result.exemplar
+    tau = result.chain.tau
     lo = max(0, bs.window[0] - result.scores.width)
     hi = min(len(ex.mean), bs.window[1] + result.scores.width)
     x = np.arange(lo, hi)
     mi = 0 if bs.motor == "v" else 1
-    fig, axes = _grid(len(features))
-    for ax, feature in zip(axes, features, strict=True):
-        j = nz.column(feature)
-        ax.plot(x, ex.mean[lo:hi, j], "b")
-        ax.axvspan(bs.window[0] - 0.5, bs.window[1] - 0.5, color="0.9")
-        ax2 = ax.twinx()
-        ax2.plot(x, ex.motor[lo:hi, mi], "r")
-        ax.set_title(f"{feature}: rho {bs.rho[j]:+.2f}, z* {int(bs.lag[j])}", fontsize=8)
-        ax.tick_params(labelsize=6)
-        ax2.tick_params(labelsize=6, colors="r")
-    fig.suptitle(f"B{k}: salient features (blue) against {bs.motor} (red)", fontsize=9)
-    fig.subplots_adjust(hspace=0.5, wspace=0.35)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    motor = f"{bs.motor} ({MOTOR_UNITS[bs.motor]})"
+    split = pages(features)
+    out = []
+    for i, names in enumerate(split, 1):
+        fig, axes, ncol = _grid(len(names), 4)
+        twins: list[Axes] = []
+        for ax, feature in zip(axes, names, strict=True):
+            j = nz.column(feature)
+            mean, _, period = _curves(result, feature)
+            ax.axvspan(bs.window[0] - 0.5, bs.window[1] - 0.5, color="0.9", label=f"window W{k}")
+            ax.plot(x, mean[lo:hi], color="tab:blue", lw=1.6, label="feature: mean of the trials")
+            twin = ax.twinx()
+            twin.plot(x, ex.motor[lo:hi, mi], color="tab:red", lw=1.4, label=f"mean {bs.motor}")
+            twins.append(twin)
+            _mark_boundaries(ax, {k: bs.index}, label=f"boundary B{k}")
+            twin.set_ylabel(f"mean {motor}", color="tab:red")
+            twin.tick_params(axis="y", colors="tab:red")
+            role = sel.roles.get((k, feature), "")
+            ax.set_title(
+                f"{feature}: rho {bs.rho[j]:+.2f}, z* = {int(bs.lag[j]):+d} samples"
+                + (f" ({role})" if role else ""),
+                pad=TITLE_PAD,
+            )
+            ax.set_xlabel(time_label(tau))
+            ax.set_ylabel(value_label(feature, period), color="tab:blue")
+            ax.tick_params(axis="y", colors="tab:blue")
+        handles, labels = axes[0].get_legend_handles_labels()
+        more, extra = twins[0].get_legend_handles_labels()
+        fig.legend(handles + more, labels + extra, loc="outside lower center", ncol=ncol)
+        page = f" (page {i} of {len(split)})" if len(split) > 1 else ""
+        fig.suptitle(
+            f"B{k}: salient features (blue, left axis) against {bs.motor} (red, right axis){page}"
+        )
+        out.append(fig)
+    return out
 
 
-def _consistency(result: Any, k: int, path: Path) -> None:
+def consistency_figure(result: LearnResult, k: int) -> Figure:
+    """Figs. 98-99 as a horizontal bar chart: CI and VI per window sample of every scored
+    feature at B_k, a row per feature so every name is readable; salient ones in bold."""
     bs = result.scores.boundaries[k - 1]
     ok = np.isfinite(bs.ci_per_width)
     names = [n for n, o in zip(result.names, ok, strict=True) if o]
-    fig, ax = plt.subplots(figsize=(max(6, 0.12 * len(names)), 3.5))
-    x = np.arange(len(names))
-    ax.bar(x - 0.2, bs.ci_per_width[ok], 0.4, label="CI / |W|")
-    ax.bar(x + 0.2, bs.vi_per_width[ok], 0.4, label="VI / |W|")
+    salient = set(result.selection.salient.get(k, []))
     cfg = result.config.selection
-    ax.axhline(cfg.ci_threshold, color="C0", ls="--", lw=1)
-    ax.axhline(cfg.vi_threshold, color="C1", ls="--", lw=1)
-    ax.set_xticks(x, names, rotation=90, fontsize=6)
-    ax.set_yscale("log")
-    ax.set(title=f"Consistency at B{k}")
-    ax.legend(fontsize=7)
-    fig.subplots_adjust(bottom=0.35)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    fig = _figure(7.5, max(PANEL[1] + 1.0, 1.6 + FEATURE_ROW * len(names)))
+    ax = fig.subplots()
+    y = np.arange(len(names))
+    ci, vi = bs.ci_per_width[ok], bs.vi_per_width[ok]
+    handles = [
+        ax.barh(y - 0.2, ci, 0.4, color="tab:blue", label="CI / |W|"),
+        ax.barh(y + 0.2, vi, 0.4, color="tab:orange", label="VI / |W|"),
+        ax.axvline(cfg.ci_threshold, color="tab:blue", ls="--", lw=1.2, label="CI threshold"),
+        ax.axvline(cfg.vi_threshold, color="tab:orange", ls="--", lw=1.2, label="VI threshold"),
+    ]
+    left = blended_transform_factory(ax.transAxes, ax.transData)
+    for row in np.flatnonzero((ci <= 0) & (vi <= 0)):  # no bar on a log axis: say why
+        ax.text(0.01, float(row), "0: every trial on the mean", transform=left, va="center")
+    ax.set_yticks(y, names)
+    for tick in ax.get_yticklabels():
+        if tick.get_text() in salient:
+            tick.set_fontweight("bold")
+    ax.set_ylim(max(1, len(names)) - 0.5, -0.5)  # the first feature on top
+    ax.set_xscale("log")
+    ax.grid(axis="x", which="major", color="0.85", lw=0.6)
+    ax.set_axisbelow(True)
+    ax.set_xlabel("mean deviation from the exemplar per window sample (fraction of norm)")
+    ax.set_ylabel(f"candidate feature (bold: salient at B{k})")
+    ax.set_title(f"Consistency at B{k} (selection uses {cfg.index.upper()}; lower is steadier)")
+    fig.legend(handles=handles, loc="outside upper center", ncol=4)
+    return fig
 
 
-def _paths(result: Any, path: Path) -> bool:
-    fig, ax = plt.subplots(figsize=(5, 5))
+def paths_figure(result: LearnResult) -> Figure | None:
+    """Fig. 49: the demonstrated paths, with where each started; None without a pose."""
+    fig = _figure(6.5, 6.5)
+    ax = fig.subplots()
     drawn = False
     for name in result.alignment.included:
         sig = result.trials[name].signals
         xy = sig.get("pose", sig.get("odom"))
         if xy is None:
             continue
-        ax.plot(xy[:, 0], xy[:, 1], lw=1, label=name)
+        (line,) = ax.plot(xy[:, 0], xy[:, 1], lw=1.2, label=name)
+        ax.plot(*xy[0, :2], marker="o", ms=5, color=line.get_color(), ls="none")
         drawn = True
+    if not drawn:
+        return None
+    ax.plot([], [], marker="o", ms=5, color="0.3", ls="none", label="start")
     ax.set(title="Demonstrated paths", xlabel="x (m)", ylabel="y (m)", aspect="equal")
-    ax.legend(fontsize=6)
-    fig.tight_layout()
-    if drawn:
-        fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return drawn
+    ax.legend(loc="best")
+    return fig
 
 
-def write_report(result: Any, out: str | Path) -> Path:
+def report_figures(result: LearnResult) -> Iterator[ReportFigure]:
+    """Every figure of the report, in the page's order, built one at a time."""
+    with matplotlib.rc_context(STYLE):
+        fig = paths_figure(result)
+    if fig is not None:
+        yield ReportFigure(
+            "paths.png",
+            "demonstrated paths",
+            "The demonstrated paths, a colour per trial, a dot where each started.",
+            fig,
+        )
+    sel = result.selection
+    for bs in result.scores.boundaries:
+        with matplotlib.rc_context(STYLE):
+            fig = consistency_figure(result, bs.k)
+        yield ReportFigure(
+            f"consistency_b{bs.k}.png",
+            f"consistency at B{bs.k}",
+            f"Consistency at B{bs.k}: each scored feature's CI and VI per window sample (log "
+            "scale) against the thresholds; salient features in bold.",
+            fig,
+        )
+        names = sel.salient.get(bs.k, [])
+        with matplotlib.rc_context(STYLE):
+            figs = against_motor_figures(result, bs.k, names) if names else []
+        for i, fig in enumerate(figs, 1):
+            part = f", page {i} of {len(figs)}" if len(figs) > 1 else ""
+            yield ReportFigure(
+                page_name(f"salient_b{bs.k}", i, len(figs)),
+                f"salient features at B{bs.k}{part}",
+                f"Salient features at B{bs.k}{part}: the exemplar of each (blue, left axis) "
+                f"against the mean {bs.motor} (red, right axis) around the window (grey).",
+                fig,
+            )
+    salient = sorted({n for names in sel.salient.values() for n in names})
+    with matplotlib.rc_context(STYLE):
+        figs = signals_figures(result, salient) if salient else []
+    for i, fig in enumerate(figs, 1):
+        part = f", page {i} of {len(figs)}" if len(figs) > 1 else ""
+        yield ReportFigure(
+            page_name("signals", i, len(figs)),
+            f"episode-normalised salient features{part}",
+            f"Episode-normalised salient features{part}: every trial (thin), their mean "
+            "(black) and the episode boundaries (dashed, named B1, B2, ... above each panel).",
+            fig,
+        )
+
+
+def write_report(result: LearnResult, out: str | Path) -> Path:
     """Figures under ``out/figures`` and ``out/report.md``; returns the report's path."""
     out = Path(out)
     figs = out / "figures"
     figs.mkdir(parents=True, exist_ok=True)
     sel, sc = result.selection, result.scores
-    salient = sorted({n for names in sel.salient.values() for n in names})
     md = ["# Learned route", ""]
     chain = result.chain
     md += [
@@ -139,12 +361,13 @@ def write_report(result: Any, out: str | Path) -> Path:
         "distance m (mean/max) | precursors | ends on |",
         "|---|---|---|---|---|---|---|",
     ]
-    for n in chain.nodes:
-        params = ", ".join(f"{k}={v:g}" for k, v in n.params.items())
+    for node in chain.nodes:
+        params = ", ".join(f"{k}={v:g}" for k, v in node.params.items())
         md.append(
-            f"| {n.name} | {n.label} | {n.behavior}({params}) | {n.duration.mean:.1f}/"
-            f"{n.duration.max:.1f} | {n.distance.mean:.2f}/{n.distance.max:.2f} | "
-            f"{', '.join(n.precursors) or '-'} | {', '.join(n.ends_on) or '-'} |"
+            f"| {node.name} | {node.label} | {node.behavior}({params}) | "
+            f"{node.duration.mean:.1f}/{node.duration.max:.1f} | "
+            f"{node.distance.mean:.2f}/{node.distance.max:.2f} | "
+            f"{', '.join(node.precursors) or '-'} | {', '.join(node.ends_on) or '-'} |"
         )
     md += [
         "",
@@ -171,20 +394,9 @@ def write_report(result: Any, out: str | Path) -> Path:
                 f"{'-' if u is None else u.unique} | {trig} |"
             )
     md += ["", "Every score of every feature: [scores.csv](scores.csv).", "", "## Figures", ""]
-    if _paths(result, figs / "paths.png"):
-        md += ["![demonstrated paths](figures/paths.png)", ""]
-    for bs in sc.boundaries:
-        f = figs / f"consistency_b{bs.k}.png"
-        _consistency(result, bs.k, f)
-        md += [f"![consistency at B{bs.k}](figures/{f.name})", ""]
-        names = sel.salient.get(bs.k, [])
-        if names:
-            f = figs / f"salient_b{bs.k}.png"
-            _against_motor(result, bs.k, names, f)
-            md += [f"![salient features at B{bs.k}](figures/{f.name})", ""]
-    if salient:
-        _signals(result, salient, figs / "signals.png")
-        md += ["![episode-normalised salient features](figures/signals.png)", ""]
+    for f in report_figures(result):
+        f.figure.savefig(figs / f.file, dpi=f.figure.dpi)
+        md += [f"![{f.alt}](figures/{f.file})", "", f"*{f.caption}*", ""]
     path = out / "report.md"
     path.write_text("\n".join(md))
     return path
