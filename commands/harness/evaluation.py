@@ -424,11 +424,17 @@ def plot_trajectories(results: list[EvaluationResult], path: str | Path) -> Path
     for ax, r in zip(axes[0], results, strict=True):
         for x0, y0, x1, y1 in seg:
             ax.plot([x0, x1], [y0, y1], color="0.25", lw=1.2)
+        named: set[bool] = set()  # outcomes already in the legend: one entry each, not per trial
         for t in r.trials:
             if len(t.trajectory):
-                colour = "tab:blue" if t.success else "tab:red"
-                ax.plot(*t.trajectory[:, :2].T, color=colour, lw=0.8, alpha=0.8)
+                colour, outcome = ("tab:blue", "success") if t.success else ("tab:red", "failure")
+                label = None if t.success in named else f"trial path: {outcome}"
+                named.add(t.success)
+                ax.plot(*t.trajectory[:, :2].T, color=colour, lw=0.8, alpha=0.8, label=label)
                 ax.plot(*t.start[:2], marker="o", ms=3, color=colour)
+        if named:
+            start = "start (colour: outcome)"
+            ax.plot([], [], marker="o", ms=3, ls="none", color="0.4", label=start)
         ax.plot(*r.exemplar_path[:, :2].T, color="k", lw=2.0, ls="--", label="mean demonstration")
         ax.add_patch(plt.Circle(r.target, SUCCESS_RADIUS, fill=False, color="tab:green", lw=1.5))
         ax.plot(*r.target, marker="x", color="tab:green", ms=8, label="target")
