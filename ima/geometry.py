@@ -38,6 +38,12 @@ def unwrap(angles: Any, period: float = TAU) -> np.ndarray:
     return np.unwrap(np.asarray(angles, dtype=float), period=period)
 
 
+def unwrap_next(previous: float, angle: float) -> float:
+    """``angle`` moved by whole turns to within half a turn of ``previous`` (the last value of a
+    continuous sequence): :func:`unwrap` one sample at a time, exact when nothing wraps."""
+    return angle + TAU * round((previous - angle) / TAU)
+
+
 def circular_mean(angles: Any, axis: int | None = None, period: float = TAU) -> Any:
     """The mean direction of angles of the given period (degrees: ``period=360``), in
     ``[0, period)``; NaNs are ignored."""

@@ -1,17 +1,16 @@
 """The live candidate features: the learner's own feature code, run on the latest readings.
 
-An ENVIRONMENT agent: it holds the newest message of every sensor and, at the FSM's sample
-period, turns them into the signals a recorded trial holds (same names, shapes and units as
-:mod:`sequencer.learn.dataset` makes them: odometry yaw unwrapped, compass in [0, 360), camera
-frames through the recorder's JPEG round trip) and calls
-:func:`sequencer.features.candidates.compute_features` over one sample. One implementation of
-every feature, offline and live, so a guard learned on
-recordings sees the same numbers on the road.
+An ENVIRONMENT agent: every message of the robot's sensors becomes a row of its signal by
+:mod:`sequencer.features.signals`, exactly as a recording does when it is loaded (odometry yaw
+unwrapped, compass in [0, 360)); at the FSM's sample period the newest rows, with the camera
+frame through the recorder's JPEG round trip, go through
+:func:`sequencer.features.candidates.compute_features` as one sample. One implementation of
+every feature, offline and live, so a guard learned on recordings sees the same numbers on the
+road.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Annotated, ClassVar
 
@@ -33,8 +32,9 @@ from ima.messages import (
     RangeArray,
 )
 from ima.recording.images import decode_image, encode_jpeg
+from ima.robot import load_robot
 from sequencer.features.candidates import FeatureParams, available, compute_features, is_candidate
-from sequencer.learn.dataset import SIGNALS
+from sequencer.features.signals import SignalStream
 
 LIVE_SIGNALS = ("laser", "sonar", "odom", "dmu", "compass")
 
@@ -55,10 +55,12 @@ class FeaturesAgent(Agent):
 
     @dataclass
     class Params:
-        """``rate`` is 1 / tau of the FSM (3 Hz, as the thesis logged); ``names`` limits the
-        features computed (all available ones when empty); ``jpeg_quality`` repeats the
-        recorder's compression on raw frames (0: use them as they come)."""
+        """``robot`` says which sensors there are; ``rate`` is 1 / tau of the FSM (3 Hz, as the
+        thesis logged); ``names`` limits the features computed (all available ones when
+        empty); ``jpeg_quality`` repeats the recorder's compression on raw frames (0: use them
+        as they come)."""
 
+        robot: str = "scooter"
         rate: Hz = 3.0
         names: list[str] = field(default_factory=list)
         jpeg_quality: Annotated[int, Field(ge=0, le=100)] = 90
@@ -69,35 +71,20 @@ class FeaturesAgent(Agent):
                     raise ParamError(f"unknown candidate feature '{n}'", f"names[{i}]")
 
     def setup(self) -> None:
-        self._theta: float | None = None  # odometry yaw, unwrapped as the dataset does
+        present = load_robot(self.params.robot).present
+        self.streams = {n: SignalStream(n) for n in LIVE_SIGNALS if n in present}
+        self.rows: dict[str, np.ndarray] = {}
         self.samples = 0
 
-    def on_odom(self, msg: Odometry) -> None:
-        if self._theta is None:
-            self._theta = msg.theta
-        else:
-            self._theta += math.remainder(msg.theta - self._theta, 2 * math.pi)
+    def on_input(self, name: str, msg: Message) -> None:
+        stream = self.streams.get(name)
+        if stream is not None and isinstance(msg, stream.type):
+            self.rows[name] = stream.row(msg)  # every message: headings stay continuous
 
     def signals(self) -> tuple[dict[str, np.ndarray], np.ndarray | None]:
-        """The latest readings as one-sample trial signals, and the frame (1, H, W, 3).
-
-        Each message becomes a signal row by the same extraction the recordings are loaded
-        with (:data:`~sequencer.learn.dataset.SIGNALS`), so live and offline features see one
-        input."""
-        s: dict[str, np.ndarray] = {}
-        for name in LIVE_SIGNALS:
-            _, cls, extract = SIGNALS[name]
-            msg = self.latest.get(name)
-            if isinstance(msg, cls):
-                s[name] = np.atleast_1d(np.asarray(extract(msg), dtype=np.float64))[None, :]
-        if "odom" in s:
-            if self._theta is None:
-                del s["odom"]
-            else:
-                s["odom"][0, 2] = self._theta
-        if "compass" in s:
-            s["compass"] = np.mod(s["compass"][0], 360.0)
-        return s, self._frame()
+        """The latest readings as one-sample trial signals, and the frame (1, H, W, 3): each
+        message made a row by :mod:`sequencer.features.signals`, as the recordings are."""
+        return {n: row[None, ...] for n, row in self.rows.items()}, self._frame()
 
     def _frame(self) -> np.ndarray | None:
         cam = self.latest.get("camera")

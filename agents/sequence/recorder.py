@@ -1,7 +1,9 @@
 """The recorder agent: every topic of a teaching trial into one MCAP file.
 
 Teaching (thesis Ch. VI, step 1) needs every sensor and every command of a trial, sample for
-sample, so each input is a deep ``queue``: a reflex may skip to the newest scan, the recorder must
+sample, so each input is a deep ``queue``. Each stream is written under the topic the robot's
+description gives it (and the description itself goes into the trial's metadata, so the file
+says which robot made it): a reflex may skip to the newest scan, the recorder must
 not. Camera frames arrive raw (``Image`` rgb8) and are stored as JPEG. The writer checks every
 topic's sequence numbers, so a message lost on the way is written down as a gap, never a silent
 hole. A clean teardown closes the file (complete); a killed recorder leaves a file that reads up
@@ -16,6 +18,7 @@ from typing import Annotated, Any, ClassVar
 from pydantic import Field
 
 from ima.agent import Agent, AgentKind, Input
+from ima.config import to_plain
 from ima.config.types import Count, PositiveSeconds, Seed
 from ima.errors import ImaError
 from ima.messages import (
@@ -32,10 +35,13 @@ from ima.messages import (
     Twist,
 )
 from ima.recording import RecordingWriter, encode_jpeg
+from ima.robot import load_robot
+from sequencer.features.signals import recorded_topics
 
 QUEUE_DEPTH = 100_000  # far more than a trial's backlog can reach: nothing is dropped here
 
-#: input name -> message type; each input is written to topic ``/<name>``.
+#: input name -> message type; each is written under its topic in the robot's description
+#: (the simulator's ground truth under /pose and /contact).
 RECORDED: dict[str, type[Message]] = {
     "cmd": Twist,
     "teleop": Twist,
@@ -51,7 +57,7 @@ RECORDED: dict[str, type[Message]] = {
 
 
 class RecorderAgent(Agent):
-    """Writes each message it receives to ``/<input>`` of the trial's MCAP file."""
+    """Writes each message it receives under its stream's topic in the trial's MCAP file."""
 
     kind = AgentKind.SEQUENCE
     inputs: ClassVar[dict[str, Input]] = {
@@ -61,6 +67,7 @@ class RecorderAgent(Agent):
     @dataclass
     class Params:
         path: str = "trial_000.mcap"
+        robot: str = "scooter"
         world: str = ""
         route: str = ""
         lighting: str = ""
@@ -74,11 +81,11 @@ class RecorderAgent(Agent):
 
     def setup(self) -> None:
         p = self.params
-        if not 1 <= p.jpeg_quality <= 100:
-            raise ImaError(
-                f"jpeg_quality {p.jpeg_quality} is outside 1..100", key=f"{self.name}.jpeg_quality"
-            )
+        robot = load_robot(p.robot)
+        self.topics = recorded_topics(robot)
         meta = {
+            "robot": robot.name,
+            "robot_description": to_plain(robot),
             "world": p.world,
             "route": p.route,
             "lighting": p.lighting,
@@ -107,7 +114,7 @@ class RecorderAgent(Agent):
                     key=f"{self.name}.camera",
                 )
         self.received += 1
-        self.writer.write(f"/{name}", msg)
+        self.writer.write(self.topics.get(name, f"/{name}"), msg)
 
     def teardown(self) -> None:
         writer = getattr(self, "writer", None)

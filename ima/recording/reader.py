@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import struct
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,6 +65,9 @@ class Recording:
         return float(max(t.max() for t in times) - min(t.min() for t in times))
 
 
+TopicChoice = Callable[[dict[str, Any]], Iterable[str]]
+
+
 class RecordingReader:
     """Reads one MCAP trial file; ``read()`` decodes the chosen topics (all by default)."""
 
@@ -84,7 +87,12 @@ class RecordingReader:
                 "was it written by the ima recorder?",
             )
 
-    def read(self, topics: Iterable[str] | None = None) -> Recording:
+    def read(self, topics: Iterable[str] | TopicChoice | None = None) -> Recording:
+        """Decode ``topics`` (all by default); a callable chooses them from the trial's
+        metadata (which the recorder writes first) when the first message comes."""
+        choose = topics if callable(topics) else None
+        if choose is not None:
+            topics = None
         wanted = None if topics is None else {*topics, GAPS_TOPIC}
         messages: dict[str, list[Message]] = {}
         times: dict[str, list[int]] = {}
@@ -98,6 +106,9 @@ class RecordingReader:
             try:
                 for record in _guarded(records):
                     if isinstance(record, McapMessage):
+                        if choose is not None:
+                            topics = list(choose(metadata.get(TRIAL_RECORD, {})))
+                            wanted, choose = {*topics, GAPS_TOPIC}, None
                         channel, codec = channels[record.channel_id]
                         times.setdefault(channel.topic, []).append(record.log_time)
                         if codec is not None and (wanted is None or channel.topic in wanted):
@@ -178,6 +189,8 @@ def _guarded(records: Iterator[Any]) -> Iterator[Any]:
         yield record
 
 
-def read_recording(path: str | Path, topics: Iterable[str] | None = None) -> Recording:
+def read_recording(
+    path: str | Path, topics: Iterable[str] | TopicChoice | None = None
+) -> Recording:
     """Read a trial recording; ``topics`` limits which are decoded (log times cover all)."""
     return RecordingReader(path).read(topics)

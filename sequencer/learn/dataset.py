@@ -1,10 +1,13 @@
 """From a folder of trial recordings to :class:`~sequencer.learn.trial.Trial` objects on one time
 base.
 
-Each signal is resampled onto ``t0 + k * tau`` by zero-order hold: a tick takes the last sample
-at or before it, as the thesis's 3 Hz logger did. Nothing is interpolated, so a heading that
-wraps from 359 to 0 degrees never passes through 180 on the way; odometry and ground-truth yaw
-are unwrapped first so the angle is continuous along the trial. ``t0`` is the first instant
+Which topic holds which signal comes from the description of the robot that was recorded
+(written into the recording's metadata; Scooter's when a file names none). Each message becomes
+a row by :mod:`sequencer.features.signals`, the mapping the live features agent uses too. Each
+signal is resampled onto ``t0 + k * tau`` by zero-order hold: a tick takes the last sample at or
+before it, as the thesis's 3 Hz logger did. Nothing is interpolated, so a heading that wraps
+from 359 to 0 degrees never passes through 180 on the way; odometry and ground-truth yaw are
+unwrapped so the angle is continuous along the trial. ``t0`` is the first instant
 every signal has a sample; the trial ends at the last sample of any signal.
 
 A signal that falls silent for longer than ``max_gap`` (or starts or stops that much away from
@@ -15,42 +18,24 @@ would quietly repeat a stale reading for seconds.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ima.config import validate
 from ima.errors import ImaError, ImaWarning
-from ima.messages import (
-    Compass,
-    CompressedImage,
-    Dmu,
-    LaserScan,
-    Message,
-    Odometry,
-    Pose2D,
-    RangeArray,
-    Twist,
-)
+from ima.messages import CompressedImage
 from ima.recording import Recording, decode_image, read_recording
+from ima.robot import Robot, load_robot
+from sequencer.features.signals import SignalStream, recorded_topics
 from sequencer.learn.trial import Trial
 
-_Extract = Callable[[Message], Sequence[float] | np.ndarray | float]
-
-#: signal name -> (topic, message type, one sample of the signal from one message)
-SIGNALS: dict[str, tuple[str, type[Message], _Extract]] = {
-    "cmd": ("/cmd", Twist, lambda m: (m.v, m.omega)),  # type: ignore[attr-defined]
-    "laser": ("/laser", LaserScan, lambda m: m.ranges),  # type: ignore[attr-defined]
-    "sonar": ("/sonar", RangeArray, lambda m: m.ranges),  # type: ignore[attr-defined]
-    "odom": ("/odom", Odometry, lambda m: (m.x, m.y, m.theta)),  # type: ignore[attr-defined]
-    "dmu": ("/dmu", Dmu, lambda m: m.values),  # type: ignore[attr-defined]
-    "compass": ("/compass", Compass, lambda m: m.heading_deg),  # type: ignore[attr-defined]
-    "pose": ("/pose", Pose2D, lambda m: (m.x, m.y, m.theta)),  # type: ignore[attr-defined]
-}
+#: the signals a trial may hold, in this order (streams of :mod:`sequencer.features.signals`)
+SIGNALS = ("cmd", "laser", "sonar", "odom", "dmu", "compass", "pose")
 FRAMES = "frames"
-CAMERA_TOPIC = "/camera"
-_UNWRAP = {"odom": 2, "pose": 2}  # column holding a yaw in radians
+DEFAULT_ROBOT = "scooter"  # the robot of a recording that names none
 _EPS = 1e-6  # a tick this close after a sample's stamp still sees it (float stamps)
 
 
@@ -93,10 +78,16 @@ def load_trial(
     if unknown:
         known = ", ".join([*SIGNALS, FRAMES])
         raise ImaError(f"unknown required signal(s) {unknown}", hint=f"known: {known}")
-    topics = [SIGNALS[name][0] for name in SIGNALS]
-    if frames or FRAMES in require:
-        topics.append(CAMERA_TOPIC)
-    rec = read_recording(path, topics)
+
+    def wanted(metadata: dict[str, Any]) -> list[str]:
+        chosen = recorded_topics(recorded_robot(metadata, path))
+        keep = [chosen[s] for s in SIGNALS if s in chosen]
+        if (frames or FRAMES in require) and "camera" in chosen:
+            keep.append(chosen["camera"])
+        return keep
+
+    rec = read_recording(path, wanted)
+    topics = recorded_topics(recorded_robot(rec.metadata, path))
     if not rec.complete:
         if not allow_incomplete:
             raise ImaError(
@@ -109,10 +100,11 @@ def load_trial(
             ImaWarning,
             stacklevel=2,
         )
-    series = _series(rec, require, path)
-    camera = _camera(rec) if frames else None
+    series = _series(rec, topics, require, path)
+    camera_topic = topics.get("camera")
+    camera = _camera(rec, camera_topic) if frames and camera_topic else None
     if camera is None and FRAMES in require:
-        raise ImaError(f"trial '{rec.name}' has no camera frames on {CAMERA_TOPIC}", file=path)
+        raise ImaError(f"trial '{rec.name}' has no camera frames on {camera_topic}", file=path)
     stamps = {name: s for name, (s, _) in series.items()}
     if camera is not None:
         stamps[FRAMES] = camera[0]
@@ -121,7 +113,7 @@ def load_trial(
     t0, t_end = _time_base(stamps, path, max_gap)
     ticks = t0 + tau * np.arange(int(np.floor((t_end - t0) / tau + _EPS)) + 1)
     signals = {name: values[_hold(s, ticks)] for name, (s, values) in series.items()}
-    images = None if camera is None else _frames(rec, camera, ticks, path)
+    images = None if camera is None else _frames(rec, camera, ticks, path, str(camera_topic))
     metadata: dict[str, Any] = {
         **rec.metadata,
         "path": str(path),
@@ -133,11 +125,27 @@ def load_trial(
     return Trial(rec.name, tau, signals, images, metadata, t0=float(t0))
 
 
-def _series(rec: Recording, require: tuple[str, ...], path: Path) -> dict[str, Any]:
-    """Per signal: (stamps, values) sorted by stamp, yaw unwrapped."""
+def recorded_robot(metadata: dict[str, Any], path: str | Path) -> Robot:
+    """The robot a recording says it was made with: its description as written into the file,
+    else the built-in robot it names, else Scooter."""
+    described = metadata.get("robot_description")
+    if isinstance(described, dict):
+        return validate(Robot, described, file=path)
+    name = metadata.get("robot", DEFAULT_ROBOT)
+    return load_robot(name if isinstance(name, str) and name else DEFAULT_ROBOT)
+
+
+def _series(
+    rec: Recording, topics: dict[str, str], require: tuple[str, ...], path: Path
+) -> dict[str, Any]:
+    """Per signal: (stamps, values) sorted by stamp, headings continuous."""
     out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-    for name, (topic, cls, extract) in SIGNALS.items():
-        msgs = [m for m in rec.messages.get(topic, []) if isinstance(m, cls)]
+    for name in SIGNALS:
+        topic = topics.get(name)
+        stream = SignalStream(name)
+        msgs = (
+            [m for m in rec.messages.get(topic, []) if isinstance(m, stream.type)] if topic else []
+        )
         if not msgs:
             if name in require:
                 present = ", ".join(t for t in rec.topics if rec.log_times[t].size) or "none"
@@ -148,14 +156,9 @@ def _series(rec: Recording, require: tuple[str, ...], path: Path) -> dict[str, A
                     hint=f"topics present: {present}",
                 )
             continue
+        msgs.sort(key=lambda m: m.header.stamp)
         stamps = np.array([m.header.stamp for m in msgs], dtype=float)
-        order = np.argsort(stamps, kind="stable")
-        values = np.asarray([np.asarray(extract(m), dtype=float) for m in msgs])[order]
-        if name in _UNWRAP:
-            values[:, _UNWRAP[name]] = np.unwrap(values[:, _UNWRAP[name]])
-        if name == "compass":
-            values = np.mod(values, 360.0)
-        out[name] = (stamps[order], values)
+        out[name] = (stamps, stream.rows(msgs))
     return out
 
 
@@ -190,8 +193,8 @@ def _hold(stamps: np.ndarray, ticks: np.ndarray) -> np.ndarray:
     return np.clip(np.searchsorted(stamps, ticks + _EPS, side="right") - 1, 0, len(stamps) - 1)
 
 
-def _camera(rec: Recording) -> tuple[np.ndarray, list[CompressedImage]] | None:
-    msgs = [m for m in rec.messages.get(CAMERA_TOPIC, []) if isinstance(m, CompressedImage)]
+def _camera(rec: Recording, topic: str) -> tuple[np.ndarray, list[CompressedImage]] | None:
+    msgs = [m for m in rec.messages.get(topic, []) if isinstance(m, CompressedImage)]
     if not msgs:
         return None
     msgs.sort(key=lambda m: m.header.stamp)
@@ -203,6 +206,7 @@ def _frames(
     camera: tuple[np.ndarray, list[CompressedImage]],
     ticks: np.ndarray,
     path: Path,
+    topic: str,
 ) -> np.ndarray:
     """The frame held at each tick, each JPEG decoded once."""
     stamps, msgs = camera
@@ -213,6 +217,6 @@ def _frames(
         raise ImaError(
             f"trial '{rec.name}': camera frames change size {sorted(shapes)}",
             file=path,
-            key=CAMERA_TOPIC,
+            key=topic,
         )
     return np.stack([decoded[int(i)] for i in picked])
