@@ -20,6 +20,7 @@ from typing import Any, ClassVar, Literal, Protocol
 
 from ima.errors import ImaError
 from ima.messages import Clock, Header, Message
+from ima.stop import check_code
 
 Policy = Literal["latest", "queue"]
 
@@ -61,7 +62,7 @@ class Port(Protocol):
     def send(self, output: str, msg: Message) -> None: ...
     def now(self) -> float: ...
     def request(self, address: str, msg: Message, timeout: float) -> Message: ...
-    def stop_graph(self, reason: str) -> None: ...
+    def stop_graph(self, reason: str, code: str | None = None) -> None: ...
     def advance(self, time: float) -> None: ...
 
 
@@ -139,9 +140,17 @@ class Agent:
         """Ask ``agent/service`` and wait for its answer (raises ImaError on timeout)."""
         return self._port.request(address, msg, timeout)
 
-    def stop_graph(self, reason: str) -> None:
-        """Ask the runner to end the whole graph cleanly (exit code 0)."""
-        self._port.stop_graph(reason)
+    def stop_graph(self, reason: str, code: str | None = None) -> None:
+        """Ask the runner to end the whole graph cleanly (exit code 0).
+
+        Args:
+            reason: what a person reads (``str(stop)``).
+            code: what a program tests (``stop.code``), such as ``"route_done"``.
+        """
+        if code is None:  # a port written before codes (a test's own) still works
+            self._port.stop_graph(reason)
+        else:
+            self._port.stop_graph(reason, check_code(code))
 
     # --- called by runners ------------------------------------------------------------------
     def _deliver(self, name: str, msg: Message) -> None:

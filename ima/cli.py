@@ -43,8 +43,8 @@ def _launch(args: argparse.Namespace) -> int:
 
         logging.basicConfig(level=logging.INFO, format="[%(name)s] %(levelname)s %(message)s")
         with InlineRunner(graph) as runner:
-            reason = runner.run(max_time=args.timeout)
-        print(f"[ima] {reason}")
+            stop = runner.run(max_time=args.timeout)
+        print(f"[ima] {stop}")
         return 0
     from ima.launcher import run_graph
 

@@ -21,9 +21,11 @@ from ima.clock import TickSchedule
 from ima.errors import ImaError
 from ima.graph import Graph
 from ima.messages import Message
+from ima.stop import Stop, StopKind
 
 Tap = Callable[[Message], None]
 _Route = tuple[Agent, str, bool]  # consumer, its input, conflate (policy "latest")
+_CONDITION = Stop(StopKind.CONDITION, None, "condition met")
 
 
 class _InlinePort:
@@ -48,9 +50,9 @@ class _InlinePort:
     def request(self, address: str, msg: Message, timeout: float) -> Message:
         return self._runner.request(address, msg)
 
-    def stop_graph(self, reason: str) -> None:
-        if self._runner.stop_reason is None:
-            self._runner.stop_reason = reason
+    def stop_graph(self, reason: str, code: str | None = None) -> None:
+        if self._runner.stop is None:
+            self._runner.stop = Stop(StopKind.REQUESTED, self._name, reason, code)
 
 
 class InlineRunner:
@@ -60,7 +62,7 @@ class InlineRunner:
         self.graph = graph
         self.sim = graph.clock == "sim"
         self.time = 0.0
-        self.stop_reason: str | None = None
+        self.stop: Stop | None = None  # set by an agent's stop_graph
         self._start_wall = time.time()
         self._taps: dict[str, list[Tap]] = {}
         self._routes: dict[str, list[_Route]] = {}
@@ -100,9 +102,9 @@ class InlineRunner:
         return getattr(target, target.services[service])(msg)
 
     # --- running ----------------------------------------------------------------------------
-    def run(self, until: Callable[[], bool] | None = None, max_time: float | None = None) -> str:
+    def run(self, until: Callable[[], bool] | None = None, max_time: float | None = None) -> Stop:
         """Run until an agent stops the graph, ``until()`` holds or ``max_time`` (graph seconds
-        since the start) has passed; returns the reason."""
+        since the start) has passed; returns how it ended."""
         if self._closed:
             raise ImaError("this inline runner was closed; build a new one")
         if self.sim:
@@ -143,7 +145,7 @@ class InlineRunner:
             for agent, input_name, _ in routes:
                 self._fifo.append((agent, input_name, msg))
 
-    def _run_sim(self, until: Callable[[], bool] | None, max_time: float | None) -> str:
+    def _run_sim(self, until: Callable[[], bool] | None, max_time: float | None) -> Stop:
         owner = self.graph.clock_owner
         order = [(n, self.agents[n], self._schedules.get(n)) for n in self.graph.order]
         while True:
@@ -154,28 +156,28 @@ class InlineRunner:
                     _deliver_batch(agent, batch)
                 if name == owner or (schedule is not None and schedule.due(self.time)):
                     agent.tick()
-            if self.stop_reason is not None:
-                return self.stop_reason
+            if self.stop is not None:
+                return self.stop
             if until is not None and until():
-                return "condition met"
+                return _CONDITION
             if max_time is not None and self.time >= max_time:
-                return f"reached {max_time:g} s of simulated time"
+                return Stop(StopKind.TIMEOUT, None, f"reached {max_time:g} s of simulated time")
 
-    def _run_wall(self, until: Callable[[], bool] | None, max_time: float | None) -> str:
+    def _run_wall(self, until: Callable[[], bool] | None, max_time: float | None) -> Stop:
         start = time.time()
         heap = [(start, i, n) for i, n in enumerate(self.graph.order) if n in self._schedules]
         heapq.heapify(heap)
         self._drain()
         while True:
-            if self.stop_reason is not None:
-                return self.stop_reason
+            if self.stop is not None:
+                return self.stop
             if until is not None and until():
-                return "condition met"
+                return _CONDITION
             if not heap:
-                return "nothing left to tick"
+                return Stop(StopKind.ALL_FINISHED, None, "nothing left to tick")
             due, i, name = heapq.heappop(heap)
             if max_time is not None and due - start > max_time:
-                return f"reached {max_time:g} s"
+                return Stop(StopKind.TIMEOUT, None, f"reached {max_time:g} s")
             delay = due - time.time()
             if delay > 0:
                 time.sleep(delay)

@@ -28,6 +28,7 @@ import zmq
 
 from ima.errors import ImaError
 from ima.graph import Graph
+from ima.stop import Stop, StopKind
 from ima.transport import CONTROL, endpoints
 
 STOP_GRACE = 1.5  # seconds a worker gets to tear down before it is killed
@@ -47,8 +48,13 @@ class LaunchResult:
     """How a launched graph ended: 0 for a clean stop, non-zero naming the agent that failed."""
 
     exit_code: int
-    reason: str
+    stop: Stop
     agents: dict[str, AgentExit] = field(default_factory=dict)
+
+    @property
+    def reason(self) -> str:
+        """The launcher's line about the end, as printed by ``ima launch``."""
+        return self.stop.sentence
 
 
 class _Worker:
@@ -143,13 +149,14 @@ class Launcher:
         t0 = time.monotonic()
         while True:
             if self.signalled is not None:
-                return self._result(0, f"stopped by {self.signalled}")
+                return self._result(0, Stop(StopKind.SIGNAL, None, f"stopped by {self.signalled}"))
             now = time.monotonic()
             if timeout is not None and now - t0 > timeout:
-                return self._result(0, f"timeout after {timeout:g} s")
+                return self._result(0, Stop(StopKind.TIMEOUT, None, f"timeout after {timeout:g} s"))
             if not self.started and now - t0 > START_TIMEOUT:
                 late = [w.name for w in self.workers.values() if not w.ready]
-                return self._result(1, f"agents not ready after {START_TIMEOUT:g} s: {late}")
+                what = f"agents not ready after {START_TIMEOUT:g} s: {late}"
+                return self._result(1, Stop(StopKind.NOT_READY, late[0] if late else None, what))
             if self.control.poll(20):
                 result = self._on_control()
                 if result is not None:
@@ -163,7 +170,7 @@ class Launcher:
                     if result is not None:
                         return result
             if all(w.finished for w in self.workers.values()):
-                return self._result(0, "every agent finished")
+                return self._result(0, Stop(StopKind.ALL_FINISHED, None, "every agent finished"))
 
     def _on_control(self) -> LaunchResult | None:
         while True:
@@ -183,8 +190,9 @@ class Launcher:
                     for x in self.workers.values():
                         self.send(x.name, b"start")
             elif kind == b"stop_graph":
-                reason = rest[0].decode() if rest else ""
-                return self._result(0, f"agent '{w.name}' stopped the graph: {reason}")
+                reason, code, agent = (*(r.decode() for r in rest), "", "", "")[:3]
+                stop = Stop(StopKind.REQUESTED, agent or w.name, reason, code or None)
+                return self._result(0, stop)
             elif kind == b"crash":
                 w.crash_text = rest[0].decode(errors="replace") if rest else None
 
@@ -223,10 +231,11 @@ class Launcher:
 
     def _failed(self, w: _Worker, code: int, why: str) -> LaunchResult:
         text = w.info.traceback or "(no traceback)"
-        return self._result(1, f"agent '{w.name}' failed with exit code {code} ({why}):\n{text}")
+        what = f"agent '{w.name}' failed with exit code {code} ({why}):\n{text}"
+        return self._result(1, Stop(StopKind.AGENT_FAILED, w.name, what))
 
-    def _result(self, code: int, reason: str) -> LaunchResult:
-        return LaunchResult(code, reason, {n: w.info for n, w in self.workers.items()})
+    def _result(self, code: int, stop: Stop) -> LaunchResult:
+        return LaunchResult(code, stop, {n: w.info for n, w in self.workers.items()})
 
     def _say(self, text: str) -> None:
         with self._out_lock:

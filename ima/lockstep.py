@@ -23,7 +23,16 @@ import zmq
 from ima.agent import Agent
 from ima.clock import TickSchedule
 from ima.graph import Graph
-from ima.transport import ACK, MARK, InputSocket, read, topic_prefix, unpack, wants_copy
+from ima.transport import (
+    ACK,
+    MARK,
+    InputSocket,
+    read,
+    stop_frames,
+    topic_prefix,
+    unpack,
+    wants_copy,
+)
 
 _EVENTS, _POLLIN = zmq.EVENTS, zmq.POLLIN
 _CLOCK_OFFSET = len(topic_prefix("clock"))
@@ -44,7 +53,7 @@ class StepHost(Protocol):
     control: zmq.Socket
     schedule: TickSchedule | None
     log: logging.Logger
-    stop_reason: str | None
+    stop_request: tuple[str, str | None] | None
     step: int
     time: float
 
@@ -62,7 +71,7 @@ class Lockstep:
         self.markers: dict[str, int] = {inp.conn.input: -1 for inp in runtime.inputs}
         self.clock_times: dict[int, float] = {}
         self.acked: dict[str, int] = {n: -1 for n in runtime.graph.order if n != runtime.name}
-        self.reasons: dict[str, str] = {}
+        self.requests: dict[str, tuple[str, str | None]] = {}  # stop_graph calls, by agent
         self.lagging: set[str] = set()
         self.next = 0
         self.first = True
@@ -94,13 +103,14 @@ class Lockstep:
     def receive_acks(self) -> None:
         while True:
             try:
-                name, step, reason = self.acks.recv_multipart(zmq.NOBLOCK)
+                name, step, *stop = self.acks.recv_multipart(zmq.NOBLOCK)
             except zmq.Again:
                 return
             agent = name.decode()
             self.acked[agent] = ACK.unpack(step)[0]
-            if reason:
-                self.reasons.setdefault(agent, reason.decode())
+            if stop:
+                reason, code = stop
+                self.requests.setdefault(agent, (reason.decode(), code.decode() or None))
 
     # --- stepping ---------------------------------------------------------------------------
     def advance(self) -> float:
@@ -113,17 +123,17 @@ class Lockstep:
         return max(0.0, min(self.timeout - waited, 0.5))
 
     def _stop_requested(self) -> bool:
-        reason = self.rt.stop_reason
-        if reason is None:
-            for name in self.rt.graph.order:
-                if name in self.reasons:
-                    reason = self.reasons[name]
-                    break
-        if reason is None:
-            return False
-        self.done = True
-        self.rt.control.send_multipart([b"stop_graph", reason.encode()])
-        return True
+        """The first stop request in graph order (the owner's own first), sent on the
+        requester's behalf once every agent has finished the step it was made in."""
+        if self.rt.stop_request is not None:
+            self.requests[self.rt.name] = self.rt.stop_request
+        for name in self.rt.graph.order:
+            if name in self.requests:
+                reason, code = self.requests[name]
+                self.done = True
+                self.rt.control.send_multipart(stop_frames(name, reason, code))
+                return True
+        return False
 
     def _ready(self) -> bool:
         k = self.next
@@ -184,7 +194,10 @@ class Lockstep:
             agent.tick()
         rt.send_markers(k)
         if not self.owner:
-            reason = (rt.stop_reason or "").encode()
-            self.acks.send_multipart([rt.name.encode(), ACK.pack(k), reason])
+            ack = [rt.name.encode(), ACK.pack(k)]
+            if rt.stop_request is not None:
+                reason, code = rt.stop_request
+                ack += [reason.encode(), (code or "").encode()]
+            self.acks.send_multipart(ack)
         self.next = k + 1
         self.since = time.monotonic()

@@ -71,6 +71,11 @@ def wants_copy(payload: Payload, copy: bool) -> bool:
     return len(frames[-1]) < ZERO_COPY if frames else copy
 
 
+def stop_frames(agent: str, reason: str, code: str | None) -> list[bytes]:
+    """The control message asking the launcher to stop the graph on ``agent``'s behalf."""
+    return [b"stop_graph", reason.encode(), (code or "").encode(), agent.encode()]
+
+
 def topic_prefix(output: str) -> bytes:
     return output.encode() + b"\x00"
 

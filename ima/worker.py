@@ -41,6 +41,7 @@ from ima.transport import (
     marker,
     read,
     service_key,
+    stop_frames,
     topic_prefix,
     unpack,
     wants_copy,
@@ -71,8 +72,8 @@ class _ProcessPort:
     def request(self, address: str, msg: Message, timeout: float) -> Message:
         return self._rt.request(address, msg, timeout)
 
-    def stop_graph(self, reason: str) -> None:
-        self._rt.request_stop(reason)
+    def stop_graph(self, reason: str, code: str | None = None) -> None:
+        self._rt.request_stop(reason, code)
 
 
 class AgentProcess:
@@ -90,7 +91,7 @@ class AgentProcess:
         self.step = 0
         self.ordinal = 0
         self.stopping = False
-        self.stop_reason: str | None = None
+        self.stop_request: tuple[str, str | None] | None = None  # this agent's stop_graph
         self.log = logging.getLogger(f"ima.worker.{name}")
         index = {n: i for i, n in enumerate(graph.order)}
         self.index = index[name]
@@ -178,11 +179,11 @@ class AgentProcess:
         for sock, prefix in self.pubs.values():
             sock.send(marker(prefix, step, self.time))
 
-    def request_stop(self, reason: str) -> None:
-        if self.stop_reason is None:
-            self.stop_reason = reason
-            if self.lockstep is None:
-                self.control.send_multipart([b"stop_graph", reason.encode()])
+    def request_stop(self, reason: str, code: str | None = None) -> None:
+        if self.stop_request is None:
+            self.stop_request = (reason, code)
+            if self.lockstep is None:  # under lockstep the clock owner stops at a step's end
+                self.control.send_multipart(stop_frames(self.name, reason, code))
 
     def request(self, address: str, msg: Message, timeout: float) -> Message:
         agent, _, service = address.partition("/")

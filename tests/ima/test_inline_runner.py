@@ -13,6 +13,7 @@ from ima.errors import ImaError
 from ima.graph import Graph
 from ima.inline import InlineRunner
 from ima.messages import Clock, Message, Pose2D, Twist
+from ima.stop import StopKind
 
 
 class Burst(Agent):
@@ -83,7 +84,9 @@ def test_the_closed_loop_follows_the_step_semantics_exactly() -> None:
         assert r.graph.order == ["walker", "follower", "tape"]
         poses: list[tuple[float, float]] = []
         r.subscribe("walker/pose", lambda m: poses.append((m.header.stamp, m.x)))
-        assert r.run() == "walked 6 steps"
+        stop = r.run()
+        assert stop.kind is StopKind.REQUESTED and stop.agent == "walker"
+        assert str(stop) == "walked 6 steps"
     # dt = 0.05; the follower ticks at 0.05, 0.15, 0.25 and the walker uses each command one
     # step later: v = 0, 2, 2, 1.6, 1.6, 1.28 (v_k = 2 (1 - x) at the last follower tick)
     xs = [0.0, 0.1, 0.2, 0.28, 0.36, 0.424]

@@ -1,0 +1,126 @@
+"""Agents for the runtime's process-graph tests (importable by the workers)."""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar
+
+from ima.agent import Agent, Input
+from ima.messages import Clock, Message, Pose2D, Status, Twist
+
+
+class Finisher(Agent):
+    """Stops the graph with a code after ``after`` ticks."""
+
+    @dataclass
+    class Params:
+        after: int = 3
+        reason: str = "route finished"
+        code: str = "route_done"
+        rate: float = 50.0
+
+    def setup(self) -> None:
+        self.ticks = 0
+
+    def tick(self) -> None:
+        self.ticks += 1
+        if self.ticks == self.params.after:
+            self.stop_graph(self.params.reason, code=self.params.code)
+
+
+class Ticker(Agent):
+    """Owns a simulated clock: one step of ``1 / rate`` per tick; ``steps`` then stop (0: on).
+    Writes one line per step (step, sim time, wall time) to ``trace`` if given."""
+
+    outputs: ClassVar[dict[str, type[Message]]] = {"clock": Clock, "pose": Pose2D}
+
+    @dataclass
+    class Params:
+        rate: float = 50.0
+        steps: int = 0
+        trace: str = ""
+
+    def setup(self) -> None:
+        self.step = 0
+        self.file = open(self.params.trace, "a") if self.params.trace else None  # noqa: SIM115
+
+    def tick(self) -> None:
+        self.step += 1
+        t = self.step / self.params.rate
+        self.publish("clock", Clock(time=t))
+        self.publish("pose", Pose2D(x=float(self.step)))
+        if self.file is not None:
+            self.file.write(f"{self.step},{t},{time.monotonic()}\n")
+            self.file.flush()
+        if self.params.steps and self.step >= self.params.steps:
+            self.stop_graph(f"ticked {self.step} steps", code="ticked")
+
+    def teardown(self) -> None:
+        if self.file is not None:
+            self.file.close()
+
+
+class Relay(Agent):
+    """Passes poses on as twists; records its pid and every start in ``starts``."""
+
+    inputs: ClassVar[dict[str, Input]] = {"pose": Input(Pose2D, policy="queue")}
+    outputs: ClassVar[dict[str, type[Message]]] = {"cmd": Twist}
+
+    @dataclass
+    class Params:
+        starts: str = ""
+        stopper: bool = False
+        after: int = 0
+
+    def setup(self) -> None:
+        if self.params.starts:
+            with open(self.params.starts, "a") as f:
+                f.write(f"{os.getpid()}\n")
+        self.count = 0
+
+    def on_pose(self, msg: Pose2D) -> None:
+        self.count += 1
+        self.publish("cmd", Twist(v=msg.x))
+        if self.params.stopper and self.count == self.params.after:
+            self.stop_graph(f"relayed {self.count}", code="relayed")
+
+
+class Counter(Agent):
+    """Counts what it hears; writes the count, the newest value and the sources it heard."""
+
+    inputs: ClassVar[dict[str, Input]] = {"cmd": Input(Twist, policy="queue")}
+
+    @dataclass
+    class Params:
+        out: str = ""
+
+    def setup(self) -> None:
+        self.count = 0
+        self.values: list[float] = []
+
+    def on_cmd(self, msg: Twist) -> None:
+        self.count += 1
+        self.values.append(msg.v)
+
+    def teardown(self) -> None:
+        if self.params.out:
+            Path(self.params.out).write_text(f"{self.count}\n")
+
+
+class Marker(Agent):
+    """A tape-like agent: in its teardown it waits ``linger`` seconds, then writes a marker
+    file, as a recorder closing its file would."""
+
+    inputs: ClassVar[dict[str, Input]] = {"words": Input(Status, policy="queue")}
+
+    @dataclass
+    class Params:
+        folder: str = ""
+        linger: float = 0.0
+
+    def teardown(self) -> None:
+        time.sleep(self.params.linger)
+        Path(self.params.folder, self.name).write_text("closed\n")
