@@ -308,6 +308,8 @@ def main() -> None:
     parser.add_argument("--round-trips", type=int, default=2000)
     parser.add_argument("--rounds", type=int, default=4)
     parser.add_argument("--stream", type=int, default=100000)
+    parser.add_argument("--cases", default=",".join(CASES), help="comma-separated cases")
+    parser.add_argument("--transports", default="ipc,tcp", help="comma-separated transports")
     parser.add_argument("--bare-echo", nargs=4, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.bare_echo:
@@ -317,8 +319,8 @@ def main() -> None:
     results: dict[str, dict[str, float]] = {}
     with tempfile.TemporaryDirectory(prefix="ima-bus-") as tmp:
         work = Path(tmp)
-        for transport in ("ipc", "tcp"):
-            for case in CASES:
+        for transport in args.transports.split(","):
+            for case in args.cases.split(","):
                 fw: list[float] = []
                 bare: list[float] = []
                 fw_cpu: list[float] = []  # CPU seconds per round trip, one figure per round

@@ -90,7 +90,7 @@ class Lockstep:
                 self.markers[name] = step
             else:
                 self.pending.append((step, producer, ordinal, slot, name, latest, frames, offset))
-                inp.copy = copy = wants_copy(frames, copy)
+                inp.copy = copy = wants_copy(frames)
 
     def receive_clock(self) -> None:
         sock = self.rt.clock_sub

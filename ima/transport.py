@@ -30,6 +30,7 @@ TIME = struct.Struct("<d")  # graph time at the end of the marked step
 ACK = struct.Struct("<q")  # step acknowledged to the clock owner
 ZERO_COPY = 65536  # frames at least this big cross without a copy, both ways (pyzmq's threshold)
 INLINE = 65536  # arrays smaller than this travel inside the first frame
+RECEIVE_IN_PLACE = 16384  # frames at least this big are received without a copy
 HWM = 1000  # deep enough that draining returns the newest message, not the oldest survivors
 CONTROL = "_control"
 ACKS = "_acks"
@@ -47,8 +48,10 @@ def marker(prefix: bytes, step: int, time: float) -> bytes:
 
 def read(sock: zmq.Socket, offset: int, copy: bool, flags: int = _NOBLOCK) -> tuple[int, int, Any]:
     """One message from a socket: (step, ordinal, payload to :func:`unpack`) or, for a step
-    marker, (step, MARK, time). ``flags=0`` blocks (up to the socket's receive timeout)."""
-    head = sock.recv(flags)
+    marker, (step, MARK, time). ``flags=0`` blocks (up to the socket's receive timeout).
+    Without ``copy`` every frame is read in place: the message's arrays are views on the
+    ZeroMQ frames (which they keep alive)."""
+    head = sock.recv(flags) if copy else sock.recv(flags, copy=False).buffer
     step, ordinal, n = _unpack_head(head, len(head) - _HEAD_SIZE)
     if ordinal == MARK:
         return step, ordinal, TIME.unpack_from(head, offset)[0]
@@ -63,12 +66,12 @@ def unpack(payload: Payload, offset: int) -> Message:
     return decode_at(head, offset, len(head) - _HEAD_SIZE, frames)
 
 
-def wants_copy(payload: Payload, copy: bool) -> bool:
-    """Whether to copy array frames on receipt: while they are small (cheaper than a zmq.Frame),
-    not when big; judged from the last message with array frames, as a stream's sizes rarely
-    change (``copy``: the current choice, kept for a message without array frames)."""
-    frames = payload[1]
-    return len(frames[-1]) < ZERO_COPY if frames else copy
+def wants_copy(payload: Payload) -> bool:
+    """Whether to copy frames on receipt: while they are small (a copy is cheaper than a
+    zmq.Frame), not once big (a camera frame folded into the first frame, or an array frame of
+    its own); judged from the last message, as a stream's sizes rarely change."""
+    head, frames = payload
+    return len(frames[-1] if frames else head) < RECEIVE_IN_PLACE
 
 
 def stop_frames(agent: str, reason: str, code: str | None) -> list[bytes]:

@@ -318,8 +318,7 @@ class AgentProcess:
                 if newer is not None:
                     payload, ordinal = newer, 0
             if ordinal is not None and ordinal != MARK:
-                if payload[1]:
-                    inp.copy = wants_copy(payload, inp.copy)
+                inp.copy = wants_copy(payload)
                 deliver(name, unpack(payload, offset))
             if monotonic() > next_check:
                 next_check = monotonic() + _CONTROL_CHECK
@@ -339,7 +338,7 @@ class AgentProcess:
         """Drain the socket and decode only the newest message: what a reflex wants."""
         last = self._drain(inp)
         if last is not None:
-            inp.copy = wants_copy(last, inp.copy)
+            inp.copy = wants_copy(last)
             self.agent._deliver(inp.conn.input, unpack(last, inp.offset))
 
     def receive_queue(self, inp: InputSocket) -> None:
@@ -349,7 +348,7 @@ class AgentProcess:
         except zmq.Again:
             return
         if ordinal != MARK:
-            inp.copy = wants_copy(payload, inp.copy)
+            inp.copy = wants_copy(payload)
             self.agent._deliver(inp.conn.input, unpack(payload, inp.offset))
 
     def receive_clock(self) -> None:
