@@ -1,6 +1,6 @@
 """The message bus, measured against bare pyzmq on the same machine and transport.
 
-    python benchmarks/bus.py [--round-trips 2000] [--stream 100000]
+    python benchmarks/bus.py [--round-trips 2000] [--stream 100000] [--peers]
 
 Round trip: a message goes from one agent process to another and back (two framework agents),
 versus the same bytes through two bare PUB/SUB pairs between two plain processes. Cases: a small
@@ -8,6 +8,10 @@ message (a Twist, ~60 bytes on the wire, against 64 bare bytes), a laser scan (1
 camera frame (160x120x3 bytes), over ipc:// and tcp://127.0.0.1. Stream: how many laser scans per
 second one agent delivers to another (``queue`` input, nothing dropped unnoticed). The last line
 is one JSON object; every figure is a median.
+
+With ``--peers`` the 64 B and camera-frame cases also go through dora-rs 1.1 (two Python nodes
+under ``dora run``, pyarrow uint8 arrays), interleaved with the others in the same run; when
+dora-rs is not installed or does not run, the benchmark says so and leaves it out.
 
 Besides the latency, each case reports the CPU time (user + system, every thread of both
 processes) spent per round trip. The latency of a round trip on a virtual machine is dominated by
@@ -19,6 +23,7 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import os
 import resource
 import statistics
 import subprocess
@@ -280,6 +285,124 @@ def bare_round_trip(case: str, transport: str, n: int, work: Path) -> tuple[list
     return times, cpu + json.loads(echo_out.read_text())["cpu"]
 
 
+DORA_CASES = ("64B", "frame")
+
+
+def dora_missing() -> str | None:
+    """Why dora-rs cannot be measured here, or None when its CLI and Python node API are there."""
+    import shutil
+
+    try:
+        import dora  # noqa: F401
+        import pyarrow  # noqa: F401
+    except ImportError as exc:
+        return f"dora-rs is not installed ({exc}; pip install -e '.[bench]')"
+    if shutil.which("dora") is None:
+        return "the dora CLI is not on PATH (pip install -e '.[bench]')"
+    return None
+
+
+def _proc_cpu(pid: int) -> float:
+    """CPU seconds (user + system, every thread) of another process, from /proc."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def dora_ping(n: int, size: int, out: str) -> None:
+    """The pinger node of the dora round trip: ``n`` messages of ``size`` bytes (a pyarrow
+    uint8 array) out and back; writes the round trips and the CPU seconds of this node and of
+    the dora daemon that routes them (this node's parent) after :data:`WARMUP`."""
+    import pyarrow as pa
+    from dora import Node
+
+    node = Node()
+    payload = pa.array(np.zeros(size, np.uint8))
+    daemon = os.getppid()
+    times: list[float] = []
+    cpu = daemon_cpu = 0.0
+    t0 = time.perf_counter()
+    node.send_output("ping", payload)
+    for event in node:
+        if event["type"] == "STOP":
+            break
+        if event["type"] != "INPUT":
+            continue
+        times.append(time.perf_counter() - t0)
+        if len(times) == WARMUP:
+            cpu, daemon_cpu = cpu_seconds(), _proc_cpu(daemon)
+        if len(times) >= n:
+            break
+        t0 = time.perf_counter()
+        node.send_output("ping", payload)
+    report = {
+        "times": times,
+        "cpu": cpu_seconds() - cpu,
+        "daemon_cpu": _proc_cpu(daemon) - daemon_cpu,
+    }
+    Path(out).write_text(json.dumps(report))
+
+
+def dora_echo(out: str) -> None:
+    """The echo node: sends every input straight back (the same arrow array, no copy)."""
+    from dora import Node
+
+    node = Node()
+    count, cpu = 0, 0.0
+    for event in node:
+        if event["type"] == "STOP":
+            break
+        if event["type"] == "INPUT":
+            node.send_output("pong", event["value"])
+            count += 1
+            if count == WARMUP:
+                cpu = cpu_seconds()
+    Path(out).write_text(json.dumps({"cpu": cpu_seconds() - cpu}))
+
+
+def dora_round_trip(case: str, n: int, work: Path) -> tuple[list[float], float]:
+    """As :func:`framework_round_trip`, through two dora-rs Python nodes run by ``dora run``
+    (its shared-memory and daemon transport); the CPU time counts both nodes and the daemon."""
+    out, echo_out = work / f"dora-{case}.json", work / f"dora-echo-{case}.json"
+    here = Path(__file__).resolve()
+    size = BARE_BYTES[case]
+    dataflow = work / f"dora-{case}.yml"
+    dataflow.write_text(
+        json.dumps(
+            {
+                "nodes": [
+                    {
+                        "id": "pinger",
+                        "path": str(here),
+                        "args": f"--dora-ping {n} {size} {out}",
+                        "inputs": {"pong": "echo/pong"},
+                        "outputs": ["ping"],
+                    },
+                    {
+                        "id": "echo",
+                        "path": str(here),
+                        "args": f"--dora-echo {echo_out}",
+                        "inputs": {"ping": "pinger/ping"},
+                        "outputs": ["pong"],
+                    },
+                ]
+            }
+        )
+    )
+    done = subprocess.run(
+        ["dora", "run", str(dataflow), "--stop-after", "120s"],
+        capture_output=True,
+        text=True,
+        cwd=work,
+        timeout=180,
+    )
+    if not out.exists() or not echo_out.exists():
+        tail = (done.stdout + done.stderr)[-2000:]
+        raise RuntimeError(f"dora round trip {case} failed (exit {done.returncode}): {tail}")
+    report = json.loads(out.read_text())
+    cpu = report["cpu"] + report["daemon_cpu"] + json.loads(echo_out.read_text())["cpu"]
+    return report["times"], cpu
+
+
 def stream(n: int, work: Path) -> dict[str, float]:
     out = work / "stream.json"
     graph = Graph.from_dict(
@@ -303,6 +426,22 @@ def stream(n: int, work: Path) -> dict[str, float]:
     return report
 
 
+def print_table(results: dict[str, dict[str, float]]) -> None:
+    """The round trips side by side: medians in microseconds, ratios to bare pyzmq."""
+    print(f"\n{'case':12s} {'framework':>10s} {'bare':>8s} {'ratio':>6s} {'dora-rs':>8s} "
+          f"{'ratio':>6s} {'CPU fw':>8s} {'CPU bare':>8s} {'CPU dora':>8s}")  # fmt: skip
+    for key, r in results.items():
+        dora = (
+            f"{r['dora_us']:8.1f} {r['dora_ratio']:6.2f}"
+            if "dora_us" in r
+            else f"{'-':>8s} {'-':>6s}"
+        )
+        dora_cpu = f"{r['dora_cpu_us']:8.1f}" if "dora_cpu_us" in r else f"{'-':>8s}"
+        print(f"{key:12s} {r['framework_us']:10.1f} {r['bare_us']:8.1f} {r['ratio']:6.2f} {dora} "
+              f"{r['framework_cpu_us']:8.1f} {r['bare_cpu_us']:8.1f} {dora_cpu}")  # fmt: skip
+    print(flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--round-trips", type=int, default=2000)
@@ -310,12 +449,27 @@ def main() -> None:
     parser.add_argument("--stream", type=int, default=100000)
     parser.add_argument("--cases", default=",".join(CASES), help="comma-separated cases")
     parser.add_argument("--transports", default="ipc,tcp", help="comma-separated transports")
+    parser.add_argument(
+        "--peers", action="store_true", help="also measure dora-rs 1.1 on the same cases"
+    )
     parser.add_argument("--bare-echo", nargs=4, help=argparse.SUPPRESS)
+    parser.add_argument("--dora-ping", nargs=3, help=argparse.SUPPRESS)
+    parser.add_argument("--dora-echo", nargs=1, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.bare_echo:
         ping, pong, size, out = args.bare_echo
         bare_echo(ping, pong, int(size), out)
         return
+    if args.dora_ping:
+        n, size, out = args.dora_ping
+        dora_ping(int(n), int(size), out)
+        return
+    if args.dora_echo:
+        dora_echo(args.dora_echo[0])
+        return
+    peer_missing = dora_missing() if args.peers else "not asked for (--peers)"
+    if args.peers and peer_missing:
+        print(f"dora-rs skipped: {peer_missing}", flush=True)
     results: dict[str, dict[str, float]] = {}
     with tempfile.TemporaryDirectory(prefix="ima-bus-") as tmp:
         work = Path(tmp)
@@ -325,8 +479,21 @@ def main() -> None:
                 bare: list[float] = []
                 fw_cpu: list[float] = []  # CPU seconds per round trip, one figure per round
                 bare_cpu: list[float] = []
+                dora: list[float] = []
+                dora_cpu: list[float] = []
+                with_dora = not peer_missing and transport == "ipc" and case in DORA_CASES
                 per_round = max(args.round_trips // args.rounds, 200)
                 for _ in range(args.rounds):  # interleaved, so that drifts of the machine cancel
+                    if with_dora:
+                        try:
+                            times, cpu = dora_round_trip(case, per_round + WARMUP, work)
+                        except (RuntimeError, subprocess.TimeoutExpired) as exc:
+                            peer_missing = f"dora-rs failed to run: {exc}"
+                            print(f"dora-rs skipped: {peer_missing}", flush=True)
+                            with_dora = False
+                        else:
+                            dora += times[WARMUP:]
+                            dora_cpu.append(cpu / per_round)
                     times, cpu = framework_round_trip(case, transport, per_round + WARMUP, work)
                     fw += times[WARMUP:]
                     fw_cpu.append(cpu / per_round)
@@ -346,12 +513,24 @@ def main() -> None:
                     "bare_cpu_us": round(bare_cpu_us, 1),
                     "cpu_ratio": round(fw_cpu_us / bare_cpu_us, 3),
                 }
-                print(f"round trip {key:10s} framework {fw_us:8.1f} us   bare pyzmq "
-                      f"{bare_us:8.1f} us   ratio {fw_us / bare_us:5.2f}   CPU per round trip "
-                      f"{fw_cpu_us:6.1f} against {bare_cpu_us:6.1f} us", flush=True)  # fmt: skip
+                line = (f"round trip {key:10s} framework {fw_us:8.1f} us   bare pyzmq "
+                        f"{bare_us:8.1f} us   ratio {fw_us / bare_us:5.2f}   CPU per round trip "
+                        f"{fw_cpu_us:6.1f} against {bare_cpu_us:6.1f} us")  # fmt: skip
+                if dora:
+                    dora_us = statistics.median(dora) * 1e6
+                    dora_cpu_us = statistics.median(dora_cpu) * 1e6
+                    results[key] |= {
+                        "dora_us": round(dora_us, 1),
+                        "dora_ratio": round(dora_us / bare_us, 3),
+                        "framework_to_dora": round(fw_us / dora_us, 3),
+                        "dora_cpu_us": round(dora_cpu_us, 1),
+                    }
+                    line += f"   dora-rs {dora_us:8.1f} us (CPU {dora_cpu_us:6.1f} us)"
+                print(line, flush=True)
         s = stream(args.stream, work)
         print(f"laser-scan stream: {s['per_second']:,.0f} scans/s received, "
               f"{s['missed']} missed of {args.stream}", flush=True)  # fmt: skip
+    print_table(results)
     results["scan_stream"] = {
         "per_second": round(s["per_second"]),
         "received": s["received"],
