@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from commands.evaluate import side_by_side
-from commands.harness.graphs import POLICIES
+from commands.harness.evaluation import POLICIES
 
 
 def learn_model(data: Path, model: Path, say: TextIO) -> Any:

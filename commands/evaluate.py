@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from commands.harness.graphs import POLICIES
+from commands.harness.evaluation import POLICIES
 
 
 def side_by_side(summaries: list[dict[str, Any]]) -> str:
@@ -51,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
             slip=args.slip,
             start_noise=noise,
             progress=say,
+            robot=args.robot,
         )
         print(result.table())
         print()
@@ -74,6 +75,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--world", default="fgh3", help="world to drive in (built-in name or file)")
     p.add_argument("--route", default="route1", help="the world's route: start and target")
+    p.add_argument("--robot", default="scooter", help="built-in robot or description file")
     p.add_argument("--fsm", required=True, help="learned FSM file (exemplar.npz beside it)")
     p.add_argument("--trials", type=int, default=10)
     p.add_argument("--policy", choices=(*POLICIES, "all"), default="learned")

@@ -26,10 +26,12 @@ from typing import Any, TextIO
 import numpy as np
 
 from agents.sequence.operator import route_time_limit
+from commands.harness.trial import SUCCESS_RADIUS, set_robot, world_ref
 from ima.errors import ImaError
 from ima.graph import Graph, builtin_graph, load_graph
 from ima.inline import InlineRunner
 from ima.messages import Message, Pose2D
+from ima.robot import load_robot
 from sims.operator_styles import OPERATOR_STYLES
 from sims.operators import ScriptedOperator
 from sims.world import Route, World
@@ -40,7 +42,6 @@ KEYBOARD_GRAPH = builtin_graph("keyboard-teleop")
 SENSOR_RATE = 3.0  # Hz: what the thesis logged every sensor at
 EYE_RATE = 10.0  # Hz: the pose the operator watches
 SAMPLE_PERIOD = 1.0 / SENSOR_RATE
-REACH_TOLERANCE = 1.5  # m of ground truth from the target that still counts as reached
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,7 @@ class TeachPlan:
 
     world: str = "fgh3"
     route: str = "route1"
+    robot: str = "scooter"
     trials: int = 5
     operator: str = "careful"
     out: Path = Path("data/route1")
@@ -115,7 +117,7 @@ def trial_graph(
     lighting = plan.lighting or route.lighting
     world.lighting(lighting)  # an unknown lighting fails here, naming the known ones
     path = plan.out / f"trial_{index:03d}.mcap"
-    rates = {k: SENSOR_RATE for k in ("laser", "sonar", "odom", "dmu", "compass", "camera")}
+    rates = dict.fromkeys(load_robot(plan.robot).present, SENSOR_RATE)
     rates["pose"] = EYE_RATE
     meta: dict[str, Any] = {
         "start": list(start),
@@ -136,7 +138,7 @@ def trial_graph(
         },
         "recorder": {
             "path": str(path),
-            "world": world.name,
+            "world": world_ref(plan.world),
             "route": plan.route,
             "lighting": lighting,
             "seed": seed,
@@ -163,7 +165,9 @@ def trial_graph(
         raise ImaError(
             "teach graph not found", file=graph_file, hint="give one with --graph FILE.yaml"
         )
-    return load_graph(graph_file, overrides=overrides), meta
+    data = load_graph(graph_file, overrides=overrides).to_dict()
+    set_robot(data["agents"], plan.robot)
+    return Graph.from_dict(data), meta
 
 
 class _Progress:
@@ -187,7 +191,7 @@ class _Progress:
             self.stream.flush()
 
 
-def run_trial(
+def record_trial(
     plan: TeachPlan,
     world: World,
     route: Route,
@@ -230,7 +234,7 @@ def run_trial(
         distance = math.hypot(poses[-1][0] - route.target[0], poses[-1][1] - route.target[1])
     xy = np.array(poses).reshape(-1, 2)
     length = float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
-    close = distance <= REACH_TOLERANCE
+    close = distance <= SUCCESS_RADIUS
     if plan.keyboard:
         outcome = "reached" if close else "ended by the operator"
     else:
@@ -285,7 +289,7 @@ def teach(plan: TeachPlan, stream: TextIO | None = None) -> list[TrialResult]:
     progress = _Progress(out)
     results = []
     for i in range(plan.trials):
-        result = run_trial(plan, world, route, i, None if plan.keyboard else progress.update)
+        result = record_trial(plan, world, route, i, None if plan.keyboard else progress.update)
         progress.clear()
         out.write(result.line() + "\n")
         out.flush()
@@ -303,6 +307,7 @@ def _run(args: argparse.Namespace) -> int:
     plan = TeachPlan(
         world=args.world,
         route=args.route,
+        robot=args.robot,
         trials=args.trials,
         operator=args.operator,
         out=Path(args.out),
@@ -326,6 +331,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--world", default="fgh3", help="built-in world name or world file")
     p.add_argument("--route", default="route1", help="route of the world to teach")
+    p.add_argument("--robot", default="scooter", help="built-in robot or description file")
     p.add_argument("--trials", type=int, default=5, help="how many trials to record")
     p.add_argument(
         "--operator",

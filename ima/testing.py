@@ -30,6 +30,7 @@ class TestPort:
         self.t = t
         self.sent: list[tuple[str, Message]] = []
         self.stopped: list[str] = []
+        self.stop_codes: list[str | None] = []
 
     def send(self, output: str, msg: Message) -> None:
         self.sent.append((output, msg))
@@ -43,8 +44,9 @@ class TestPort:
             hint="services need a runner: use ima.inline.InlineRunner to test them",
         )
 
-    def stop_graph(self, reason: str) -> None:
+    def stop_graph(self, reason: str, code: str | None = None) -> None:
         self.stopped.append(reason)
+        self.stop_codes.append(code)
 
     def advance(self, time: float) -> None:
         self.t = time

@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 
 from commands.teach import TeachPlan, teach
-from sequencer.learn.compile import write_fsm
 from sequencer.learn.dataset import load_trials
+from sequencer.learn.model import write_model
 from sequencer.learn.pipeline import learn
 
 
@@ -39,7 +39,8 @@ class RouteModels:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 result = learn(load_trials(data))
-            self._fsm[key] = write_fsm(self.root / world / route / "fsm.yaml", result.chain)
+            folder = self.root / world / route  # fsm.yaml, exemplar.npz: a model folder
+            self._fsm[key] = write_model(result, folder, report=False)
         return self._fsm[key]
 
 

@@ -17,9 +17,7 @@ stop, whoever stopped sending.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Annotated, Any, ClassVar
 
 import numpy as np
@@ -46,8 +44,6 @@ from ima.robot import Laser, Robot, Sonar, load_robot
 from sims.simulation import TRUTH, Simulation
 from sims.world_file import load_world
 
-_TRACE_COLUMNS = "wall,t,x,y,theta,v,omega,cmd_v,cmd_omega"
-
 
 class SimulatorAgent(Agent):
     """A robot's hardware in a pymunk world: sensors out, the drive base's twist in."""
@@ -72,8 +68,7 @@ class SimulatorAgent(Agent):
         per tick); ``rates`` the streams' rates in Hz by name (the robot's sensors, at their
         described rates if unset, and the simulator's ``pose`` and ``contact``, 3 Hz).
         ``boxes`` are ``[x, y, width, height]`` (centre and size, metres); ``walkers`` extra
-        people as ``{path: [[x, y], ...], speed, loop}``. ``trace`` names a CSV file that gets
-        the true pose, twist and command of every step when the graph stops."""
+        people as ``{path: [[x, y], ...], speed, loop}``."""
 
         world: str = "fgh3"
         robot: str = "scooter"
@@ -89,7 +84,6 @@ class SimulatorAgent(Agent):
         slip: Annotated[float, Field(ge=0.0, lt=0.5)] = 0.0
         boxes: list[tuple[float, float, float, float]] = field(default_factory=list)
         walkers: list[dict[str, Any]] = field(default_factory=list)
-        trace: str = ""
 
         def __post_init__(self) -> None:
             if self.rate is None:
@@ -139,7 +133,6 @@ class SimulatorAgent(Agent):
         self.cmd = (0.0, 0.0)
         self._cmd_at = -math.inf  # when the last command arrived (graph time)
         self._collisions = 0
-        self._trace: list[tuple[float, ...]] = []
 
     def _add_walker(self, i: int, spec: dict[str, Any]) -> None:
         try:
@@ -181,9 +174,6 @@ class SimulatorAgent(Agent):
         self._collisions = len(sim.collisions)
         for c in new:
             self.publish("contact", Contact(active=True, x=c.x, y=c.y, other=c.other))
-        if self.params.trace:
-            x, y, theta = sim.pose
-            self._trace.append((time.time(), sim.time, x, y, theta, *sim.twist, *self.cmd))
 
     def _publish_reading(self, name: str, value: Any) -> None:
         s = self.robot.sensors
@@ -211,11 +201,6 @@ class SimulatorAgent(Agent):
         else:  # "contact" readings (touched since the last one): the Contact messages say so
             return
         self.publish(name, msg)
-
-    def teardown(self) -> None:
-        if self.params.trace and hasattr(self, "sim"):
-            rows = np.asarray(self._trace, dtype=float).reshape(-1, 9)
-            np.savetxt(Path(self.params.trace), rows, delimiter=",", header=_TRACE_COLUMNS)
 
 
 def laser_scan(spec: Laser, ranges: np.ndarray) -> LaserScan:

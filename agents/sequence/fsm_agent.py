@@ -46,6 +46,14 @@ from ima.messages import (
     Status,
     Twist,
 )
+from sequencer.fsm.events import (
+    StateChange,
+    StopCode,
+    Trigger,
+    describe,
+    state_change,
+    state_event,
+)
 from sequencer.fsm.runtime import WATCHDOG_FACTOR, Failure, FsmRuntime, Transition
 from sequencer.fsm.spec import read_fsm
 
@@ -190,13 +198,8 @@ class SequencerAgent(Agent):
         cmd, self._behavior_state = spec.step(perception, params, self._behavior_state)
         self.publish("cmd", Twist(v=cmd.v, omega=cmd.omega))
         dt, dd = rt.elapsed
-        self.publish(
-            "state",
-            StateEvent(
-                state=rt.state,
-                evidence={"elapsed": round(dt, 4), "distance": round(dd, 4), "heartbeat": True},
-            ),
-        )
+        heartbeat = {"elapsed": round(dt, 4), "distance": round(dd, 4)}
+        self.publish("state", StateEvent(state=rt.state, evidence=heartbeat))
 
     def _begin(self, sample: dict[str, float]) -> None:
         rt = self.runtime
@@ -215,21 +218,22 @@ class SequencerAgent(Agent):
             evidence["match_distance"] = {k: round(v, 4) for k, v in self.start_scores.items()}
             if rt.spec.state(first).profile is not None:
                 evidence["progress"] = round(progress, 4)
-        msg = StateEvent(state=first, trigger="start", evidence=evidence)
-        self.publish("state", msg)
-        self.log.info("%s", describe(msg))
+        self._announce(StateChange(self.now(), first, "", Trigger.START, evidence=evidence))
 
     def _transition(self, event: Transition) -> None:
         self.transitions.append(event)
         self._behavior_state = None
-        trigger = event.kind if event.ended else f"boundary {event.boundary}"
-        if event.kind == "distance":
-            trigger += " (distance)"  # the guards stayed silent up to the longest demonstration
-        msg = StateEvent(
-            state=event.dest, previous=event.source, trigger=trigger, evidence=event.evidence
-        )
+        boundary = None if event.kind.ends else event.boundary
+        change = StateChange(
+            self.now(), event.dest, event.source, Trigger.of(event.kind), boundary,
+            evidence=event.evidence,
+        )  # fmt: skip
+        self._announce(change)
+
+    def _announce(self, change: StateChange) -> None:
+        msg = state_event(change)
         self.publish("state", msg)
-        self.log.info("%s", describe(msg))
+        self.log.info("%s", describe(state_change(msg) or change))
 
     def _stop(self) -> None:
         self._ended = True
@@ -240,7 +244,7 @@ class SequencerAgent(Agent):
         reason = f"route done in {event.source} ({event.kind})"
         self.publish("status", Status(level="info", text=reason, data={"done": event.evidence}))
         if self.params.stop_graph:
-            self.stop_graph(reason)
+            self.stop_graph(reason, code=StopCode.ROUTE_DONE)
 
     def _fail(self, failure: Failure) -> None:
         self._stop()
@@ -260,39 +264,9 @@ class SequencerAgent(Agent):
                 },
             ),
         )
-        self.publish(
-            "state",
-            StateEvent(state=failure.state, trigger="failure", evidence={"reason": failure.reason}),
+        evidence = {"reason": failure.reason}
+        self._announce(
+            StateChange(self.now(), failure.state, "", Trigger.FAILURE, evidence=evidence)
         )
         if self.params.stop_graph:
-            self.stop_graph(text)
-
-
-def describe(msg: StateEvent) -> str | None:
-    """One line for a state event (None for a heartbeat): what changed, when, and why."""
-    ev = msg.evidence
-    if ev.get("heartbeat"):
-        return None
-    t = f"t={msg.header.stamp:7.1f} s"
-    if msg.trigger == "start":
-        how = str(ev.get("start"))
-        if ev.get("start") == "auto":
-            how = "best match"
-            if "progress" in ev:
-                how += f", {100 * float(ev['progress']):.0f}% along it"
-        return f"{t}  start in {msg.state} ({how})"
-    if msg.trigger == "failure":
-        return f"{t}  FAILURE in {msg.state}: {ev.get('reason', '')}"
-    fired = [n for n, g in ev.get("guards", {}).items() if g.get("fired")]
-    why = ", ".join(fired[:5]) if fired else "no guard"
-    if len(fired) > 5:
-        why += f" and {len(fired) - 5} more"
-    if msg.trigger.startswith("end"):
-        return (
-            f"{t}  end of the route in {msg.state} ({msg.trigger.removeprefix('end-')}: "
-            f"{why}; {ev.get('distance', 0.0):.2f} m in the state)"
-        )
-    return (
-        f"{t}  {msg.previous} -> {msg.state}  ({msg.trigger}: {why}; "
-        f"vote {ev.get('score', 0.0):.2f} of {ev.get('vote', 0.0):.2f})"
-    )
+            self.stop_graph(text, code=StopCode.WATCHDOG)

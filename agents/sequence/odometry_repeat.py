@@ -20,6 +20,7 @@ from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError
 from ima.config.types import Hz, PositiveDistance, Speed
 from ima.messages import Message, Odometry, Status, Twist
+from sequencer.fsm.events import StopCode
 from sequencer.learn.demonstration import compose, read_exemplar
 
 
@@ -74,4 +75,4 @@ class OdometryRepeatAgent(Agent):
             data = {"done": True, "progress": self.progress, **asdict(self.pursuit)}
             self.publish("status", Status(text="path followed", data=data))
             if self.params.stop_graph:
-                self.stop_graph("path followed")
+                self.stop_graph("path followed", code=StopCode.POLICY_DONE)

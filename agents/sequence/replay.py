@@ -17,6 +17,7 @@ from ima.agent import Agent, AgentKind
 from ima.config import ParamError
 from ima.config.types import Hz
 from ima.messages import Message, Status, Twist
+from sequencer.fsm.events import StopCode
 from sequencer.learn.demonstration import read_exemplar
 
 
@@ -58,6 +59,6 @@ class ReplayAgent(Agent):
             self.publish("cmd", Twist(v=0.0, omega=0.0))
             self.publish("status", Status(text="replay finished", data={"done": True}))
             if self.params.stop_graph:
-                self.stop_graph("replay finished")
+                self.stop_graph("replay finished", code=StopCode.POLICY_DONE)
             return
         self.publish("cmd", Twist(v=cmd[0], omega=cmd[1]))

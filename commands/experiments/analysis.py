@@ -9,17 +9,16 @@ failed and why, from the sequencer's transitions: a boundary's guard fired early
 
 from __future__ import annotations
 
-import re
 from collections.abc import Iterable
 
 import numpy as np
 
-from behaviors.baselines import arclength
 from commands.harness.evaluation import EvaluationResult, TrialOutcome, distance_to_path
+from commands.harness.trial import POSE_RATE, Ending
+from ima.geometry import arclength
+from sequencer.fsm.events import StateChange, Trigger
 
 TOLERANCE = 1.5  # m along the mean path within which a guard fired on time
-POSE_RATE = 10.0  # Hz of the harness's ground-truth trajectory
-_EVENT = re.compile(r"^\s*([0-9.]+) s (\S+) -> (\S+)")
 
 _SENSOR_ORDER = (
     "laser",
@@ -69,14 +68,9 @@ def salient_lines(result: object) -> list[str]:
     return lines
 
 
-def transitions(outcome: TrialOutcome) -> list[tuple[float, str, str]]:
-    """(time, from, to) of every state change the sequencer reported (not the state echoes)."""
-    out = []
-    for text in outcome.transitions:
-        m = _EVENT.match(text)
-        if m and m.group(2) != "-":
-            out.append((float(m.group(1)), m.group(2), m.group(3)))
-    return out
+def transitions(outcome: TrialOutcome) -> list[StateChange]:
+    """The boundary crossings the sequencer reported, in time order."""
+    return [c for c in outcome.changes if c.trigger in (Trigger.GUARDS, Trigger.DISTANCE)]
 
 
 def _along(path: np.ndarray, point: np.ndarray) -> float:
@@ -94,13 +88,11 @@ def diagnose(result: EvaluationResult, outcome: TrialOutcome, offsets: tuple[int
     traj = outcome.trajectory
     steps = transitions(outcome)
     why = []
-    for t, src, dst in steps:
-        if not (src.startswith("e") and dst.startswith("e") and src[1:].isdigit()):
+    for step in steps:
+        k = step.boundary  # boundary k: e_k -> e_k+1
+        if k is None or k >= len(offsets) or len(traj) == 0:
             continue
-        k = int(src[1:])  # boundary k: e_k -> e_k+1
-        if k >= len(offsets) or len(traj) == 0:
-            continue
-        i = int(np.clip(round(t * POSE_RATE) - 1, 0, len(traj) - 1))
+        i = int(np.clip(round(step.time * POSE_RATE) - 1, 0, len(traj) - 1))
         off_path = float(distance_to_path(traj[i : i + 1], path)[0])
         gap = _along(path, traj[i]) - float(s[offsets[k]])
         if gap < -TOLERANCE:
@@ -109,17 +101,17 @@ def diagnose(result: EvaluationResult, outcome: TrialOutcome, offsets: tuple[int
             why.append(f"boundary {k}'s guard fired {gap:.1f} m late")
         elif off_path > TOLERANCE:
             why.append(f"boundary {k} fired {off_path:.1f} m off the path")
-    last = outcome.end_state
-    episode = last if last.startswith("e") else (steps[-1][2] if steps else "e1")
-    if "watchdog" in outcome.report or "never" in outcome.report:
+    episode = outcome.end_state
+    index = len(steps) + 1  # episodes are numbered from 1; each crossing starts the next
+    if outcome.ending is Ending.WATCHDOG:
         why.append(f"no guard fired out of {episode}: {outcome.report}")
-    elif episode[1:].isdigit() and int(episode[1:]) < len(offsets) and not why:
-        why.append(f"boundary {episode[1:]}'s guard never fired; {outcome.report}")
+    elif index < len(offsets) and not why:
+        why.append(f"boundary {index}'s guard never fired; {outcome.report}")
     elif not why:
         why.append(
             f"ended in {episode}, {outcome.final_error:.1f} m from the target: {outcome.report}"
         )
-    return f"episode {episode[1:] if episode[1:].isdigit() else episode}: {'; '.join(why)}"
+    return f"episode {index}: {'; '.join(why)}"
 
 
 def failures(result: EvaluationResult, offsets: tuple[int, ...]) -> list[dict[str, object]]:

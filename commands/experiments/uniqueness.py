@@ -148,7 +148,9 @@ def run(ws: Workspace) -> dict[str, Any]:
         offsets = read_exemplar(model.folder).offsets
         steps = {t.index: transitions(t) for t in r.trials}
         for f in failures(r, offsets):
-            at = "; ".join(f"{a:.1f} s {b} -> {c}" for a, b, c in steps[int(f["trial"])])
+            at = "; ".join(
+                f"{c.time:.1f} s {c.previous} -> {c.state}" for c in steps[int(f["trial"])]
+            )
             notes.append(f"{label}, trial {f['trial']} (seed {f['seed']}): {f['why']} ({at})")
     notes.append(
         f"every variant runs the same {n} seeded starts (evaluation seed 0) on the same "

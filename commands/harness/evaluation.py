@@ -2,20 +2,18 @@
 
 Each trial puts the robot down at a seeded random point on the first episode's part of the mean
 demonstrated path (between the route's start and ``max_fraction`` of that episode's length) with
-a seeded heading error, runs a repeat graph on the inline runner (the same agent classes as on
-the robot, lockstep, fast) and records the ground-truth trajectory. Scored per trial: success
-(final position within 1.5 m of the route's target), final error, the mean and spread of the
-distance from each executed point to the mean demonstrated path, collisions, time, and where and
-why the run ended. The policy is the learned chain, or one of the two baselines of
-:mod:`behaviors.baselines`; all three run under the same drive arbiter and reflexes, from the same
-starts, so their figures sit side by side.
+a seeded heading error and runs it with :func:`~commands.harness.trial.run_trial` (inline,
+lockstep: the same agent classes as on the robot, fast). Scored per trial: success (final
+position within :data:`~commands.harness.trial.SUCCESS_RADIUS` of the route's target), final
+error, the mean and spread of the distance from each executed point to the mean demonstrated
+path, collisions, time, and how the run ended. The policy is the learned chain or a baseline;
+all run under the same drive arbiter and reflexes, from the same starts, so their figures sit
+side by side.
 """
 
 from __future__ import annotations
 
 import math
-import tempfile
-import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -23,19 +21,22 @@ from typing import Any
 
 import numpy as np
 
-from behaviors.baselines import arclength
-from commands.harness.graphs import POLICIES, policy_graph
+from commands.harness.trial import (
+    SUCCESS_RADIUS,
+    Ending,
+    Policy,
+    TrialRun,
+    TrialSpec,
+    run_trial,
+)
 from ima.errors import ImaError
-from ima.graph import Graph
-from ima.messages import Contact, Message, Pose2D, StateEvent, Status
-from sequencer.learn.demonstration import ExemplarPath, read_exemplar
-from sims.world import Route, World
+from ima.geometry import arclength
+from sequencer.fsm.events import StateChange
+from sequencer.learn.demonstration import read_exemplar
 from sims.world_file import load_world
 
-SUCCESS_RADIUS = 1.5  # m of ground truth from the target (thesis Chapter VIII)
-STALL_TIME = 20.0  # s of simulated time standing within STALL_DISTANCE ends a trial as stalled
-STALL_DISTANCE = 0.05  # m
 Progress = Callable[[str], None]
+POLICIES = tuple(p.value for p in Policy)
 
 
 @dataclass(frozen=True)
@@ -56,7 +57,7 @@ class StartNoise:
 
 @dataclass
 class TrialOutcome:
-    """One evaluation trial; ``trajectory`` is the ground truth (N, 3) at 10 Hz."""
+    """One evaluation trial, scored; ``trajectory`` is the ground truth (N, 3) at 10 Hz."""
 
     index: int
     seed: int
@@ -67,19 +68,46 @@ class TrialOutcome:
     deviation_std: float
     collisions: int
     time: float
+    ending: Ending
     end_state: str
     report: str
     wall_seconds: float = 0.0
-    transitions: list[str] = field(default_factory=list)
+    changes: list[StateChange] = field(default_factory=list)
     trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d.pop("trajectory")
+        d["ending"] = str(self.ending)
+        d["changes"] = [str(c) for c in self.changes]
         d["start"] = [round(v, 4) for v in self.start]
         for k in ("final_error", "deviation_mean", "deviation_std", "time", "wall_seconds"):
             d[k] = round(float(d[k]), 4)
         return d
+
+
+def score(index: int, run: TrialRun, path: np.ndarray) -> TrialOutcome:
+    """A trial's figures against the mean demonstrated ``path`` (in the evaluation world)."""
+    traj = run.trajectory
+    start = run.spec.start or (math.nan, math.nan, math.nan)
+    dev = distance_to_path(traj, path) if len(traj) else np.zeros(1)
+    return TrialOutcome(
+        index=index,
+        seed=run.spec.seed,
+        start=start,
+        success=run.success,
+        final_error=run.final_error,
+        deviation_mean=float(dev.mean()),
+        deviation_std=float(dev.std()),
+        collisions=run.collisions,
+        time=run.time,
+        ending=run.ending,
+        end_state=run.end_state,
+        report=run.report,
+        wall_seconds=run.wall_seconds,
+        changes=list(run.changes),
+        trajectory=traj,
+    )
 
 
 @dataclass
@@ -140,10 +168,6 @@ class EvaluationResult:
 # --- starts and metrics ----------------------------------------------------------------------
 
 
-def eval_route(world: World, name: str) -> Route:
-    return world.route(name, key="--route")
-
-
 def start_poses(
     path: np.ndarray, first_episode: slice, trials: int, seed: int, noise: StartNoise
 ) -> list[tuple[float, float, float]]:
@@ -185,128 +209,7 @@ def distance_to_path(points: np.ndarray, path: np.ndarray) -> np.ndarray:
     return np.sqrt(((p - closest) ** 2).sum(-1)).min(axis=1)
 
 
-# --- one trial -------------------------------------------------------------------------------
-
-
-@dataclass
-class _Watch:
-    """What the harness taps off the graph: the true pose, contacts, state changes, reports."""
-
-    poses: list[tuple[float, float, float]] = field(default_factory=list)
-    collisions: int = 0
-    state: str = ""
-    report: str = ""
-    events: list[str] = field(default_factory=list)
-
-    def pose(self, msg: Message) -> None:
-        assert isinstance(msg, Pose2D)
-        self.poses.append((msg.x, msg.y, msg.theta))
-
-    def stalled(self) -> bool:
-        """Standing still for ``STALL_TIME`` (poses come at 10 Hz): blocked, or given up."""
-        n = int(STALL_TIME * 10)
-        if len(self.poses) <= n or len(self.poses) % 10:
-            return False
-        recent = np.asarray(self.poses[-n:])[:, :2]
-        return bool(np.ptp(recent, axis=0).max() < STALL_DISTANCE)
-
-    def contact(self, msg: Message) -> None:
-        if isinstance(msg, Contact) and msg.active:
-            self.collisions += 1
-
-    def event(self, msg: Message) -> None:
-        if isinstance(msg, StateEvent):
-            if msg.state and (msg.trigger or msg.state != self.state):  # not a heartbeat
-                self.state = msg.state
-                self.events.append(
-                    f"{msg.header.stamp:.1f} s {msg.previous or '-'} -> {msg.state}"
-                    + (f" on {msg.trigger}" if msg.trigger else "")
-                )
-        elif isinstance(msg, Status):
-            if msg.text:
-                self.report = msg.text
-            state = (msg.data or {}).get("state")
-            if isinstance(state, str):
-                self.state = state
-
-
-def run_inline(
-    graph: Graph, max_time: float, watch_addresses: list[str]
-) -> tuple[_Watch, str, float]:
-    """Run one trial's graph on the inline runner; the taps, the stop reason, the sim time."""
-    from ima.inline import InlineRunner
-
-    watch = _Watch()
-    with InlineRunner(graph) as runner:
-        runner.subscribe("simulator/pose", watch.pose)
-        runner.subscribe("simulator/contact", watch.contact)
-        for address in watch_addresses:
-            runner.subscribe(address, watch.event)
-        reason = runner.run(until=watch.stalled, max_time=max_time)
-        if reason == "condition met":
-            x, y, _ = watch.poses[-1]
-            reason = f"stalled: stood {STALL_TIME:g} s at ({x:.1f}, {y:.1f})"
-        duration = runner.time
-    return watch, reason, duration
-
-
-def run_processes(graph: Graph, wall_timeout: float) -> tuple[np.ndarray, str]:
-    """Run one trial's graph as processes (ima.launcher, lockstep); the per-step true pose from
-    the simulator's trace and the stop reason."""
-    from ima.launcher import run_graph
-
-    with tempfile.TemporaryDirectory(prefix="ima-eval-") as tmp:
-        trace = Path(tmp) / "trace.csv"
-        graph.agents["simulator"].params.trace = str(trace)
-        result = run_graph(graph, timeout=wall_timeout)
-        if not trace.exists():
-            raise ImaError(f"the process run left no trace: {result.reason}")
-        rows = np.loadtxt(trace, delimiter=",", ndmin=2)
-    return rows[:, 1:5], result.reason
-
-
-def trial_outcome(
-    index: int,
-    seed: int,
-    start: tuple[float, float, float],
-    trajectory: np.ndarray,
-    target: tuple[float, float],
-    path: np.ndarray,
-    collisions: int,
-    duration: float,
-    end_state: str,
-    report: str,
-    wall: float = 0.0,
-    transitions: list[str] | None = None,
-) -> TrialOutcome:
-    traj = np.asarray(trajectory, dtype=float).reshape(-1, 3)
-    final = traj[-1, :2] if len(traj) else np.asarray(start[:2])
-    error = float(math.hypot(final[0] - target[0], final[1] - target[1]))
-    dev = distance_to_path(traj, path) if len(traj) else np.zeros(1)
-    return TrialOutcome(
-        index=index,
-        seed=seed,
-        start=start,
-        success=error <= SUCCESS_RADIUS,
-        final_error=error,
-        deviation_mean=float(dev.mean()),
-        deviation_std=float(dev.std()),
-        collisions=collisions,
-        time=duration,
-        end_state=end_state,
-        report=report,
-        wall_seconds=wall,
-        transitions=list(transitions or []),
-        trajectory=traj,
-    )
-
-
 # --- the whole evaluation --------------------------------------------------------------------
-
-
-def time_limit(ex: ExemplarPath) -> float:
-    """Simulated seconds a trial may take: 2.5x the demonstrations' duration plus 20 s."""
-    return 2.5 * len(ex.motor) * ex.tau + 20.0
 
 
 def evaluate(
@@ -321,12 +224,13 @@ def evaluate(
     slip: float = 0.0,
     start_noise: StartNoise | None = None,
     progress: Progress | None = None,
+    robot: str = "scooter",
 ) -> EvaluationResult:
     """Run ``trials`` evaluation trials of ``policy`` on ``world``/``route``; see the module doc.
 
-    ``fsm_path`` is the learned FSM file; the mean demonstration (``exemplar.npz``) is read from
-    the same folder. Trial ``i`` uses simulator seed ``seed + i`` and the i-th seeded start, the
-    same for every policy."""
+    ``world`` is a built-in world's name or a world file. ``fsm_path`` is the learned FSM file;
+    the mean demonstration (``exemplar.npz``) is read from the same folder. Trial ``i`` uses
+    simulator seed ``seed + i`` and the i-th seeded start, the same for every policy."""
     if policy not in POLICIES:
         raise ImaError(
             f"unknown policy '{policy}'", key="--policy", hint=f"use {', '.join(POLICIES)}"
@@ -338,54 +242,32 @@ def evaluate(
     noise = start_noise or StartNoise()
     fsm_path = Path(fsm_path)
     w = load_world(world)
-    r = eval_route(w, route)
+    r = w.route(route, key="--route")
     if lighting is not None:
         w.lighting(lighting)  # an unknown lighting fails here, naming the known ones
     ex = read_exemplar(fsm_path.parent)
     path = ex.in_world(r.start)
     starts = start_poses(path, ex.episode(0), trials, seed, noise)
-    limit = time_limit(ex)
     outcomes = []
     for i, start in enumerate(starts):
-        wall0 = time.monotonic()
         if progress is not None:
             progress(f"{policy} trial {i + 1}/{trials}")
-        graph, watched = policy_graph(
-            policy,
-            w.name,
-            route,
-            fsm_path,
-            start,
-            seed + i,
-            lighting,
-            people,
-            slip,
+        spec = TrialSpec(
+            fsm=fsm_path,
+            world=world,
+            route=route,
+            robot=robot,
+            policy=Policy(policy),
+            start=start,
+            seed=seed + i,
+            lighting=lighting,
+            people=people,
+            slip=slip,
         )
-        watch, reason, duration = run_inline(graph, limit, watched)
-        finished = reason not in ("", None) and not reason.startswith(("reached", "stalled"))
-        ended = "stalled" if reason.startswith("stalled") else "timed out"
-        end_state = watch.state or ("finished" if finished else ended)
-        report = reason.removeprefix("stalled: ")
-        if not finished and not reason.startswith("stalled"):
-            report = f"no end after {limit:.0f} s; {watch.report}".rstrip("; ")
-        outcomes.append(
-            trial_outcome(
-                i,
-                seed + i,
-                start,
-                np.array(watch.poses),
-                r.target,
-                path,
-                watch.collisions,
-                duration,
-                end_state,
-                report,
-                time.monotonic() - wall0,
-                watch.events,
-            )
-        )
+        outcomes.append(score(i, run_trial(spec), path))
     conditions = {
         "seed": seed,
+        "robot": robot,
         "lighting": lighting or r.lighting,
         "people": people,
         "slip": slip,

@@ -20,7 +20,7 @@ firing is a :class:`Failure`: which state, which guards, what they saw.
 Distance bounds a transition (``arm_distance``, ``max_distance`` in the file): in a state
 entered by a transition, its guards are fed only once the robot has travelled ``arm_distance``
 in it (fresh, so a level detector must still see the before side), and it fires on distance
-alone (kind ``"distance"``) at ``max_distance`` if the guards have not. The state the run
+alone (:attr:`Fired.DISTANCE`) at ``max_distance`` if the guards have not. The state the run
 *started* in has neither: the robot was put down somewhere along it, so the distance since
 entry says nothing about where the boundary is. Started anywhere, a state with a profile is
 also credited with the distance and time the profile places the robot at
@@ -47,6 +47,7 @@ from ima.errors import ImaError
 from sequencer.features.candidates import is_candidate, is_relative, period_of
 from sequencer.features.detectors import DIRECTIONS, FORMS, Detector, DetectorSpec
 from sequencer.features.heading import heading_setpoint
+from sequencer.fsm.events import Fired
 from sequencer.fsm.spec import FsmSpec, TransitionSpec
 
 _STATE_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -57,18 +58,18 @@ WATCHDOG_SLACK_DISTANCE = 1.0  # m
 
 @dataclass(frozen=True)
 class Transition:
-    """A state change (or, with ``kind == "end"``, the route's end) and the evidence for it."""
+    """A state change (or, with an ending ``kind``, the route's end) and the evidence for it."""
 
     source: str
     dest: str
     boundary: int
-    kind: str  # "guards" (a boundary's vote), "distance", "end-guards", "end-distance"
+    kind: Fired
     time: float
     evidence: dict[str, Any]
 
     @property
     def ended(self) -> bool:
-        return self.kind.startswith("end")
+        return self.kind.ends
 
 
 @dataclass(frozen=True)
@@ -373,9 +374,9 @@ class FsmRuntime:
             if fired:
                 if forced and ev["score"] < link.spec.vote - 1e-9:
                     ev["max_distance"] = most
-                    kind = "distance"
+                    kind = Fired.DISTANCE
                 else:
-                    kind = "guards"
+                    kind = Fired.GUARDS
                 return Transition(source, link.spec.dest, link.spec.boundary, kind, self.time, ev)
         if source == self.spec.end.state:
             ended = self._check_end(source)
@@ -414,11 +415,11 @@ class FsmRuntime:
         spec = self.spec.end
         _, travelled = self.elapsed
         if self._end and _score(self._end) >= 0.5 - 1e-9:
-            kind = "end-guards"
+            kind = Fired.END_GUARDS
         elif not self._end and travelled >= spec.distance_mean:
-            kind = "end-distance"
+            kind = Fired.END_DISTANCE
         elif self._end and travelled >= spec.distance_mean + spec.distance_tolerance:
-            kind = "end-distance"  # the guards were silent: the demonstrations' distance decides
+            kind = Fired.END_DISTANCE  # the guards were silent: the demonstrations' distance
         else:
             return None
         ev = self._evidence(self._end, 0.5, source)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 from typing import Any
 
@@ -12,7 +11,7 @@ import pytest
 
 from agents.environment.features import FeaturesAgent
 from agents.sequence.fsm_agent import SequencerAgent
-from commands.run import RunPlan, run_route
+from commands.harness.trial import Ending, TrialSpec, run_trial, trial_graph
 from ima.errors import ImaError
 from ima.messages import (
     Compass,
@@ -27,9 +26,19 @@ from ima.messages import (
     StateEvent,
     Status,
     Twist,
+    decode,
+    encode,
 )
 from ima.testing import TestPort
 from sequencer.features.candidates import compute_features
+from sequencer.fsm.events import (
+    StateChange,
+    StopCode,
+    Trigger,
+    describe,
+    state_change,
+    state_event,
+)
 
 FSM = """\
 ima_fsm: 1
@@ -115,15 +124,15 @@ def test_the_sequencer_drives_each_state_behaviour_and_stops_at_the_end(tmp_path
     assert cmds[0].v == pytest.approx(0.25) and cmds[0].omega == pytest.approx(0.0, abs=1e-6)
     assert any(c.v == pytest.approx(0.1) and c.omega == pytest.approx(0.4) for c in cmds)
     assert (cmds[-1].v, cmds[-1].omega) == (0.0, 0.0)  # one stop at the end
-    events = [e for e in port.on("state") if not e.evidence.get("heartbeat")]
-    assert [(e.previous, e.state, e.trigger) for e in events] == [
-        ("", "e1", "start"),
-        ("e1", "e2", "boundary 1"),
-        ("e2", "e2", "end-distance"),
+    changes = [c for e in port.on("state") if (c := state_change(e)) is not None]
+    assert [(c.previous, c.state, c.trigger, c.boundary) for c in changes] == [
+        ("", "e1", Trigger.START, None),
+        ("e1", "e2", Trigger.GUARDS, 1),
+        ("e2", "e2", Trigger.END_DISTANCE, None),
     ]
-    assert events[1].evidence["guards"]["laser.front"]["fired"] is True
+    assert changes[1].fired == ("laser.front",)
     assert len(port.on("state")) > 40  # a heartbeat every tick
-    assert port.stopped and "route done" in port.stopped[0]
+    assert port.stop_codes == [StopCode.ROUTE_DONE] and "route done" in port.stopped[0]
     assert agent.done is not None and agent.failure is None
     assert [t.dest for t in agent.transitions] == ["e2", "e2"]
     n = len(port.sent)
@@ -228,11 +237,11 @@ def test_the_features_agent_waits_for_a_first_reading():
 @pytest.mark.slow
 def test_the_learned_route1_fsm_drives_inline_to_the_target(route_models):
     fsm = route_models.fsm("route1")
-    res = run_route(RunPlan(fsm=fsm, inline=True, seed=7), out=_Sink())
-    assert res.exit_code == 0, res.reason
-    assert res.reached and res.error < 1.0, (res.error, res.states)
-    assert "route done" in res.reason
-    assert len([s for s in res.states if "->" in s]) == 2  # e1 -> e2 -> e3
+    res = run_trial(TrialSpec(fsm, "fgh3", "route1", seed=7))
+    assert res.ending is Ending.ROUTE_DONE, res.report
+    assert res.success and res.final_error < 1.0, (res.final_error, res.changes)
+    crossings = [(c.boundary, c.previous, c.state) for c in res.changes if c.boundary]
+    assert crossings == [(1, "e1", "e2"), (2, "e2", "e3")]
 
 
 @pytest.mark.slow
@@ -248,33 +257,34 @@ def test_put_down_on_the_route_it_starts_in_the_matching_state_and_reaches_the_t
     route_models, start: tuple[float, float, float], state: str, along: tuple[int, int]
 ):
     fsm = route_models.fsm("route1")
-    res = run_route(
-        RunPlan(fsm=fsm, inline=True, seed=2, start=start, start_state="auto"), out=_Sink()
-    )
-    found = re.search(r"start in (\w+) \(best match, (\d+)% along it\)", res.states[0])
-    assert found is not None and found[1] == state, res.states
-    assert along[0] <= int(found[2]) <= along[1], res.states[0]
-    assert res.exit_code == 0 and res.reached, (res.error, res.states)
+    res = run_trial(TrialSpec(fsm, "fgh3", "route1", seed=2, start=start, start_state="auto"))
+    first = res.changes[0]
+    assert first.trigger is Trigger.START and first.state == state, res.changes
+    assert along[0] <= 100 * first.evidence["progress"] <= along[1], first
+    assert res.ending is Ending.ROUTE_DONE and res.success, (res.final_error, res.changes)
 
 
-class _Sink:
-    def write(self, text: str) -> int:
-        return len(text)
-
-    def flush(self) -> None: ...
-
-
-def test_state_events_are_typed():
-    assert StateEvent().evidence == {} and Twist().v == 0.0
+def test_state_changes_cross_the_wire_typed():
+    """A change published as a StateEvent reads back as the same typed change; a heartbeat
+    reads back as none."""
+    change = StateChange(
+        12.5, "e2", "e1", Trigger.GUARDS, boundary=1, fired=("laser.front",),
+        evidence={"guards": {"laser.front": {"fired": True}, "compass": {"fired": False}}},
+    )  # fmt: skip
+    msg = decode(encode(state_event(change)))
+    msg.header.stamp = 12.5
+    back = state_change(msg)
+    assert back == change and back.fired == ("laser.front",)
+    assert "e1 -> e2  (boundary 1: laser.front" in describe(back)
+    assert state_change(StateEvent(state="e2", evidence={"elapsed": 1.0})) is None
 
 
 def test_load_fsm_through_the_running_inline_graph(tmp_path: Path):
-    from commands.run import repeat_graph
     from ima.inline import InlineRunner
 
     first = _fsm(tmp_path)
     other = _fsm(tmp_path, FSM.replace("v: 0.25", "v: 0.15"), "other.yaml")
-    graph, _ = repeat_graph(RunPlan(fsm=first))
+    graph = trial_graph(TrialSpec(first, "fgh3", "route1", time_limit=30.0))
     with InlineRunner(graph) as runner:
         cmds: list[Twist] = []
         runner.subscribe("sequencer/cmd", lambda m: cmds.append(m))  # type: ignore[arg-type,return-value]

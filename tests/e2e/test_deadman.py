@@ -14,13 +14,14 @@ import pytest
 
 from ima.graph import Graph
 from ima.launcher import Launcher, LaunchResult
+from ima.tap import Tap
 
 pytestmark = pytest.mark.e2e
 
 TIMEOUT = 0.5
 
 
-def deadman_graph(trace: Path) -> Graph:
+def deadman_graph() -> Graph:
     return Graph.from_dict({
         "graph": "deadman",
         "clock": "sim",
@@ -29,8 +30,8 @@ def deadman_graph(trace: Path) -> Graph:
             "sim": {
                 "kind": "simulator", "rate": 30,
                 "params": {"world": "fgh3", "start": [3.0, 0.0, 0.0], "people": False,
-                           "camera": False, "trace": str(trace),
-                           "rates": {"laser": 10, "sonar": 10, "odom": 10, "pose": 10}},
+                           "camera": False,
+                           "rates": {"laser": 10, "sonar": 10, "odom": 10, "pose": 30}},
                 "inputs": {"cmd": "drive/cmd"},
             },
             "cruise": {
@@ -51,8 +52,11 @@ def deadman_graph(trace: Path) -> Graph:
 def test_killing_the_commanding_agent_stops_the_simulated_base_within_the_timeout(
     tmp_path: Path,
 ) -> None:
-    trace = tmp_path / "trace.csv"
-    launcher = Launcher(deadman_graph(trace), io.StringIO())
+    launcher = Launcher(deadman_graph(), io.StringIO())
+    poses: list[tuple[float, float, float, float]] = []  # wall, t, x, y: every physics step
+    tap = Tap(launcher.ends)
+    tap.subscribe("sim/pose", lambda m: poses.append((time.time(), m.header.stamp, m.x, m.y)))
+    tap.start()
     result: list[LaunchResult] = []
     thread = threading.Thread(target=lambda: result.append(launcher.run(timeout=12.0)))
     thread.start()
@@ -66,11 +70,13 @@ def test_killing_the_commanding_agent_stops_the_simulated_base_within_the_timeou
     os.killpg(cruise.proc.pid, signal.SIGKILL)
     killed = time.time()
     thread.join(40.0)
+    tap.close()
     assert result and result[0].exit_code == 0, result[0].reason if result else "no result"
     assert result[0].agents["cruise"].restarts == 1  # crashed, restart pending when we stopped
 
-    rows = np.loadtxt(trace, delimiter=",", ndmin=2)
-    wall, t, v = rows[:, 0], rows[:, 1], rows[:, 5]
+    rows = np.asarray(sorted(poses, key=lambda r: r[1]))
+    wall, t = rows[1:, 0], rows[1:, 1]
+    v = np.hypot(*np.diff(rows[:, 2:4], axis=0).T) / np.diff(rows[:, 1])  # the true speed
     before = (wall > killed - 1.5) & (wall < killed - 0.2)
     assert np.all(np.abs(v[before] - 0.3) < 0.01), "the base was not driving before the kill"
     # the simulator's clock runs in real time here: map the kill onto it

@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 
 from commands.demo import run_demo
-from commands.harness.evaluation import StartNoise, run_processes, start_poses
-from commands.harness.graphs import policy_graph
-from ima.inline import InlineRunner
+from commands.harness.evaluation import StartNoise, start_poses
+from commands.harness.trial import Ending, TrialSpec, run_trial
 from sequencer.learn.demonstration import read_exemplar
 
 
@@ -29,32 +28,16 @@ def test_demo_teaches_learns_and_the_learned_chain_beats_the_replay(tmp_path):
     assert doc["learned"]["successes"] == 3 and doc["learned"]["collisions"] == 0
     assert doc["learned"]["successes"] > doc["replay"]["successes"]
 
-    # the learned chain's graph, inline and as processes, from one perturbed start
+    # the learned chain's trial, inline and as processes, from one perturbed start
     model = tmp_path / "model"
     ex = read_exemplar(model)
     start = start_poses(ex.path, ex.episode(0), 1, 11, StartNoise())[0]
-
-    def graph():
-        return policy_graph(
-            "learned",
-            "fgh3",
-            "route1",
-            model / "fsm.yaml",
-            start,
-            3,
-            None,
-            True,
-            0.0,
-        )[0]
-
-    g = graph()
-    trace = tmp_path / "inline.csv"
-    g.agents["simulator"].params.trace = str(trace)
-    with InlineRunner(g) as runner:
-        reason = runner.run(max_time=150.0)
-    assert reason.startswith("route done")
-    a = np.loadtxt(trace, delimiter=",", ndmin=2)[:, 1:5]
-    b, why = run_processes(graph(), wall_timeout=240.0)
-    assert "route done" in why
+    spec = TrialSpec(model / "fsm.yaml", "fgh3", "route1", start=start, seed=3)
+    inline = run_trial(spec)
+    assert inline.ending is Ending.ROUTE_DONE
+    processes = run_trial(spec, processes=True)
+    assert processes.ending is Ending.ROUTE_DONE
+    a, b = inline.trajectory, processes.trajectory
     n = min(len(a), len(b))
-    assert abs(len(a) - len(b)) <= 2 and np.array_equal(a[:n], b[:n])
+    assert abs(len(a) - len(b)) <= 1 and np.array_equal(a[:n], b[:n])
+    assert [c.state for c in inline.changes] == [c.state for c in processes.changes]

@@ -12,8 +12,10 @@ from commands.experiments.analysis import by_sensor, diagnose, failures, sensor_
 from commands.experiments.cli import parse_only
 from commands.experiments.report import markdown, write
 from commands.harness.evaluation import EvaluationResult, TrialOutcome
+from commands.harness.trial import Ending
 from ima.cli import main
 from ima.errors import ImaError
+from sequencer.fsm.events import StateChange, Trigger
 
 SMALL = {
     "outdoor": {
@@ -64,7 +66,9 @@ def test_features_are_listed_by_sensor_the_thesis_way():
     assert by_sensor([]) == "none"
 
 
-def _result(trajectory: np.ndarray, events: list[str], report: str, final: float) -> tuple:
+def _result(
+    trajectory: np.ndarray, events: list[StateChange], report: str, final: float, ending: Ending
+) -> tuple:
     """A 20 m straight mean path along x with its turn (boundary 1) at x = 10 m."""
     path = np.column_stack([np.linspace(0, 20, 201), np.zeros(201), np.zeros(201)])
     outcome = TrialOutcome(
@@ -77,9 +81,10 @@ def _result(trajectory: np.ndarray, events: list[str], report: str, final: float
         deviation_std=0.0,
         collisions=0,
         time=len(trajectory) / 10,
-        end_state="e2",
+        ending=ending,
+        end_state=events[-1].state,
         report=report,
-        transitions=events,
+        changes=events,
         trajectory=trajectory,
     )
     result = EvaluationResult("w", "r", "learned", {}, (20.0, 0.0), path, [outcome])
@@ -89,9 +94,12 @@ def _result(trajectory: np.ndarray, events: list[str], report: str, final: float
 def test_a_guard_that_fires_five_metres_early_is_named():
     xs = np.linspace(0.1, 12.0, 120)  # 10 Hz at 1 m/s: at t = 4.0 s the robot is at x = 4.0 m
     traj = np.column_stack([xs, np.zeros_like(xs), np.zeros_like(xs)])
-    events = ["0.1 s - -> e1 on start", "0.2 s - -> e1", "4.0 s e1 -> e2 on boundary 1"]
-    result, outcome = _result(traj, events, "route done in e2 (end-distance)", 8.0)
-    assert transitions(outcome) == [(4.0, "e1", "e2")]
+    start = StateChange(0.1, "e1", "", Trigger.START)
+    crossing = StateChange(4.0, "e2", "e1", Trigger.GUARDS, boundary=1)
+    end = StateChange(9.0, "e2", "e2", Trigger.END_DISTANCE)
+    done = "route done in e2 (end-distance)"
+    result, outcome = _result(traj, [start, crossing, end], done, 8.0, Ending.ROUTE_DONE)
+    assert transitions(outcome) == [crossing]
     text = diagnose(result, outcome, (0, 100))
     assert text.startswith("episode 2:")
     assert "boundary 1's guard fired 6.0 m early" in text
@@ -102,8 +110,10 @@ def test_a_guard_that_fires_five_metres_early_is_named():
 def test_a_guard_that_never_fires_is_named_with_the_watchdog_report():
     xs = np.linspace(0.1, 14.0, 140)
     traj = np.column_stack([xs, np.zeros_like(xs), np.zeros_like(xs)])
-    result, outcome = _result(traj, ["0.1 s - -> e1 on start"], "watchdog: e1 outlived it", 6.0)
-    outcome.end_state = "e1"
+    start = StateChange(0.1, "e1", "", Trigger.START)
+    failed = StateChange(13.0, "e1", "", Trigger.FAILURE)
+    report = "watchdog: e1 outlived it"
+    result, outcome = _result(traj, [start, failed], report, 6.0, Ending.WATCHDOG)
     text = diagnose(result, outcome, (0, 100))
     assert text == "episode 1: no guard fired out of e1: watchdog: e1 outlived it"
 

@@ -1,0 +1,342 @@
+"""One autonomous trial of a taught route, the same for ``ima run``, ``ima evaluate``, ``ima demo``
+and the experiments: one graph builder, one time limit, one success radius, typed endings.
+
+A :class:`TrialSpec` says what to drive (the learned chain or a baseline, from a model folder),
+which robot, in which world (a built-in name or a world file), from where and with which seed.
+:func:`trial_graph` turns it into the repeat graph (the built-in ``sim-repeat`` graph with the
+trial's settings, the robot set on every agent that has one, the features at the FSM's period)
+with a :class:`~agents.sequence.judge.JudgeAgent` that ends the run at the time limit or when
+the robot stalls. :func:`run_trial` runs it inline (deterministic, fast) or as one process per
+agent (as on the robot) and watches it the same way both times: the ground-truth pose, contacts
+and the sequencer's typed state changes, taken off the graph's outputs. How it ended is an
+:class:`Ending`, read from the typed stop of the run, never from its text.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+
+from agents.sequence.judge import Verdict
+from ima.graph import Graph, load_graph
+from ima.inline import InlineRunner
+from ima.launcher import Launcher
+from ima.messages import Contact, Message, Pose2D, StateEvent
+from ima.stop import Stop, StopKind
+from ima.tap import Tap
+from sequencer.fsm.events import StateChange, StopCode, state_change
+from sequencer.fsm.spec import read_fsm
+from sequencer.learn.demonstration import ExemplarPath, read_exemplar
+
+SUCCESS_RADIUS = 1.5  # m of ground truth from the route's target (thesis Chapter VIII)
+STALL_TIME = 20.0  # s of simulated time standing within STALL_DISTANCE ends a trial
+STALL_DISTANCE = 0.05  # m
+POSE_RATE = 10.0  # Hz of the ground-truth pose a trial is watched at
+PHYSICS_RATE = 30.0  # Hz: one physics step per simulator tick
+REPEAT_GRAPH = "sim-repeat"
+Pose = tuple[float, float, float]
+
+
+class Policy(enum.StrEnum):
+    """What drives the route: the learned chain, or a baseline it is measured against."""
+
+    LEARNED = "learned"
+    REPLAY = "replay"  # the mean demonstration's commands, open loop
+    ODOMETRY = "odometry"  # pure pursuit of the mean demonstrated path on odometry
+
+
+BASELINE_KINDS = {Policy.REPLAY: "replay-baseline", Policy.ODOMETRY: "odometry-repeat"}
+
+
+class Ending(enum.StrEnum):
+    """How a trial ended (whether it succeeded is the final position's business)."""
+
+    ROUTE_DONE = "finished"  # the learned FSM reached the end of the route
+    POLICY_DONE = "policy done"  # a baseline played its path or profile to the end
+    WATCHDOG = "failed"  # a state outlived its demonstrations
+    STALLED = "stalled"
+    TIMED_OUT = "timed out"
+    CRASHED = "crashed"  # an agent failed past its restart policy
+    INTERRUPTED = "interrupted"  # a signal, or the graph ended for another reason
+
+
+_BY_CODE = {
+    StopCode.ROUTE_DONE.value: Ending.ROUTE_DONE,
+    StopCode.POLICY_DONE.value: Ending.POLICY_DONE,
+    StopCode.WATCHDOG.value: Ending.WATCHDOG,
+    Verdict.TIMED_OUT.value: Ending.TIMED_OUT,
+    Verdict.STALLED.value: Ending.STALLED,
+}
+
+
+def ending_of(stop: Stop) -> Ending:
+    """The ending a typed stop stands for."""
+    if stop.kind is StopKind.REQUESTED and stop.code in _BY_CODE:
+        return _BY_CODE[stop.code]
+    if stop.kind is StopKind.TIMEOUT:
+        return Ending.TIMED_OUT
+    if stop.kind in (StopKind.AGENT_FAILED, StopKind.NOT_READY):
+        return Ending.CRASHED
+    return Ending.INTERRUPTED
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One trial: the model (its ``fsm.yaml``, with ``exemplar.npz`` beside it), the policy, the
+    robot and world, where it starts and with which seed, and the world's conditions.
+    ``sim`` holds further simulator parameters (boxes, walkers, rates)."""
+
+    fsm: Path
+    world: str
+    route: str
+    robot: str = "scooter"
+    policy: Policy = Policy.LEARNED
+    start: Pose | None = None  # default: the route's start
+    start_state: str = "initial"
+    seed: int = 0
+    lighting: str | None = None
+    people: bool = True
+    slip: float = 0.0
+    time_limit: float | None = None  # simulated s; default: :func:`time_limit` of the model
+    sim: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def model(self) -> Path:
+        return Path(self.fsm).parent
+
+
+def time_limit(ex: ExemplarPath) -> float:
+    """Simulated seconds a trial may take: 2.5x the demonstrations' duration plus 20 s."""
+    return 2.5 * len(ex.motor) * ex.tau + 20.0
+
+
+def trial_graph(spec: TrialSpec) -> Graph:
+    """The graph of one trial: the repeat graph (or a baseline in the sequencer's place) with the
+    trial's settings, and its judge."""
+    base = load_graph(REPEAT_GRAPH).to_dict()
+    agents: dict[str, Any] = base["agents"]
+    sim = agents["simulator"]["params"]
+    sim.update(world=spec.world, route=spec.route, seed=int(spec.seed), people=spec.people)
+    sim["slip"] = float(spec.slip)
+    sim["start"] = None if spec.start is None else [float(v) for v in spec.start]
+    if spec.lighting is not None:
+        sim["lighting"] = spec.lighting
+    else:
+        sim.pop("lighting", None)  # the route's own
+    sim.update(spec.sim)
+    if spec.policy is Policy.LEARNED:
+        agents["features"]["rate"] = 1.0 / read_fsm(spec.fsm).tau
+        agents["features"]["params"].pop("rate", None)
+        path = str(Path(spec.fsm).resolve())
+        agents["sequencer"]["params"].update(fsm=path, start=spec.start_state)
+    else:
+        _baseline(agents, spec)
+    set_robot(agents, spec.robot)
+    sim["rates"] = {**sim.get("rates", {}), "pose": POSE_RATE}
+    limit = spec.time_limit
+    if limit is None:
+        limit = time_limit(read_exemplar(spec.model))
+    agents["judge"] = {
+        "kind": "judge",
+        "rate": 2.0,
+        "params": {"time_limit": limit, "stall_time": STALL_TIME, "stall_distance": STALL_DISTANCE},
+        "inputs": {"pose": "simulator/pose"},
+    }
+    base["graph"] = f"trial-{spec.policy}"
+    return Graph.from_dict(base)
+
+
+def set_robot(agents: dict[str, Any], robot: str) -> None:
+    """The one robot of a graph (plain ``agents`` mapping), on every agent that takes one."""
+    for entry in agents.values():
+        if "robot" in (entry.get("params") or {}):
+            entry["params"]["robot"] = robot
+
+
+def world_ref(world: str) -> str:
+    """How a recording or an FSM file names a world: a built-in's name, else its file's
+    absolute path (so the file is found again from anywhere)."""
+    path = Path(world)
+    return str(path.resolve()) if path.suffix in (".yaml", ".yml") else world
+
+
+def _baseline(agents: dict[str, Any], spec: TrialSpec) -> None:
+    """The sequencer's place taken by a baseline policy; nothing watches the camera then."""
+    del agents["features"], agents["sequencer"]
+    inputs = {"odom": "simulator/odom"} if spec.policy is Policy.ODOMETRY else {}
+    agents["policy"] = {
+        "kind": BASELINE_KINDS[spec.policy],
+        "rate": 10,
+        "params": {"exemplar": str(spec.model.resolve())},
+        "inputs": inputs,
+    }
+    for entry in agents.values():
+        for name, source in list(entry.get("inputs", {}).items()):
+            address = source["from"] if isinstance(source, dict) else source
+            if address == "sequencer/cmd":
+                entry["inputs"][name] = "policy/cmd"
+    sim = agents["simulator"]["params"]
+    sim["camera"] = False
+    sim["rates"] = {**sim.get("rates", {}), "camera": 0.0, "dmu": 0.0, "compass": 0.0}
+
+
+# --- watching a trial --------------------------------------------------------------------------
+
+
+@dataclass
+class Watch:
+    """What a trial's outputs said: the true pose, contacts, the sequencer's state changes."""
+
+    on_change: Callable[[StateChange], None] | None = None
+    poses: list[tuple[float, float, float, float]] = field(default_factory=list)  # t, x, y, th
+    collisions: int = 0
+    changes: list[StateChange] = field(default_factory=list)
+
+    def taps(self, graph: Graph) -> dict[str, Callable[[Message], None]]:
+        out: dict[str, Callable[[Message], None]] = {
+            "simulator/pose": self.pose,
+            "simulator/contact": self.contact,
+        }
+        if "sequencer" in graph.agents:
+            out["sequencer/state"] = self.state
+        return out
+
+    def pose(self, msg: Message) -> None:
+        if isinstance(msg, Pose2D):
+            self.poses.append((msg.header.stamp, msg.x, msg.y, msg.theta))
+
+    def contact(self, msg: Message) -> None:
+        if isinstance(msg, Contact) and msg.active:
+            self.collisions += 1
+
+    def state(self, msg: Message) -> None:
+        if isinstance(msg, StateEvent):
+            change = state_change(msg)
+            if change is not None:
+                self.changes.append(change)
+                if self.on_change is not None:
+                    self.on_change(change)
+
+    @property
+    def trajectory(self) -> np.ndarray:
+        """(N, 3) true poses in time order."""
+        rows = sorted(self.poses)
+        return np.asarray([r[1:] for r in rows], dtype=float).reshape(-1, 3)
+
+
+@dataclass
+class TrialRun:
+    """One trial as it went: how it ended, where the robot went and what the FSM said."""
+
+    spec: TrialSpec
+    ending: Ending
+    stop: Stop
+    trajectory: np.ndarray
+    changes: list[StateChange]
+    collisions: int
+    time: float  # simulated s
+    wall_seconds: float
+    target: tuple[float, float]
+
+    @property
+    def final(self) -> Pose | None:
+        if not len(self.trajectory):
+            return None
+        x, y, theta = self.trajectory[-1]
+        return float(x), float(y), float(theta)
+
+    @property
+    def final_error(self) -> float:
+        f = self.final
+        return math.inf if f is None else math.hypot(f[0] - self.target[0], f[1] - self.target[1])
+
+    @property
+    def success(self) -> bool:
+        """Within :data:`SUCCESS_RADIUS` of the route's target when the run ended."""
+        return self.final_error <= SUCCESS_RADIUS
+
+    @property
+    def end_state(self) -> str:
+        """The state the FSM was in at the end (the ending's name for a baseline)."""
+        states = [c.state for c in self.changes]
+        return states[-1] if states else str(self.ending)
+
+    @property
+    def report(self) -> str:
+        return str(self.stop)
+
+
+def run_trial(
+    spec: TrialSpec,
+    processes: bool = False,
+    on_change: Callable[[StateChange], None] | None = None,
+    output: TextIO | None = None,
+) -> TrialRun:
+    """Run one trial; ``on_change`` hears each state change as it happens. As processes, the
+    launcher's own output (the agents' warnings and errors) goes to ``output``."""
+    from sims.world_file import load_world
+
+    route = load_world(spec.world).route(spec.route, key="--route")
+    graph = trial_graph(spec)
+    limit = float(graph.agents["judge"].params.time_limit)
+    watch = Watch(on_change)
+    wall0 = time.monotonic()
+    if processes:
+        stop, duration = _processes(graph, watch, limit, output)
+    else:
+        with InlineRunner(graph) as runner:
+            for address, callback in watch.taps(graph).items():
+                runner.subscribe(address, callback)
+            stop = runner.run(max_time=limit + 5.0)  # the judge ends it first
+            duration = runner.time
+    return TrialRun(
+        spec=spec,
+        ending=ending_of(stop),
+        stop=stop,
+        trajectory=watch.trajectory,
+        changes=watch.changes,
+        collisions=watch.collisions,
+        time=duration,
+        wall_seconds=time.monotonic() - wall0,
+        target=route.target,
+    )
+
+
+def _processes(
+    graph: Graph, watch: Watch, limit: float, output: TextIO | None
+) -> tuple[Stop, float]:
+    launcher = Launcher(graph, _Problems(output if output is not None else sys.stderr))
+    tap = Tap(launcher.ends)
+    for address, callback in watch.taps(graph).items():
+        tap.subscribe(address, callback)
+    with tap:
+        # lockstep runs faster than real time, rarely slower: the judge ends the run on
+        # simulated time, the wall limit only catches a graph that hangs
+        result = launcher.run(timeout=3.0 * limit + 60.0)
+        time.sleep(0.2)  # the last messages on their way to the tap
+    duration = max((p[0] for p in watch.poses), default=0.0)
+    return result.stop, duration
+
+
+class _Problems:
+    """The launcher's output cut to what a person running a trial needs: problems."""
+
+    def __init__(self, out: TextIO) -> None:
+        self.out = out
+
+    def write(self, text: str) -> int:
+        for line in text.splitlines():
+            if any(w in line for w in ("ERROR", "WARNING", "Traceback", "[ima]")):
+                self.out.write(line + "\n")
+        return len(text)
+
+    def flush(self) -> None:
+        self.out.flush()
