@@ -154,7 +154,7 @@ class EvaluationResult:
             rows.append(
                 f"{t.index:>5} {t.seed:>5} {'yes' if t.success else 'no':>3} {t.final_error:8.2f}"
                 f" {t.deviation_mean:6.2f} {t.deviation_std:5.2f} {t.collisions:>4}"
-                f" {t.time:7.1f}  {t.end_state}: {t.report}"
+                f" {t.time:7.1f}  {f'{t.end_state}: ' if t.end_state else ''}{t.report}"
             )
         s = self.summary()
         rows.append(

@@ -265,9 +265,8 @@ class TrialRun:
 
     @property
     def end_state(self) -> str:
-        """The state the FSM was in at the end (the ending's name for a baseline)."""
-        states = [c.state for c in self.changes]
-        return states[-1] if states else str(self.ending)
+        """The state the FSM was in at the end ("" for a baseline, which has none)."""
+        return self.changes[-1].state if self.changes else ""
 
     @property
     def report(self) -> str:
