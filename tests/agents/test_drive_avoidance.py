@@ -67,6 +67,7 @@ def test_avoidance_gets_around_a_box_in_the_fgh3_corridor_to_the_goal(box_y: flo
     assert t < 12.0 / 0.5 * 1.6  # 12 m at 0.5 m/s, with some slowing round the box
 
 
+@pytest.mark.slow
 def test_a_straight_desired_heading_comes_back_to_its_line_after_the_swerve() -> None:
     # no goal: the cruise only says "straight on"; the schema remembers which way that was
     g = avoid_graph([[9.0, 0.3, 0.5, 0.5]], {"v": 0.5, "stop": 40.0})

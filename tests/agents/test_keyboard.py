@@ -98,6 +98,7 @@ def read_until(fd: int, needle: bytes, timeout: float, seen: bytearray) -> None:
                 raise AssertionError(f"terminal closed: {bytes(seen[-400:])!r}") from None
 
 
+@pytest.mark.slow
 def test_ima_teach_keyboard_driven_through_a_pseudo_terminal(tmp_path: Path) -> None:
     out = tmp_path / "kb"
     ima = str(Path(sys.executable).with_name("ima"))

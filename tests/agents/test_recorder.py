@@ -266,6 +266,7 @@ def wait_for_size(path: Path, size: int, proc: subprocess.Popen | None, timeout:
     pytest.fail(f"{path} did not grow past {size} bytes in {timeout} s")
 
 
+@pytest.mark.slow
 def test_a_recorder_killed_mid_trial_leaves_a_readable_incomplete_file(tmp_path: Path) -> None:
     path = tmp_path / "trial_000.mcap"
     script = KILL_SCRIPT.format(here=str(HERE), path=str(path))
@@ -284,6 +285,7 @@ def test_a_recorder_killed_mid_trial_leaves_a_readable_incomplete_file(tmp_path:
     assert rec.metadata["world"] == "fgh3"
 
 
+@pytest.mark.slow
 @pytest.mark.e2e
 def test_a_recorder_process_killed_in_a_process_graph_leaves_an_incomplete_file(
     tmp_path: Path,

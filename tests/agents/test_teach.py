@@ -17,6 +17,8 @@ from ima.recording import read_recording
 from sequencer.learn.dataset import load_trials
 from sims.world_file import load_world
 
+pytestmark = pytest.mark.slow  # the module's fixture alone takes seconds
+
 
 @pytest.fixture(scope="module")
 def five(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list, str]:

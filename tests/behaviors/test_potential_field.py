@@ -113,6 +113,7 @@ def run_field(world: World, start, params: FieldParams, steps: int, reached):
     return drive(world, start, ctl, steps, until=reached), state[0], modes
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "depth, half, y0, goal_y",
     [(2.0, 1.5, 0.0, 0.0), (2.4, 1.25, 0.3, -0.6), (1.6, 1.7, -0.4, 0.9)],

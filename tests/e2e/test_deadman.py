@@ -49,6 +49,7 @@ def deadman_graph() -> Graph:
     })  # fmt: skip
 
 
+@pytest.mark.slow
 def test_killing_the_commanding_agent_stops_the_simulated_base_within_the_timeout(
     tmp_path: Path,
 ) -> None:

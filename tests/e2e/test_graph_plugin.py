@@ -32,6 +32,7 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return target
 
 
+@pytest.mark.slow
 def test_a_plugin_agent_runs_by_its_entry_point_name(site: Path, tmp_path: Path) -> None:
     graph = tmp_path / "hello.yaml"
     graph.write_text(

@@ -54,6 +54,7 @@ def lockstep_graph(transport: str, tape: str = "") -> Graph:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("transport", ["ipc", "tcp"])
 def test_a_lockstep_graph_gives_the_same_messages_inline_and_as_processes(
     tmp_path: Path, transport: str
@@ -70,6 +71,7 @@ def test_a_lockstep_graph_gives_the_same_messages_inline_and_as_processes(
     assert processes == inline
 
 
+@pytest.mark.slow
 def test_a_crashed_agent_is_restarted_and_the_graph_goes_on(tmp_path: Path) -> None:
     g = Graph.from_dict(
         {
@@ -92,6 +94,7 @@ def test_a_crashed_agent_is_restarted_and_the_graph_goes_on(tmp_path: Path) -> N
     assert "restarting in 0.10 s" in out.getvalue()  # the back-off doubles
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("policy", "restarts"), [("never", 0), ("on-failure", 2)])
 def test_past_the_limit_the_graph_stops_naming_the_agent_and_its_traceback(
     tmp_path: Path, policy: str, restarts: int
@@ -117,6 +120,7 @@ def test_past_the_limit_the_graph_stops_naming_the_agent_and_its_traceback(
     assert result.agents["talker"].exit_code == 0  # stopped cleanly, not killed
 
 
+@pytest.mark.slow
 def test_a_slow_subscriber_gets_the_newest_message_and_counts_what_it_missed() -> None:
     g = Graph.from_dict(
         {
@@ -156,6 +160,7 @@ def test_a_service_answers_across_processes() -> None:
     assert result.reason == "agent 'asker' stopped the graph: ima/Pose2D from walker"
 
 
+@pytest.mark.slow
 def test_a_free_running_simulated_clock_stamps_with_simulated_time(tmp_path: Path) -> None:
     g = lockstep_graph("ipc", str(tmp_path / "tape.jsonl")).to_dict()
     g["lockstep"] = False

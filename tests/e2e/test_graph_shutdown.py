@@ -66,6 +66,7 @@ def start_graph() -> tuple[subprocess.Popen[str], list[str], list[int]]:
     return proc, lines, workers
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_stops_every_agent_within_two_seconds(sig: signal.Signals) -> None:
     proc, lines, workers = start_graph()
@@ -79,6 +80,7 @@ def test_a_signal_stops_every_agent_within_two_seconds(sig: signal.Signals) -> N
     assert f"stopped by {sig.name}" in "".join(lines)
 
 
+@pytest.mark.slow
 def test_workers_die_with_a_killed_launcher() -> None:
     proc, _, workers = start_graph()
     os.kill(proc.pid, signal.SIGKILL)

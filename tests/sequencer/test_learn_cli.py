@@ -12,6 +12,7 @@ from ima.cli import main
 from sequencer.fsm.spec import read_fsm
 
 
+@pytest.mark.slow
 def test_ima_learn_writes_fsm_scores_and_report(tmp_path, monkeypatch, capsys):
     seen = {}
 

@@ -66,6 +66,7 @@ def test_requested_feature_without_its_signal():
         compute_features({}, names=["os.system"])
 
 
+@pytest.mark.slow
 def test_camera_features_of_a_long_batch_equal_those_frame_by_frame():
     """Long batches are processed in chunks; chunking must not change a single count."""
     rng = np.random.default_rng(0)

@@ -25,6 +25,8 @@ from sequencer.learn import report
 from sequencer.learn.pipeline import LearnConfig, learn
 from sequencer.learn.units import UNKNOWN, feature_unit
 
+pytestmark = pytest.mark.slow  # the module's fixture alone takes seconds
+
 FEATURES = ("laser.longest_segment", "sonar.0", "dmu.vx", "dmu.az", "dmu.yaw", "compass")
 PAGE = 3
 UNIT = re.compile(r"\(([^()]+)\)")

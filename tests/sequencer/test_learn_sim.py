@@ -21,6 +21,8 @@ from sequencer.learn.pipeline import learn
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 from learn_routes import demo_places, evaluate
 
+pytestmark = pytest.mark.slow  # the module's fixture alone takes seconds
+
 ENVIRONMENT = ("laser", "sonar", "hue", "saturation", "brightness", "edges", "compass")
 
 

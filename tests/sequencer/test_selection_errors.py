@@ -55,6 +55,7 @@ def test_items_outside_the_candidates_raise() -> None:
         selection_errors({A}, {(9, "compass")}, CANDIDATES)
 
 
+@pytest.mark.slow
 @given(st.sets(st.integers(0, 9)), st.sets(st.integers(0, 9)))
 def test_rates_are_fractions_and_count_what_they_say(selected: set, reference: set) -> None:
     pool = set(range(10))

@@ -150,6 +150,7 @@ def model(tmp_path_factory):
     return folder / "fsm.yaml"  # baselines need only the exemplar beside it
 
 
+@pytest.mark.slow
 def test_replay_from_the_taught_start_follows_the_path_and_fails_from_elsewhere(model):
     exact = StartNoise(0.0, 0.0, 0.0)
     r = evaluate("fgh3", "route1", model, trials=2, policy="replay", start_noise=exact)
@@ -163,6 +164,7 @@ def test_replay_from_the_taught_start_follows_the_path_and_fails_from_elsewhere(
     assert all(not t.success and t.final_error > 2.0 for t in far)
 
 
+@pytest.mark.slow
 def test_odometry_repeat_reaches_the_target_from_the_taught_start(model, tmp_path):
     exact = StartNoise(0.0, 0.0, 0.0)
     r = evaluate("fgh3", "route1", model, trials=1, policy="odometry", start_noise=exact)

@@ -12,6 +12,7 @@ from commands.harness.trial import Ending, Policy, TrialSpec, run_trial
 from sequencer.learn.demonstration import write_exemplar
 
 
+@pytest.mark.slow
 @pytest.mark.e2e
 @pytest.mark.parametrize("policy", [Policy.ODOMETRY])
 def test_inline_and_process_runs_give_the_same_trajectory(tmp_path: Path, policy: Policy):

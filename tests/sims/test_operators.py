@@ -407,6 +407,7 @@ def drive_simulation(
     return op, np.array(path)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("style", STYLES)
 def test_five_trials_of_fgh3_route1_reach_the_target_and_differ(style):
     world = load_world("fgh3")
