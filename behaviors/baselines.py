@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ima.geometry import arclength
+
 # --- the two baseline controllers -----------------------------------------------------------
 
 
@@ -34,11 +36,6 @@ class PursuitParams:
     max_omega: float = 1.0
     goal_tolerance: float = 0.25
     window: float = 3.0  # m of path searched ahead of the last progress point
-
-
-def arclength(path: np.ndarray) -> np.ndarray:
-    xy = np.asarray(path, dtype=float)[:, :2]
-    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
 
 
 def pure_pursuit(

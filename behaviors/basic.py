@@ -30,12 +30,7 @@ from behaviors.command import STOP, Command
 from behaviors.perception import Perception
 from ima.config import ParamError
 from ima.errors import ImaError
-
-
-def wrap(angle: float) -> float:
-    """``angle`` wrapped to [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
+from ima.geometry import wrap
 
 # --- move forward ----------------------------------------------------------------------------
 

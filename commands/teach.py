@@ -28,6 +28,7 @@ import numpy as np
 from agents.sequence.operator import route_time_limit
 from commands.harness.trial import SUCCESS_RADIUS, set_robot, world_ref
 from ima.errors import ImaError
+from ima.geometry import path_length
 from ima.graph import Graph, builtin_graph, load_graph
 from ima.inline import InlineRunner
 from ima.messages import Message, Pose2D
@@ -233,7 +234,7 @@ def record_trial(
     if poses:
         distance = math.hypot(poses[-1][0] - route.target[0], poses[-1][1] - route.target[1])
     xy = np.array(poses).reshape(-1, 2)
-    length = float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
+    length = path_length(xy)
     close = distance <= SUCCESS_RADIUS
     if plan.keyboard:
         outcome = "reached" if close else "ended by the operator"

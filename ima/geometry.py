@@ -18,14 +18,22 @@ A = TypeVar("A", float, np.ndarray)
 Pose = tuple[float, float, float]
 
 
-def wrap(angle: A) -> A:
-    """An angle in [-pi, pi)."""
-    return (angle + math.pi) % TAU - math.pi
+def wrap(angle: A, period: float = TAU) -> A:
+    """An angle in [-period/2, period/2): [-pi, pi) for radians."""
+    return (angle + period / 2) % period - period / 2
+
+
+def wrap_positive(angle: A, period: float = TAU) -> A:
+    """An angle in [0, period) (a tiny negative one maps to 0, never to the period itself)."""
+    out = angle % period
+    if isinstance(out, np.ndarray):
+        return np.where(out >= period, 0.0, out)  # type: ignore[return-value]
+    return out if out < period else 0.0 * out  # type: ignore[return-value]
 
 
 def wrap_degrees(degrees: A) -> A:
     """A heading in degrees in [0, 360) (the compass's range)."""
-    return degrees % 360.0
+    return wrap_positive(degrees, 360.0)
 
 
 def angle_diff(a: A, b: A) -> A:
@@ -44,11 +52,11 @@ def unwrap_next(previous: float, angle: float) -> float:
     return angle + TAU * round((previous - angle) / TAU)
 
 
-def circular_mean(angles: Any, axis: int | None = None, period: float = TAU) -> Any:
+def circular_mean(angles: Any, period: float = TAU, axis: int | None = None) -> Any:
     """The mean direction of angles of the given period (degrees: ``period=360``), in
-    ``[0, period)``; NaNs are ignored."""
-    return circmean(np.asarray(angles, dtype=float), high=period, low=0.0, axis=axis,
-                    nan_policy="omit")  # fmt: skip
+    ``[0, period)``."""
+    m = circmean(np.asarray(angles, dtype=float), high=period, low=0.0, axis=axis)
+    return wrap_positive(m, period)
 
 
 def arclength(path: Any) -> np.ndarray:

@@ -34,6 +34,7 @@ from typing import Literal
 import numpy as np
 
 from ima.errors import ImaError
+from ima.geometry import wrap
 from sims.operator_styles import OperatorStyle, get_style
 
 Key = Literal["up", "down", "left", "right", "release", "stop"]
@@ -42,10 +43,6 @@ MIN_TURN_ANGLE = math.radians(25.0)
 MAX_TURN_ANGLE = math.radians(150.0)  # sharper corners are planned as this one (tan blows up)
 LOOK_PERIOD = 0.2  # s between two glances, each with its own perception error
 MOTION_WINDOW = 0.5  # s over which the operator judges speed and turn rate
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,7 +86,7 @@ class RoutePolyline:
         self.lengths = lengths
         self.headings = np.arctan2(self.dirs[:, 1], self.dirs[:, 0])
         self.corner_angles = np.array(
-            [_wrap(self.headings[k + 1] - self.headings[k]) for k in range(len(legs) - 1)]
+            [wrap(self.headings[k + 1] - self.headings[k]) for k in range(len(legs) - 1)]
         )
 
     @property
@@ -266,13 +263,13 @@ class ScriptedOperator:
         if t1 - t0 < MOTION_WINDOW / 2:
             return 0.0, 0.0
         dt = t1 - t0
-        return float(np.hypot(*(p1[:2] - p0[:2]))) / dt, _wrap(p1[2] - p0[2]) / dt
+        return float(np.hypot(*(p1[:2] - p0[:2]))) / dt, wrap(p1[2] - p0[2]) / dt
 
     def _decide(self, t: float, seen: np.ndarray) -> None:
         route, k, xy = self.route, self._leg, seen[:2]
         if self._phase == "turn":
             sign = math.copysign(1.0, route.corner_angles[k])
-            remaining = sign * _wrap(route.headings[k + 1] - seen[2])
+            remaining = sign * wrap(route.headings[k + 1] - seen[2])
             rate = abs(self._seen_motion()[1])
             lead = rate * (self.delay + self.style.press_interval / 2) + self._release[k]
             if remaining > lead:
@@ -352,7 +349,7 @@ class ScriptedOperator:
         offset = self.route.offset(k, seen[:2])
         excess = math.copysign(max(abs(offset) - s.lateral_tolerance, 0.0), offset)
         aim = -math.atan2(excess, s.aim_distance)
-        error = _wrap(aim - (seen[2] - self.route.headings[k]))
+        error = wrap(aim - (seen[2] - self.route.headings[k]))
         if abs(error) > s.heading_tolerance:
             presses = 1 + min(s.correction_presses - 1, int(abs(error) / (4 * self._w_step)))
             rate = presses * self._w_step

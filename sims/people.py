@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pymunk
 
+from ima.geometry import arclength
 from sims.body import PERSON
 from sims.world import PersonSpec
 
@@ -22,7 +23,7 @@ class Walker:
         path = np.asarray(spec.path, dtype=float)
         self.closed = len(path) > 2 and bool(np.allclose(path[0], path[-1]))
         self.path = path
-        self.cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+        self.cum = arclength(path)
         self.total = float(self.cum[-1])
         self._pts = [(float(px), float(py)) for px, py in path]
         self._cum = [float(c) for c in self.cum]

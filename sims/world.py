@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ima.geometry import path_length
 from sims.lighting import Lighting, LightZone
 
 
@@ -118,7 +119,7 @@ class Route:
 
     @property
     def length(self) -> float:
-        return float(np.sum(np.linalg.norm(np.diff(self.waypoints, axis=0), axis=1)))
+        return path_length(self.waypoints)
 
 
 @dataclass

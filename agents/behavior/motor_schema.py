@@ -29,7 +29,6 @@ from typing import Annotated, Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from behaviors.basic import wrap
 from behaviors.perception import Mounts, Perception
 from behaviors.potential_field import FieldParams, FieldState, potential_field
 from behaviors.sonar_filter import SonarDebounce
@@ -37,6 +36,7 @@ from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError, validate
 from ima.config.types import Hz, PositiveCount, PositiveSeconds
 from ima.errors import ImaError
+from ima.geometry import wrap
 from ima.messages import LaserScan, Message, Odometry, Pose2D, RangeArray, Twist
 from ima.robot import load_robot
 

@@ -26,8 +26,11 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+
+from ima.geometry import circular_mean, wrap
 
 FORMS = ("level", "change")
 CHANGE_MARGIN = 1.25  # "change" must separate this much better than "level" to be kept
@@ -53,10 +56,8 @@ class DetectorSpec:
         return min(self.tolerance, abs(self.after - self.before) / 4)
 
 
-def _wrapped(d: float, period: float | None) -> float:
-    if period is None:
-        return d
-    return (d + period / 2) % period - period / 2
+def _wrapped(d: Any, period: float | None) -> Any:
+    return d if period is None else wrap(d, period)
 
 
 class Detector:
@@ -132,15 +133,14 @@ def _form_values(
     out = []
     for s, e in zip(series, entries, strict=True):
         d = np.asarray(s, dtype=float) - e
-        out.append(d if period is None else (d + period / 2) % period - period / 2)
+        out.append(_wrapped(d, period))
     return out
 
 
 def _side(values: np.ndarray, period: float | None) -> float:
     if period is None:
         return float(np.median(values))
-    a = np.asarray(values) * 2 * np.pi / period
-    return float(np.arctan2(np.sin(a).mean(), np.cos(a).mean()) * period / (2 * np.pi))
+    return float(wrap(circular_mean(values, period), period))
 
 
 def fit_detector(

@@ -44,6 +44,7 @@ from transitions import Machine, State
 
 from behaviors.registry import BehaviorSpec, get_behavior
 from ima.errors import ImaError
+from ima.geometry import wrap
 from sequencer.features.candidates import is_candidate, is_relative, period_of
 from sequencer.features.detectors import DIRECTIONS, FORMS, Detector, DetectorSpec
 from sequencer.features.heading import heading_setpoint
@@ -124,8 +125,8 @@ def _check_guard(g: DetectorSpec, where: str) -> None:
         raise ImaError(f"{where}: guard numbers must be finite", key=where)
 
 
-def _wrapped(d: float, period: float | None) -> float:
-    return d if period is None else (d + period / 2) % period - period / 2
+def _wrapped(d: Any, period: float | None) -> Any:
+    return d if period is None else wrap(d, period)
 
 
 class FsmRuntime:

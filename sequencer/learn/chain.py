@@ -41,10 +41,11 @@ from itertools import pairwise
 
 import numpy as np
 
+from ima.geometry import circular_mean, path_length
 from sequencer.features.candidates import is_candidate, is_relative
 from sequencer.features.detectors import DetectorSpec
 from sequencer.features.heading import LearnedHeading, learned_heading
-from sequencer.learn.exemplar import Exemplar, circular_mean
+from sequencer.learn.exemplar import Exemplar
 from sequencer.learn.select import RESPONSE, Selection
 from sequencer.learn.trial import Trial
 
@@ -143,12 +144,12 @@ def _relative(name: str) -> bool:
     return is_candidate(name) and is_relative(name)
 
 
-def path_length(trial: Trial, start: int, stop: int) -> float:
+def travelled(trial: Trial, start: int, stop: int) -> float:
     for name in ("odom", "pose"):
         if name in trial.signals:
             xy = np.asarray(trial.signals[name], dtype=float)[start:stop, :2]
             if np.all(np.isfinite(xy)):
-                return float(np.hypot(*np.diff(xy, axis=0).T).sum())
+                return path_length(xy)
     return float(np.abs(trial.motor[start:stop, 0]).sum() * trial.tau)
 
 
@@ -183,7 +184,7 @@ def build_chain(
             p = nz.periods[j]
             sig[f] = float(circular_mean(x, float(p)) if np.isfinite(p) else x.mean())
         durations = [(eps[k][1] - eps[k][0]) * trials[t].tau for t, eps in episodes.items()]
-        distances = [path_length(trials[t], *eps[k]) for t, eps in episodes.items()]
+        distances = [travelled(trials[t], *eps[k]) for t, eps in episodes.items()]
         heading = None
         if label == "straight" and all("compass" in trials[t].signals for t in episodes):
             heading = learned_heading(

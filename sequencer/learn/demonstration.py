@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ima.errors import ImaError
-from sequencer.learn.exemplar import circular_mean
+from ima.geometry import circular_mean
 from sequencer.learn.normalise import resample
 
 if TYPE_CHECKING:

@@ -11,15 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sequencer.learn.normalise import Normalised, wrap
-
-
-def circular_mean(x: np.ndarray, period: float, axis: int = 0) -> np.ndarray:
-    """Mean angle of samples of the given period, in [0, period)."""
-    a = np.asarray(x, dtype=np.float64) * (2 * np.pi / period)
-    m = np.arctan2(np.sin(a).mean(axis=axis), np.cos(a).mean(axis=axis))
-    out = np.mod(m * (period / (2 * np.pi)), period)
-    return np.where(out >= period, 0.0, out)  # mod of a tiny negative rounds up to the period
+from ima.geometry import circular_mean, wrap
+from sequencer.learn.normalise import Normalised, wrap_columns
 
 
 def wrapped_difference(a: np.ndarray, b: np.ndarray, periods: np.ndarray) -> np.ndarray:
@@ -27,7 +20,7 @@ def wrapped_difference(a: np.ndarray, b: np.ndarray, periods: np.ndarray) -> np.
     d = np.asarray(a, dtype=np.float64) - b
     p = np.broadcast_to(np.asarray(periods, dtype=float), d.shape)
     circ = np.isfinite(p)
-    d[circ] = np.mod(d[circ] + p[circ] / 2, p[circ]) - p[circ] / 2
+    d[circ] = wrap(d[circ], p[circ])  # type: ignore[arg-type]
     return d
 
 
@@ -53,5 +46,5 @@ class Exemplar:
 
 
 def exemplar(norm: Normalised) -> Exemplar:
-    mean = wrap(point_mean(norm.data, norm.periods), norm.periods)
+    mean = wrap_columns(point_mean(norm.data, norm.periods), norm.periods)
     return Exemplar(mean=mean, motor=norm.motor.mean(axis=0), normalised=norm)

@@ -18,6 +18,7 @@ import numpy as np
 from scipy.signal import resample_poly
 
 from ima.errors import ImaError
+from ima.geometry import wrap_positive
 
 METHODS = ("linear", "poly")
 
@@ -36,13 +37,12 @@ def _unwrap(x: np.ndarray, periods: np.ndarray) -> np.ndarray:
     return out
 
 
-def wrap(x: np.ndarray, periods: np.ndarray) -> np.ndarray:
+def wrap_columns(x: np.ndarray, periods: np.ndarray) -> np.ndarray:
     """Circular columns (finite period) into [0, period); linear columns unchanged."""
     p = np.broadcast_to(periods, x.shape)
     circ = np.isfinite(p)
     out = np.array(x, dtype=np.float64, copy=True)
-    wrapped = np.mod(out[circ], p[circ])
-    out[circ] = np.where(wrapped >= p[circ], 0.0, wrapped)
+    out[circ] = wrap_positive(out[circ], p[circ])  # type: ignore[arg-type]
     return out
 
 
@@ -79,7 +79,7 @@ def resample(
             hint=f"use one of {', '.join(METHODS)}",
         )
     if circular:
-        out = wrap(out, per)
+        out = wrap_columns(out, per)
     return out[:, 0] if squeeze else out
 
 

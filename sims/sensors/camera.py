@@ -20,7 +20,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ima.geometry import to_world
+from ima.geometry import to_world, wrap
 from ima.robot import Camera as CameraSpec
 from sims.lighting import Lighting
 from sims.sensors.raycast import Scene
@@ -186,7 +186,7 @@ class Camera:
             return None
         sun_col = None
         if not self.indoor:
-            rel = (self.lighting.sun_azimuth - theta + math.pi) % (2 * math.pi) - math.pi
+            rel = wrap(self.lighting.sun_azimuth - theta)
             if abs(rel) < self.hfov / 2 + 0.3:
                 sun_col = self.width / 2 - self.f * math.tan(rel)
         if glow is None and sun_col is None:
