@@ -12,8 +12,8 @@ recorder) with the camera and the range sensors at 10 Hz and odometry, DMU and p
 run inline in lockstep as fast as it goes; the baseline is the same graph without the recorder,
 so the difference is what recording costs. **realtime**: the same graph as one process per agent
 over ZeroMQ, the simulator pacing itself to the wall clock (no lockstep), so the recorder has to
-keep up or lose messages; what the simulator published is counted from its per-step trace and
-compared with what reached the file.
+keep up or lose messages; what the simulator published is counted from its clock (one tick a
+physics step, heard through a tap) and compared with what reached the file.
 
     python benchmarks/recording.py --seconds 60
     python benchmarks/recording.py --case realtime --seconds 20
@@ -32,12 +32,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from mcap.reader import make_reader
 
-from ima.graph import Graph
+from ima.graph import Graph, load_graph
 from ima.inline import InlineRunner
-from ima.launcher import run_graph
+from ima.launcher import Launcher
 from ima.messages import (
     Compass,
     Dmu,
@@ -51,6 +50,7 @@ from ima.messages import (
     encode,
 )
 from ima.recording import RecordingWriter, encode_jpeg, read_recording
+from ima.tap import Tap
 
 RATES = {
     "/cmd": 10.0,
@@ -167,7 +167,7 @@ def synthetic_case(seconds: float, seed: int, folder: Path) -> dict[str, Any]:
 SIM_RATES = {
     "laser": 10.0,
     "sonar": 10.0,
-    "odometry": 20.0,
+    "odom": 20.0,
     "dmu": 20.0,
     "compass": 10.0,
     "camera": 10.0,
@@ -188,7 +188,7 @@ PHYSICS_HZ = 30.0
 def teach_graph(path: Path, seed: int, recorder: bool = True, realtime: bool = False) -> Graph:
     from commands.teach import SCRIPTED_GRAPH
 
-    data = yaml.safe_load(SCRIPTED_GRAPH.read_text())
+    data = load_graph(SCRIPTED_GRAPH).to_dict()
     sim = data["agents"]["simulator"]["params"]
     sim.update(seed=seed, rates=SIM_RATES)
     data["agents"]["operator"]["params"].update(seed=seed, time_limit=1e6)
@@ -197,7 +197,6 @@ def teach_graph(path: Path, seed: int, recorder: bool = True, realtime: bool = F
         del data["agents"]["recorder"]
     if realtime:
         data["lockstep"] = False
-        sim["trace"] = str(path.with_suffix(".trace.csv"))
     return Graph.from_dict(data)
 
 
@@ -265,13 +264,18 @@ def realtime_case(seconds: float, seed: int, folder: Path) -> dict[str, Any]:
     """One process per agent, the simulator at wall-clock pace: does the recorder keep up?"""
     path = folder / "rt_000.mcap"
     graph = teach_graph(path, seed, realtime=True)
+    ticks: list[float] = []  # the simulator's clock: one message a physics step
     with (folder / "launcher.log").open("w") as log:
-        t = time.perf_counter()
-        result = run_graph(graph, timeout=seconds, output=log)
-        wall = time.perf_counter() - t
-    trace = np.loadtxt(path.with_suffix(".trace.csv"), delimiter=",", ndmin=2)
-    steps = len(trace)
-    sim_time = float(trace[-1, 1]) if steps else 0.0
+        launcher = Launcher(graph, log)
+        tap = Tap(launcher.ends)
+        tap.subscribe("simulator/clock", lambda m: ticks.append(m.header.stamp))
+        with tap:
+            t = time.perf_counter()
+            result = launcher.run(timeout=seconds)
+            wall = time.perf_counter() - t
+            time.sleep(0.2)
+    steps = len(ticks)
+    sim_time = max(ticks, default=0.0)
     counts, size = _file_counts(path)
     rec = read_recording(path, topics=[])
     expected = {topic: _due(steps, SIM_RATES[_RATE_OF[topic]]) for topic in SIM_TOPICS}
@@ -298,7 +302,7 @@ def realtime_case(seconds: float, seed: int, folder: Path) -> dict[str, Any]:
 _RATE_OF = {
     "/laser": "laser",
     "/sonar": "sonar",
-    "/odom": "odometry",
+    "/odom": "odom",
     "/dmu": "dmu",
     "/compass": "compass",
     "/camera": "camera",

@@ -30,10 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from agents.resource.simulator import sensor_mounts
 from ima.graph import Graph
 from ima.inline import InlineRunner
-from sims.robot import LENGTH, WIDTH
+from ima.robot import load_robot
 
 CRUISE = "agents.behavior.cruise:CruiseAgent"
 START = (3.0, 0.0, 0.0)
@@ -42,7 +41,8 @@ GOAL_RADIUS = 0.35
 GOAL_TIMEOUT = 120.0
 WALL_TIMEOUT = 25.0
 HALF = 1.2  # half the corridor's width
-RATES = {"laser": 10, "sonar": 10, "odometry": 10, "pose": 10, "dmu": 0, "compass": 0}
+RATES = {"laser": 10, "sonar": 10, "odom": 10, "pose": 10, "dmu": 0, "compass": 0}
+BODY = load_robot("scooter").base.footprint
 
 
 def graph(
@@ -52,7 +52,6 @@ def graph(
     walkers: list[dict[str, Any]],
     goal: tuple[float, float] | None,
 ) -> Graph:
-    mounts = sensor_mounts()
     sim = {
         "kind": "simulator",
         "rate": 30,
@@ -72,7 +71,7 @@ def graph(
     drive = {
         "kind": "drive",
         "rate": 20,
-        "params": {"layers": ["auto"], "stop_distance": 0.5, **mounts},
+        "params": {"layers": ["auto"], "stop_distance": 0.5},
         "inputs": {"laser": "sim/laser", "sonar": "sim/sonar", "odom": "sim/odom"},
     }
     agents: dict[str, Any] = {"sim": sim, "cruise": cruise, "drive": drive}
@@ -82,7 +81,7 @@ def graph(
         cruise["params"]["goal"] = list(goal)
         agents["avoid"] = {
             "kind": "motor-schema",
-            "params": {"rate": 10, **mounts},
+            "params": {"rate": 10},
             "inputs": {"desired": "cruise/cmd", "goal": "cruise/goal", "pose": "sim/pose",
                        "laser": "sim/laser", "sonar": "sim/sonar"},
         }  # fmt: skip
@@ -94,7 +93,7 @@ def body_clearance(pose: np.ndarray, seg: np.ndarray, circles: np.ndarray) -> fl
     """True gap between the robot's outline and the nearest segment or circle (0 if touching)."""
     x, y, th = pose
     c, s = math.cos(th), math.sin(th)
-    local = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]]) * [LENGTH / 2, WIDTH / 2]
+    local = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]]) * [BODY.half_length, BODY.half_width]
     corners = local @ np.array([[c, s], [-s, c]]) + [x, y]
     edges = np.concatenate([corners, np.roll(corners, -1, axis=0)], axis=1)
     best = min(_point_segment(corners, seg).min(), _point_segment(seg[:, :2], edges).min())

@@ -18,8 +18,7 @@ import time
 from pathlib import Path
 
 from commands.demo import learn_model, learned_text
-from commands.harness.evaluation import evaluate
-from commands.harness.graphs import POLICIES
+from commands.harness.evaluation import POLICIES, evaluate
 from commands.teach import TeachPlan, teach
 
 KEYS = ("successes", "trials", "collisions", "final_error_mean", "deviation_mean")
@@ -31,8 +30,8 @@ def run_case(fsm: Path, world: str, route: str, trials: int, slip: float = 0.0) 
         r = evaluate(world, route, fsm, trials, seed=0, policy=policy, slip=slip)
         print(r.table(), flush=True)
         for t in r.trials:
-            if not t.success and t.transitions:
-                print(f"    trial {t.index} transitions: {'; '.join(t.transitions)}")
+            if not t.success and t.changes:
+                print(f"    trial {t.index} changes: {'; '.join(str(c) for c in t.changes)}")
         out[policy] = {k: r.summary()[k] for k in KEYS}
     return out
 

@@ -1,0 +1,116 @@
+"""Where the trials of an evaluation run: one after the other here, or as tasks on Dask.
+
+Every trial is independent and seeded (a :class:`~commands.harness.trial.TrialSpec` holds all
+it needs), so an evaluation is a map of :func:`~commands.harness.trial.run_trial` over specs.
+:class:`TrialPool` runs that map serially (the default, and what ``ima demo`` uses), on a local
+Dask cluster of ``workers`` processes, or on an existing cluster at ``scheduler``
+(``tcp://HOST:8786``). Results come back in the specs' order whatever order they finish in, so a
+summary is the same to the bit for any number of workers. A worker that dies mid-trial has its
+trial run again elsewhere (Dask reschedules the tasks of a lost worker); each result is kept
+once, by its index.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from typing import Any, TypeVar
+
+from commands.harness.trial import TrialRun, TrialSpec, run_trial
+from ima.errors import ImaError
+
+T = TypeVar("T")
+Progress = Callable[[int, int], None]  # finished so far, of how many
+
+
+class TrialPool:
+    """Run trials serially (``workers=1`` and no scheduler), on a local Dask cluster, or on
+    the cluster at ``scheduler``. Use it as a context manager: the cluster lives inside."""
+
+    def __init__(self, workers: int | None = 1, scheduler: str | None = None) -> None:
+        if workers is not None and workers < 1:
+            raise ImaError(f"--workers {workers}: give at least one", key="--workers")
+        self.workers = workers
+        self.scheduler = scheduler
+        self._client: Any = None
+        self._cluster: Any = None
+
+    @property
+    def serial(self) -> bool:
+        return self.scheduler is None and self.workers == 1
+
+    def __enter__(self) -> TrialPool:
+        if self.serial:
+            return self
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:
+            raise ImaError(
+                "parallel trials need dask[distributed]", hint="pip install 'dask[distributed]'"
+            ) from None
+        if self.scheduler is not None:
+            try:
+                self._client = Client(self.scheduler, timeout="10s")
+            except OSError as exc:
+                raise ImaError(
+                    f"cannot reach the Dask scheduler at {self.scheduler}: {exc}",
+                    key="--scheduler",
+                    hint="start one with `dask scheduler` and its workers with `dask worker`",
+                ) from None
+        else:
+            n = self.workers or os.cpu_count() or 1
+            self._cluster = LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                host="127.0.0.1",
+            )
+            self._client = Client(self._cluster)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._client is not None:
+            self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+        self._client = self._cluster = None
+
+    def map(
+        self,
+        specs: Sequence[TrialSpec],
+        progress: Progress | None = None,
+        task: Callable[[TrialSpec], T] = run_trial,  # type: ignore[assignment]
+    ) -> list[T]:
+        """``task(spec)`` for every spec, in the specs' order."""
+        total = len(specs)
+        if self._client is None:
+            if not self.serial:
+                raise ImaError("a parallel pool is used inside its `with` block")
+            out = []
+            for i, spec in enumerate(specs):
+                out.append(task(spec))
+                if progress is not None:
+                    progress(i + 1, total)
+            return out
+        from dask.distributed import as_completed
+
+        futures = {
+            self._client.submit(task, spec, key=f"trial-{i}-{_token(spec)}", retries=2): i
+            for i, spec in enumerate(specs)
+        }
+        results: dict[int, T] = {}
+        for done, future in enumerate(as_completed(futures), start=1):
+            results[futures[future]] = future.result()
+            if progress is not None:
+                progress(done, total)
+        return [results[i] for i in range(total)]
+
+
+def _token(spec: TrialSpec) -> str:
+    from dask.base import tokenize
+
+    return str(tokenize(repr(spec)))[:12]
+
+
+__all__ = ["TrialPool", "TrialRun"]
