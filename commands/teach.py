@@ -51,7 +51,6 @@ class TeachPlan:
 
     world: str = "fgh3"
     route: str = "route1"
-    robot: str = "scooter"
     trials: int = 5
     operator: str = "careful"
     out: Path = Path("data/route1")
@@ -63,6 +62,7 @@ class TeachPlan:
     time_limit: float | None = None
     camera: bool = True
     overwrite: bool = False
+    robot: str = "scooter"
 
 
 @dataclass
