@@ -170,7 +170,7 @@ class Perception:
 
     def laser_points(self) -> np.ndarray:
         """The laser's echoes as (N, 2) points in the robot frame (empty without a laser)."""
-        if self.laser_ranges is None:
+        if self.laser_ranges is None or self.laser_angles is None:
             return np.zeros((0, 2))
         return _echoes(
             self.laser_ranges, self.laser_angles, self.laser_min, self.laser_max, self.laser_origin
@@ -178,17 +178,18 @@ class Perception:
 
     def sonar_points(self) -> np.ndarray:
         """The sonar ring's echoes as (N, 2) points in the robot frame (empty without sonar)."""
-        if self.sonar_ranges is None:
+        if self.sonar_ranges is None or self.sonar_angles is None:
             return np.zeros((0, 2))
         origin = (0.0, 0.0) if self.sonar_origins is None else self.sonar_origins
         return _echoes(self.sonar_ranges, self.sonar_angles, self.sonar_min, self.sonar_max, origin)
 
     def obstacles(self) -> np.ndarray:
         """Every echo of laser and sonar as an (N, 2) array of points in the robot frame."""
-        if self._points is None:
+        points = self._points
+        if points is None:
             points = np.concatenate([self.laser_points(), self.sonar_points()])
             object.__setattr__(self, "_points", points)
-        return self._points
+        return points
 
     def sees(self, direction: int) -> bool:
         """Whether any range sensor looks into the half plane of travel (+1 ahead, -1 behind)."""

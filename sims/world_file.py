@@ -313,10 +313,11 @@ def _box(doc: Located, b: _Box, path: KeyPath) -> list[Wall]:
     colour = _rgb(b.colour) if b.colour is not None else MATERIALS[mat].colour
     corners = box_corners(b.at[0], b.at[1], b.size[0], b.size[1], math.radians(b.angle_deg))
     line = doc.line(path)
-    return [
-        Wall(*corners[i], *corners[(i + 1) % 4], mat, colour, b.height, b.label, line)
-        for i in range(4)
-    ]
+    out = []
+    for i in range(4):
+        (x0, y0), (x1, y1) = corners[i], corners[(i + 1) % 4]
+        out.append(Wall(x0, y0, x1, y1, mat, colour, b.height, b.label, line))
+    return out
 
 
 def box_corners(x: float, y: float, width: float, height: float, angle: float) -> np.ndarray:

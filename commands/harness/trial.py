@@ -15,6 +15,7 @@ and the sequencer's typed state changes, taken off the graph's outputs. How it e
 from __future__ import annotations
 
 import enum
+import io
 import math
 import sys
 import time
@@ -312,7 +313,8 @@ def run_trial(
 def _processes(
     graph: Graph, watch: Watch, limit: float, output: TextIO | None
 ) -> tuple[Stop, float]:
-    launcher = Launcher(graph, _Problems(output if output is not None else sys.stderr))
+    problems = _Problems(output if output is not None else sys.stderr)
+    launcher = Launcher(graph, problems)  # type: ignore[arg-type]
     tap = Tap(launcher.ends)
     for address, callback in watch.taps(graph).items():
         tap.subscribe(address, callback)
@@ -325,10 +327,11 @@ def _processes(
     return result.stop, duration
 
 
-class _Problems:
+class _Problems(io.TextIOBase):
     """The launcher's output cut to what a person running a trial needs: problems."""
 
     def __init__(self, out: TextIO) -> None:
+        super().__init__()
         self.out = out
 
     def write(self, text: str) -> int:
@@ -339,3 +342,6 @@ class _Problems:
 
     def flush(self) -> None:
         self.out.flush()
+
+    def writable(self) -> bool:
+        return True

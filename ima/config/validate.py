@@ -45,7 +45,8 @@ class ParamError(ImaError, ValueError):
 
 @cache
 def _adapter(cls: Any) -> TypeAdapter[Any]:
-    if dataclasses.is_dataclass(cls) and "__pydantic_config__" not in vars(cls):
+    plain = isinstance(cls, type) and dataclasses.is_dataclass(cls)
+    if plain and "__pydantic_config__" not in vars(cls):
         cls.__pydantic_config__ = CONFIG  # the project's rules for a plain dataclass
     return TypeAdapter(cls)
 
@@ -69,7 +70,7 @@ def validate(
     except (TypeError, ValueError) as exc:
         raise _error(doc, path, file, f"cannot read the value: {exc}") from None
     try:
-        return typing.cast(T, _adapter(cls).validate_json(text, strict=True))
+        return typing.cast(T, _adapter(typing.cast(Any, cls)).validate_json(text, strict=True))
     except pydantic.ValidationError as exc:
         where, what = _describe(exc, cls, value)
         raise _error(doc, (*path, *where), file, what) from None
@@ -77,7 +78,7 @@ def validate(
 
 def to_plain(obj: Any) -> dict[str, Any]:
     """The JSON-able values of a validated dataclass, which :func:`validate` reads back."""
-    out = _adapter(type(obj)).dump_python(obj, mode="json")
+    out = _adapter(typing.cast(Any, type(obj))).dump_python(obj, mode="json")
     return typing.cast(dict[str, Any], out)
 
 
@@ -116,13 +117,13 @@ _PREFER = {
 
 def _describe(exc: pydantic.ValidationError, cls: Any, value: Any) -> tuple[KeyPath, str]:
     """The most specific of pydantic's errors, as (key path into ``value``, what is wrong)."""
-    best: tuple[int, KeyPath, dict[str, Any]] | None = None
+    best: tuple[int, KeyPath, Any] | None = None
     for err in exc.errors():
         path = _resolve(value, err["loc"])
         # deeper is more specific; at one depth a typo'd key explains the missing one
         rank = 3 * len(path) + _PREFER.get(err["type"], 1)
         if best is None or rank > best[0]:
-            best = (rank, path, dict(err))
+            best = (rank, path, err)
     assert best is not None
     _, path, err = best
     kind = err["type"]
@@ -190,7 +191,7 @@ def _known_keys(cls: Any, path: KeyPath) -> list[str]:
     tp: Any = cls
     for part in path:
         tp = _strip(tp)
-        if dataclasses.is_dataclass(tp) and isinstance(part, str):
+        if isinstance(tp, type) and dataclasses.is_dataclass(tp) and isinstance(part, str):
             tp = fields_of(tp).get(part)
         elif typing.get_origin(tp) in (dict, list, tuple):
             args = typing.get_args(tp)
