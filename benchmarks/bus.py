@@ -13,6 +13,9 @@ With ``--peers`` the 64 B and camera-frame cases also go through dora-rs 1.1 (tw
 under ``dora run``, pyarrow uint8 arrays), interleaved with the others in the same run; when
 dora-rs is not installed or does not run, the benchmark says so and leaves it out.
 
+Over tcp the 64 B and frame cases are also run with CURVE on every link (keys made for the run)
+and reported as a ratio to the same case without it.
+
 Besides the latency, each case reports the CPU time (user + system, every thread of both
 processes) spent per round trip. The latency of a round trip on a virtual machine is dominated by
 where the scheduler wakes each thread; the CPU time is what the framework itself adds.
@@ -41,6 +44,7 @@ from ima.agent import Agent, Input
 from ima.graph import Graph
 from ima.launcher import run_graph
 from ima.messages import Image, LaserScan, Message, Twist
+from ima.security import make_keys
 from ima.transport import ZERO_COPY, free_ports
 
 WARMUP = 50
@@ -186,16 +190,24 @@ class Counter(Agent):
 
 
 def framework_round_trip(
-    case: str, transport: str, n: int, work: Path
+    case: str, transport: str, n: int, work: Path, curve: bool = False
 ) -> tuple[list[float], float]:
     """Round-trip times (s) through two agent processes, and both processes' CPU seconds over
-    the round trips after the first :data:`WARMUP`."""
+    the round trips after the first :data:`WARMUP`; with ``curve``, every link authenticated
+    and encrypted (CURVE, keys in ``work/keys``)."""
     out = work / f"rt-{case}-{transport}.json"
     echo_out = work / f"echo-{case}-{transport}.json"
+    security = {}
+    if curve:
+        keys = work / "keys"
+        if not (keys / "ima.key_secret").exists():
+            make_keys(keys, "ima")
+        security = {"security": {"keys": str(keys)}}
     graph = Graph.from_dict(
         {
             "graph": "bus-round-trip",
             "transport": transport,
+            **security,
             "agents": {
                 "pinger": {
                     "kind": "bus:Pinger",
@@ -286,6 +298,7 @@ def bare_round_trip(case: str, transport: str, n: int, work: Path) -> tuple[list
 
 
 DORA_CASES = ("64B", "frame")
+CURVE_CASES = ("64B", "frame")
 
 
 def dora_missing() -> str | None:
@@ -427,18 +440,21 @@ def stream(n: int, work: Path) -> dict[str, float]:
 
 
 def print_table(results: dict[str, dict[str, float]]) -> None:
-    """The round trips side by side: medians in microseconds, ratios to bare pyzmq."""
-    print(f"\n{'case':12s} {'framework':>10s} {'bare':>8s} {'ratio':>6s} {'dora-rs':>8s} "
-          f"{'ratio':>6s} {'CPU fw':>8s} {'CPU bare':>8s} {'CPU dora':>8s}")  # fmt: skip
+    """The round trips side by side: medians in microseconds, ratios to bare pyzmq (dora-rs)
+    and to the same case without CURVE."""
+
+    def cell(r: dict[str, float], key: str, width: int, digits: int) -> str:
+        return f"{r[key]:{width}.{digits}f}" if key in r else f"{'-':>{width}s}"
+
+    print(f"\n{'case':10s} {'framework':>9s} {'bare':>7s} {'ratio':>5s} {'dora-rs':>8s} "
+          f"{'ratio':>5s} {'CURVE':>7s} {'ratio':>5s} {'CPU fw':>7s} {'CPU bare':>8s} "
+          f"{'CPU dora':>8s}")  # fmt: skip
     for key, r in results.items():
-        dora = (
-            f"{r['dora_us']:8.1f} {r['dora_ratio']:6.2f}"
-            if "dora_us" in r
-            else f"{'-':>8s} {'-':>6s}"
-        )
-        dora_cpu = f"{r['dora_cpu_us']:8.1f}" if "dora_cpu_us" in r else f"{'-':>8s}"
-        print(f"{key:12s} {r['framework_us']:10.1f} {r['bare_us']:8.1f} {r['ratio']:6.2f} {dora} "
-              f"{r['framework_cpu_us']:8.1f} {r['bare_cpu_us']:8.1f} {dora_cpu}")  # fmt: skip
+        print(f"{key:10s} {r['framework_us']:9.1f} {r['bare_us']:7.1f} {r['ratio']:5.2f} "
+              f"{cell(r, 'dora_us', 8, 1)} {cell(r, 'dora_ratio', 5, 2)} "
+              f"{cell(r, 'curve_us', 7, 1)} {cell(r, 'curve_ratio', 5, 2)} "
+              f"{r['framework_cpu_us']:7.1f} {r['bare_cpu_us']:8.1f} "
+              f"{cell(r, 'dora_cpu_us', 8, 1)}")  # fmt: skip
     print(flush=True)
 
 
@@ -481,6 +497,9 @@ def main() -> None:
                 bare_cpu: list[float] = []
                 dora: list[float] = []
                 dora_cpu: list[float] = []
+                curve: list[float] = []
+                curve_cpu: list[float] = []
+                with_curve = transport == "tcp" and case in CURVE_CASES
                 with_dora = not peer_missing and transport == "ipc" and case in DORA_CASES
                 per_round = max(args.round_trips // args.rounds, 200)
                 for _ in range(args.rounds):  # interleaved, so that drifts of the machine cancel
@@ -497,6 +516,12 @@ def main() -> None:
                     times, cpu = framework_round_trip(case, transport, per_round + WARMUP, work)
                     fw += times[WARMUP:]
                     fw_cpu.append(cpu / per_round)
+                    if with_curve:
+                        times, cpu = framework_round_trip(
+                            case, transport, per_round + WARMUP, work, curve=True
+                        )
+                        curve += times[WARMUP:]
+                        curve_cpu.append(cpu / per_round)
                     times, cpu = bare_round_trip(case, transport, per_round + WARMUP, work)
                     bare += times[WARMUP:]
                     bare_cpu.append(cpu / per_round)
@@ -516,6 +541,17 @@ def main() -> None:
                 line = (f"round trip {key:10s} framework {fw_us:8.1f} us   bare pyzmq "
                         f"{bare_us:8.1f} us   ratio {fw_us / bare_us:5.2f}   CPU per round trip "
                         f"{fw_cpu_us:6.1f} against {bare_cpu_us:6.1f} us")  # fmt: skip
+                if curve:
+                    curve_us = statistics.median(curve) * 1e6
+                    curve_cpu_us = statistics.median(curve_cpu) * 1e6
+                    results[key] |= {
+                        "curve_us": round(curve_us, 1),
+                        "curve_ratio": round(curve_us / fw_us, 3),
+                        "curve_cpu_us": round(curve_cpu_us, 1),
+                        "curve_cpu_ratio": round(curve_cpu_us / fw_cpu_us, 3),
+                    }
+                    line += (f"   with CURVE {curve_us:8.1f} us ({curve_us / fw_us:4.2f}x, "
+                             f"CPU {curve_cpu_us / fw_cpu_us:4.2f}x)")  # fmt: skip
                 if dora:
                     dora_us = statistics.median(dora) * 1e6
                     dora_cpu_us = statistics.median(dora_cpu) * 1e6

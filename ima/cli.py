@@ -1,4 +1,4 @@
-"""The ``ima`` command: ``launch`` here, every other subcommand from entry-point group
+"""The ``ima`` command: ``launch`` and ``keys`` here, every other subcommand from entry-point group
 ``ima.commands`` (a ``register(subparsers)`` function that adds a parser and sets ``func``).
 
 Only the entry point named on the command line is imported, so ``ima launch`` does not pay for
@@ -48,7 +48,7 @@ def _launch(args: argparse.Namespace) -> int:
         return 0
     from ima.launcher import run_graph
 
-    result = run_graph(graph, timeout=args.timeout)
+    result = run_graph(graph, timeout=args.timeout, as_host=args.as_host, keys=args.keys)
     print(f"[ima] {result.reason}", file=sys.stderr if result.exit_code else sys.stdout)
     return result.exit_code
 
@@ -65,7 +65,35 @@ def _register_launch(sub: Any) -> None:
         help="override a parameter (value read as YAML); repeatable",
     )
     p.add_argument("--timeout", type=float, default=None, help="stop after this many seconds")
+    p.add_argument(
+        "--as",
+        dest="as_host",
+        metavar="HOST",
+        default=None,
+        help="in a graph that spans hosts, run this host's agents only",
+    )
+    p.add_argument(
+        "--keys", metavar="DIR", default=None, help="key directory (overrides security.keys)"
+    )
     p.set_defaults(func=_launch)
+
+
+def _keys(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from ima.security import make_keys
+
+    public, secret = make_keys(Path(args.folder), args.name)
+    print(f"public key {public}  (copy it to every host that talks to this one)")
+    print(f"secret key {secret}  (keep it on this host only)")
+    return 0
+
+
+def _register_keys(sub: Any) -> None:
+    p = sub.add_parser("keys", help="make a CURVE key pair for authenticated links")
+    p.add_argument("folder", help="key directory (made if missing)")
+    p.add_argument("--name", default="ima", help="key pair name, such as the host's (default ima)")
+    p.set_defaults(func=_keys)
 
 
 def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
@@ -74,9 +102,11 @@ def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ima", description="IMA agent graphs for Scooter.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     _register_launch(sub)
+    _register_keys(sub)
     eps = group(COMMAND_GROUP)
     wanted = next((a for a in argv if not a.startswith("-")), None)
-    chosen = [eps[wanted]] if wanted in eps else ([] if wanted == "launch" else list(eps.values()))
+    builtin = wanted in ("launch", "keys")
+    chosen = [eps[wanted]] if wanted in eps else ([] if builtin else list(eps.values()))
     for ep in chosen:
         try:
             ep.load()(sub)

@@ -56,6 +56,28 @@ class AgentEntry:
     inputs: dict[str, str | InputEntry] | None = None
     restart: RestartKind | RestartEntry | None = None
     description: str = ""
+    host: str | None = None  # the machine it runs on, one of ``hosts``
+    grace: PositiveSeconds = 3.0  # seconds its teardown may take before it is killed
+
+
+@dataclass
+class SecurityEntry:
+    """CURVE on every link: ``keys`` holds this host's ``<key>.key_secret`` and the others'
+    ``<name>.key`` (made by ``ima keys``); ``clients`` names the keys that may connect."""
+
+    keys: str
+    key: str | None = None
+    clients: list[str] | None = None
+
+
+@dataclass
+class HostEntry:
+    """One machine of a graph that spans several: where its outputs bind (``address``, ports
+    from ``port`` up in graph order) and the name of its key pair."""
+
+    address: str
+    port: Annotated[int, Field(ge=1024, le=65000)]
+    key: str | None = None
 
 
 @dataclass
@@ -70,6 +92,9 @@ class GraphFile:
     lockstep_timeout: PositiveSeconds = 5.0
     transport: Literal["ipc", "tcp"] = "ipc"
     host: str = "127.0.0.1"
+    security: SecurityEntry | None = None
+    insecure: bool = False
+    hosts: dict[str, HostEntry] | None = None
 
 
 @dataclass
@@ -114,6 +139,27 @@ class AgentSpec:
     params: Any
     inputs: dict[str, Connection]
     restart: RestartPolicy
+    host: str | None = None
+    grace: float = 3.0
+
+
+@dataclass(frozen=True, slots=True)
+class Security:
+    """The graph's ``security:`` section (see :mod:`ima.security`)."""
+
+    keys: str
+    key: str | None = None
+    clients: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Host:
+    """One machine of a multi-host graph."""
+
+    name: str
+    address: str
+    port: int
+    key: str
 
 
 @dataclass(slots=True)
@@ -130,6 +176,9 @@ class Graph:
     host: str = "127.0.0.1"
     file: str | None = None
     order: list[str] = field(default_factory=list)
+    security: Security | None = None
+    insecure: bool = False
+    hosts: dict[str, Host] = field(default_factory=dict)
 
     @classmethod
     def from_dict(
@@ -167,6 +216,9 @@ class Graph:
             }
             if spec.rate is not None:
                 agents[name]["rate"] = spec.rate
+            if spec.host is not None:
+                agents[name]["host"] = spec.host
+            agents[name]["grace"] = spec.grace
         out: dict[str, Any] = {
             "graph": self.name,
             "clock": self.clock,
@@ -178,6 +230,16 @@ class Graph:
         }
         if self.clock_owner is not None:
             out["clock_owner"] = self.clock_owner
+        if self.security is not None:
+            sec = self.security
+            out["security"] = {"keys": sec.keys, "key": sec.key, "clients": sec.clients}
+        if self.insecure:
+            out["insecure"] = True
+        if self.hosts:
+            out["hosts"] = {
+                h.name: {"address": h.address, "port": h.port, "key": h.key}
+                for h in self.hosts.values()
+            }
         return out
 
 
@@ -268,6 +330,34 @@ def _build(doc: Located, overrides: dict[str, dict[str, Any]] | None) -> Graph:
     elif owner is not None:
         raise doc.error("clock_owner only applies with clock: sim", ("clock_owner",))
 
+    hosts = {n: Host(n, h.address, h.port, h.key or n) for n, h in (top.hosts or {}).items()}
+    for agent_name, entry in top.agents.items():
+        if hosts and entry.host not in hosts:
+            raise doc.error(
+                f"agent '{agent_name}' runs on no known host (host: {entry.host!r})",
+                ("agents", agent_name, "host"),
+                hint=f"name one of the graph's hosts: {', '.join(hosts)}",
+            )
+        if not hosts and entry.host is not None:
+            raise doc.error(
+                f"agent '{agent_name}' names host '{entry.host}' but the graph has no hosts:",
+                ("agents", agent_name, "host"),
+                hint="declare hosts: {name: {address: ..., port: ...}} or drop the host",
+            )
+    if hosts and top.lockstep:
+        raise doc.error(
+            "lockstep across hosts is not supported",
+            ("lockstep",),
+            hint="run a lockstep graph on one machine; across hosts use lockstep: false",
+        )
+    security = None
+    if top.security is not None:
+        sec = top.security
+        keys = Path(sec.keys).expanduser()
+        if not keys.is_absolute() and doc.file is not None:
+            keys = Path(doc.file).parent / keys
+        clients = tuple(sec.clients) if sec.clients is not None else None
+        security = Security(str(keys), sec.key, clients)
     graph = Graph(
         name=name,
         agents=specs,
@@ -278,7 +368,13 @@ def _build(doc: Located, overrides: dict[str, dict[str, Any]] | None) -> Graph:
         transport=top.transport,
         host=top.host,
         file=doc.file,
+        security=security,
+        insecure=top.insecure,
+        hosts=hosts,
     )
+    for agent_name, entry in top.agents.items():
+        specs[agent_name].host = entry.host
+        specs[agent_name].grace = entry.grace
     graph.order = _order(graph, list(top.agents))
     return graph
 

@@ -16,18 +16,18 @@ import shutil
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TextIO
 
 import zmq
 
+from ima import run_folder
 from ima.errors import ImaError
 from ima.graph import Graph
+from ima.security import check_exposure, load_curve
 from ima.stop import Stop, StopKind
 from ima.transport import CONTROL, endpoints
 
@@ -72,17 +72,29 @@ class _Worker:
 
 
 class Launcher:
-    def __init__(self, graph: Graph, output: TextIO | None = None) -> None:
+    """Runs the agents of ``graph`` on this machine: all of them, or with ``as_host`` those of
+    that host of a multi-host graph (``keys``: the key directory, overriding the graph's)."""
+
+    def __init__(
+        self,
+        graph: Graph,
+        output: TextIO | None = None,
+        as_host: str | None = None,
+        keys: str | None = None,
+    ) -> None:
         self.graph = graph
         self.output = output if output is not None else sys.stdout
         self._out_lock = threading.Lock()
-        self.run_dir = Path(tempfile.mkdtemp(prefix="ima-"))
+        local = _local_agents(graph, as_host)
+        check_exposure(graph)
+        load_curve(graph, as_host, keys)  # a missing or unreadable key fails here, not in a worker
+        run_folder.remove_stale()
+        self.run_dir = run_folder.make()
         self.ends = endpoints(graph, self.run_dir)
         self.spec_path = self.run_dir / "graph.json"
-        self.spec_path.write_text(
-            json.dumps({"graph": graph.to_dict(), "endpoints": self.ends}, indent=1)
-        )
-        self.workers = {n: _Worker(n) for n in graph.order}
+        spec = {"graph": graph.to_dict(), "endpoints": self.ends, "as_host": as_host, "keys": keys}
+        self.spec_path.write_text(json.dumps(spec, indent=1))
+        self.workers = {n: _Worker(n) for n in local}
         self.started = False
         self.signalled: str | None = None
         self.ctx = zmq.Context()
@@ -277,6 +289,25 @@ class Launcher:
                 signal.signal(sig, handler)  # type: ignore[arg-type]
 
 
+def _local_agents(graph: Graph, as_host: str | None) -> list[str]:
+    """The agents this launcher runs, in graph order."""
+    if not graph.hosts:
+        if as_host is not None:
+            raise ImaError(f"--as {as_host}: graph '{graph.name}' declares no hosts")
+        return list(graph.order)
+    if as_host is None:
+        raise ImaError(
+            f"graph '{graph.name}' spans hosts {', '.join(graph.hosts)}",
+            hint="say which one this machine is: ima launch GRAPH --as HOST",
+        )
+    if as_host not in graph.hosts:
+        raise ImaError(f"--as {as_host}: no such host", hint=f"hosts: {', '.join(graph.hosts)}")
+    local = [n for n in graph.order if graph.agents[n].host == as_host]
+    if not local:
+        raise ImaError(f"no agent of graph '{graph.name}' runs on host '{as_host}'")
+    return local
+
+
 def _traceback_from(lines: deque[str]) -> str | None:
     text = list(lines)
     for i in range(len(text) - 1, -1, -1):
@@ -286,9 +317,14 @@ def _traceback_from(lines: deque[str]) -> str | None:
 
 
 def run_graph(
-    graph: Graph, timeout: float | None = None, output: TextIO | None = None
+    graph: Graph,
+    timeout: float | None = None,
+    output: TextIO | None = None,
+    as_host: str | None = None,
+    keys: str | None = None,
 ) -> LaunchResult:
-    """Run ``graph`` as one process per agent until it stops; never raises for agent failures."""
+    """Run ``graph`` as one process per agent until it stops; never raises for agent failures
+    (``as_host``, ``keys``: see :class:`Launcher`)."""
     if not graph.agents:
         raise ImaError("the graph has no agents")
-    return Launcher(graph, output).run(timeout)
+    return Launcher(graph, output, as_host, keys).run(timeout)

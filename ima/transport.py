@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import socket
 import struct
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import zmq
 
+from ima.errors import ImaError
 from ima.graph import Connection, Graph
 from ima.messages import Message, decode_at
 
@@ -88,20 +90,58 @@ def service_key(agent: str) -> str:
 
 
 def endpoints(graph: Graph, run_dir: Path) -> dict[str, str]:
-    """Every bind address of the graph: outputs, services, the ack channel, the control channel."""
-    names = [f"{a}/{o}" for a in graph.order for o in graph.agents[a].cls.outputs]
-    names += [service_key(a) for a in graph.order if graph.agents[a].cls.services]
-    names.append(ACKS)
+    """Every bind address of the graph: outputs, services, the ack channel, the control channel.
+
+    A graph on several hosts binds each host's outputs and services on its address, on ports
+    counted up from its ``port`` in graph order, so every host derives the same addresses from
+    the same file. The ack and control channels never leave the machine: ipc in ``run_dir``."""
+    owners = [(a, f"{a}/{o}") for a in graph.order for o in graph.agents[a].cls.outputs]
+    owners += [(a, service_key(a)) for a in graph.order if graph.agents[a].cls.services]
     out: dict[str, str] = {}
-    if graph.transport == "tcp":
-        ports = free_ports(graph.host, len(names))
-        for name, port in zip(names, ports, strict=True):
-            out[name] = f"tcp://{graph.host}:{port}"
+    if graph.hosts:
+        taken = dict.fromkeys(graph.hosts, 0)
+        for agent, name in owners:
+            host = graph.hosts[graph.agents[agent].host or ""]
+            out[name] = f"tcp://{_address(host.address)}:{host.port + taken[host.name]}"
+            taken[host.name] += 1
+    elif graph.transport == "tcp":
+        ports = free_ports(graph.host, len(owners))
+        for (_, name), port in zip(owners, ports, strict=True):
+            out[name] = f"tcp://{_address(graph.host)}:{port}"
     else:
-        for i, name in enumerate(names):
+        for i, (_, name) in enumerate(owners):
             out[name] = f"ipc://{run_dir}/{i}"
+    out[ACKS] = f"ipc://{run_dir}/acks"
     out[CONTROL] = f"ipc://{run_dir}/control"
     return out
+
+
+def _address(host: str) -> str:
+    return f"[{host}]" if ":" in host else host
+
+
+BIND_PATIENCE = 5.0  # s a restarted agent waits for its address to come free
+
+
+def bind(sock: zmq.Socket, endpoint: str, patience: float = BIND_PATIENCE) -> None:
+    """Bind ``endpoint``, waiting up to ``patience`` seconds while it is still in use (the
+    agent's previous process dying, or another process holding the port), then a clear error
+    instead of a crash loop."""
+    deadline = time.monotonic() + patience
+    while True:
+        try:
+            sock.bind(endpoint)
+            return
+        except zmq.ZMQError as exc:
+            if exc.errno != zmq.EADDRINUSE:
+                raise
+            if time.monotonic() >= deadline:
+                raise ImaError(
+                    f"endpoint {endpoint} is held by another process",
+                    hint="something else took this agent's port while it was down; stop it "
+                    "(see 'ss -ltnp') or give the graph other ports",
+                ) from None
+            time.sleep(0.05)
 
 
 def free_ports(host: str, n: int) -> list[int]:

@@ -28,6 +28,7 @@ from ima.errors import ImaError
 from ima.graph import Graph
 from ima.lockstep import Lockstep
 from ima.messages import Message, decode, encode, pack
+from ima.security import Curve, load_curve, this_key
 from ima.transport import (
     ACKS,
     CONTROL,
@@ -37,6 +38,7 @@ from ima.transport import (
     MARK,
     ZERO_COPY,
     InputSocket,
+    bind,
     connect_options,
     marker,
     read,
@@ -79,7 +81,14 @@ class _ProcessPort:
 class AgentProcess:
     """The sockets and the loop around one agent in its own process."""
 
-    def __init__(self, graph: Graph, name: str, ends: dict[str, str], restarted: bool) -> None:
+    def __init__(
+        self,
+        graph: Graph,
+        name: str,
+        ends: dict[str, str],
+        restarted: bool,
+        curve: Curve | None = None,
+    ) -> None:
         self.graph = graph
         self.name = name
         self.spec = graph.agents[name]
@@ -97,22 +106,33 @@ class AgentProcess:
         self.index = index[name]
         ctx = self.ctx = zmq.Context()
         ctx.setsockopt(zmq.LINGER, 0)
+        self.curve = curve
+        if curve is not None:
+            curve.start(ctx)  # before the first bind: the ZAP handler must be there
+        here = self.spec.host
+        hosts = graph.hosts
+
+        def server_of(agent: str) -> str:
+            return graph.agents[agent].host or "" if hosts else this_key(graph, None)
 
         self.pubs: dict[str, tuple[zmq.Socket, bytes]] = {}
         self.expected: dict[str, int] = {}
         for output in self.spec.cls.outputs:
             sock = ctx.socket(zmq.XPUB)
             sock.setsockopt(zmq.XPUB_VERBOSE, 1)
+            if curve is not None:
+                curve.serve(sock)
             fed = graph.subscribers(f"{name}/{output}")
             # A queue input is promised every message up to its depth: the publisher's pipe
             # must hold as many, or PUB drops them at its high-water mark before they leave.
             depth = max([c.depth for _, c in fed if c.policy == "queue"], default=0)
             sock.setsockopt(zmq.SNDHWM, max(HWM, depth))
-            sock.bind(ends[f"{name}/{output}"])
+            bind(sock, ends[f"{name}/{output}"])
             self.pubs[output] = (sock, topic_prefix(output))
-            subs = len(fed)
+            # the start waits for this host's subscribers; another host's join when they come
+            subs = len([a for a, _ in fed if graph.agents[a].host == here])
             if self.sim and self.is_owner and output == "clock":
-                subs += len(graph.order) - 1
+                subs += sum(1 for a in graph.order if a != name and graph.agents[a].host == here)
             self.expected[output] = subs
 
         self.inputs: list[InputSocket] = []
@@ -121,7 +141,10 @@ class AgentProcess:
             connect_options(sock)
             sock.setsockopt(zmq.RCVHWM, HWM if conn.policy == "latest" else max(conn.depth, 1))
             sock.setsockopt(zmq.SUBSCRIBE, b"")
-            sock.connect(ends[conn.address])
+            if curve is not None:
+                curve.connect(sock, server_of(conn.agent), ends[conn.address])
+            else:
+                sock.connect(ends[conn.address])
             inp = InputSocket(conn, sock, index[conn.agent], True, slot)
             self.inputs.append(inp)
 
@@ -130,13 +153,20 @@ class AgentProcess:
             self.clock_sub = ctx.socket(zmq.SUB)
             connect_options(self.clock_sub)
             self.clock_sub.setsockopt(zmq.SUBSCRIBE, b"")
-            self.clock_sub.connect(ends[f"{graph.clock_owner}/clock"])
+            clock_end = ends[f"{graph.clock_owner}/clock"]
+            if curve is not None:
+                curve.connect(self.clock_sub, server_of(graph.clock_owner or ""), clock_end)
+            else:
+                self.clock_sub.connect(clock_end)
 
         self.service_sock: zmq.Socket | None = None
         if self.spec.cls.services:
             self.service_sock = ctx.socket(zmq.ROUTER)
-            self.service_sock.bind(ends[service_key(name)])
+            if curve is not None:
+                curve.serve(self.service_sock)
+            bind(self.service_sock, ends[service_key(name)])
         self._requesters: dict[str, zmq.Socket] = {}
+        self._server_of = server_of
 
         self.control = ctx.socket(zmq.DEALER)
         self.control.setsockopt(zmq.IDENTITY, name.encode())
@@ -147,7 +177,7 @@ class AgentProcess:
         if graph.lockstep:
             if self.is_owner:
                 acks = ctx.socket(zmq.PULL)
-                acks.bind(ends[ACKS])
+                bind(acks, ends[ACKS])
             else:
                 acks = ctx.socket(zmq.PUSH)
                 connect_options(acks)
@@ -196,7 +226,10 @@ class AgentProcess:
             sock.setsockopt(zmq.REQ_RELAXED, 1)
             sock.setsockopt(zmq.REQ_CORRELATE, 1)
             connect_options(sock)
-            sock.connect(end)
+            if self.curve is not None:
+                self.curve.connect(sock, self._server_of(agent), end)
+            else:
+                sock.connect(end)
             self._requesters[agent] = sock
         sock.send_multipart([service.encode(), *encode(msg)])
         if not sock.poll(int(timeout * 1000)):
@@ -240,8 +273,11 @@ class AgentProcess:
         return False
 
     def check_parent(self) -> None:
+        """Stop when the launcher is gone; reconnect inputs whose CURVE handshake failed."""
         if os.getppid() != PARENT:
             self.stopping = True
+        if self.curve is not None:
+            self.curve.heal()
 
     # --- the loop ---------------------------------------------------------------------------
     def run(self) -> None:
@@ -268,14 +304,14 @@ class AgentProcess:
             handlers[lock.acks] = lock.receive_acks
         items = [(sock, zmq.POLLIN) for sock in handlers]
 
-        next_check = time.monotonic() + 0.5
+        next_check = time.monotonic() + _CONTROL_CHECK
         poll = zmq.zmq_poll
         while not self.stopping:
             timeout = lock.advance() if lock is not None else self._tick(0.5)
             for sock, _ in poll(items, math.ceil(timeout * 1000)):
                 handlers[sock]()
             if time.monotonic() > next_check:
-                next_check = time.monotonic() + 0.5
+                next_check = time.monotonic() + _CONTROL_CHECK
                 self.check_parent()
 
     def _tick(self, longest: float) -> float:
@@ -385,6 +421,8 @@ class AgentProcess:
                 self.stopping = True
 
     def close(self) -> None:
+        if self.curve is not None:
+            self.curve.stop()
         self.ctx.destroy(linger=0)
 
 
@@ -424,7 +462,8 @@ def main(argv: list[str] | None = None) -> int:
     runtime: AgentProcess | None = None
     try:
         graph = Graph.from_dict(spec["graph"])
-        runtime = AgentProcess(graph, name, spec["endpoints"], restarted)
+        curve = load_curve(graph, spec.get("as_host"), spec.get("keys"))
+        runtime = AgentProcess(graph, name, spec["endpoints"], restarted, curve)
 
         def on_term(signum: int, frame: Any) -> None:
             stop["flag"] = True

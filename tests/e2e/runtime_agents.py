@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from dataclasses import dataclass
@@ -124,3 +125,56 @@ class Marker(Agent):
     def teardown(self) -> None:
         time.sleep(self.params.linger)
         Path(self.params.folder, self.name).write_text("closed\n")
+
+
+class Beacon(Agent):
+    """Publishes ``Twist(v=k)`` for k = 1, 2, ... at its rate."""
+
+    outputs: ClassVar[dict[str, type[Message]]] = {"cmd": Twist}
+
+    @dataclass
+    class Params:
+        rate: float = 50.0
+
+    def setup(self) -> None:
+        self.k = 0
+
+    def tick(self) -> None:
+        self.k += 1
+        self.publish("cmd", Twist(v=float(self.k)))
+
+
+class Tally(Agent):
+    """Counts the twists it hears, and among them the forged ones (``v == forged``); writes
+    ``{"heard": n, "forged": m, "sources": [...]}`` to ``out`` at teardown and after each
+    ``every`` messages."""
+
+    inputs: ClassVar[dict[str, Input]] = {"cmd": Input(Twist, policy="queue")}
+
+    @dataclass
+    class Params:
+        out: str = ""
+        forged: float = 666.0
+        every: int = 10
+
+    def setup(self) -> None:
+        self.heard = 0
+        self.forged = 0
+        self.sources: set[str] = set()
+
+    def on_cmd(self, msg: Twist) -> None:
+        self.heard += 1
+        self.forged += msg.v == self.params.forged
+        self.sources.add(msg.header.source)
+        if self.heard % self.params.every == 0:
+            self._write()
+
+    def _write(self) -> None:
+        if self.params.out:
+            report = {"heard": self.heard, "forged": self.forged, "sources": sorted(self.sources)}
+            tmp = Path(self.params.out + ".tmp")
+            tmp.write_text(json.dumps(report))
+            tmp.replace(self.params.out)
+
+    def teardown(self) -> None:
+        self._write()
