@@ -212,6 +212,9 @@ class Launcher:
         assert w.proc is not None
         code = w.proc.returncode
         w.proc = None
+        for other in self.workers.values():  # under lockstep, no one waits for it from now on
+            if other is not w and other.proc is not None:
+                self.send(other.name, b"down", w.name.encode())
         if w.pump is not None:
             w.pump.join(1.0)  # the last lines carry the traceback
         pending = self._on_control()

@@ -8,8 +8,10 @@ the graph order and marker k-1 from those after it; it delivers the messages of 
 sorted by (step, producer, publication order, input) -- the inline runner's first-in-first-out
 order --
 ticks if due, sends its markers and acknowledges k to the clock owner. The owner starts step k+1
-when every agent has acknowledged k. An agent that stays silent past ``lockstep_timeout`` (it
-crashed, say) is waited for no longer, with a warning, until it catches up.
+when every agent has acknowledged k. An agent whose process died is waited for no longer as
+soon as the launcher says so (``down`` on the control channel); one that stays silent past
+``lockstep_timeout`` (hung, say) is waited for no longer either, with a warning. Either rejoins
+when its markers catch up.
 """
 
 from __future__ import annotations
@@ -111,6 +113,18 @@ class Lockstep:
             if stop:
                 reason, code = stop
                 self.requests.setdefault(agent, (reason.decode(), code.decode() or None))
+
+    def agent_down(self, agent: str) -> None:
+        """The launcher saw ``agent``'s process end: step on without it at once (its inputs
+        fall silent) instead of waiting ``lockstep_timeout``; it rejoins when it is back."""
+        gone = [f"agent {agent}"] if self.owner and agent in self.acked else []
+        gone += [f"input {i.conn.input}" for i in self.rt.inputs if i.conn.agent == agent]
+        if gone:
+            self.rt.log.warning(
+                "step %d: agent '%s' is down; stepping on without it (the run is no longer "
+                "reproducible)", self.next, agent,
+            )  # fmt: skip
+            self.lagging.update(gone)
 
     # --- stepping ---------------------------------------------------------------------------
     def advance(self) -> float:

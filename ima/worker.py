@@ -419,6 +419,8 @@ class AgentProcess:
                 return
             if frames[0] == b"stop":
                 self.stopping = True
+            elif frames[0] == b"down" and self.lockstep is not None:
+                self.lockstep.agent_down(frames[1].decode())
 
     def close(self) -> None:
         if self.curve is not None:

@@ -90,25 +90,38 @@ class Relay(Agent):
 
 
 class Counter(Agent):
-    """Counts what it hears; writes the count, the newest value and the sources it heard."""
+    """Counts the twists it hears (``v``: the step they answer); writes the count, the last
+    value and the widest jump between two values to ``out``, every ``every`` messages."""
 
     inputs: ClassVar[dict[str, Input]] = {"cmd": Input(Twist, policy="queue")}
 
     @dataclass
     class Params:
         out: str = ""
+        every: int = 20
 
     def setup(self) -> None:
         self.count = 0
-        self.values: list[float] = []
+        self.last = 0.0
+        self.widest = 0.0
 
     def on_cmd(self, msg: Twist) -> None:
+        if self.count:
+            self.widest = max(self.widest, msg.v - self.last)
         self.count += 1
-        self.values.append(msg.v)
+        self.last = msg.v
+        if self.count % self.params.every == 0:
+            self._write()
+
+    def _write(self) -> None:
+        if self.params.out:
+            report = {"count": self.count, "last": self.last, "widest": self.widest}
+            tmp = Path(self.params.out + ".tmp")
+            tmp.write_text(json.dumps(report))
+            tmp.replace(self.params.out)
 
     def teardown(self) -> None:
-        if self.params.out:
-            Path(self.params.out).write_text(f"{self.count}\n")
+        self._write()
 
 
 class Marker(Agent):

@@ -1,0 +1,106 @@
+"""Faults in a lockstep process graph: a killed agent is stepped around at once, restarts
+and rejoins; a restarted agent gets its endpoints back."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ima.graph import Graph
+from ima.launcher import Launcher, LaunchResult
+
+pytestmark = pytest.mark.e2e
+
+RATE = 50.0
+
+
+def lockstep_graph(tmp: Path, transport: str) -> Graph:
+    return Graph.from_dict(
+        {
+            "graph": "lockstep-fault",
+            "clock": "sim",
+            "clock_owner": "ticker",
+            "lockstep": True,
+            "transport": transport,
+            "agents": {
+                "ticker": {
+                    "kind": "runtime_agents:Ticker",
+                    "params": {"rate": RATE, "trace": str(tmp / "trace.csv")},
+                },
+                "relay": {
+                    "kind": "runtime_agents:Relay",
+                    "params": {"starts": str(tmp / "starts")},
+                    "inputs": {"pose": "ticker/pose"},
+                    "restart": {"policy": "on-failure", "max_restarts": 2, "backoff": 0.1},
+                },
+                "counter": {
+                    "kind": "runtime_agents:Counter",
+                    "params": {"out": str(tmp / "count.json")},
+                    "inputs": {"cmd": "relay/cmd"},
+                },
+            },
+        }
+    )
+
+
+def read_json(path: Path) -> dict[str, float]:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {"count": 0, "last": 0.0, "widest": 0.0}
+
+
+def trace(path: Path) -> np.ndarray:
+    return np.loadtxt(path, delimiter=",", ndmin=2) if path.exists() else np.zeros((0, 3))
+
+
+def wait_for(what, timeout: float) -> bool:  # type: ignore[no-untyped-def]
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if what():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("transport", ["ipc", "tcp"])
+def test_a_killed_lockstep_agent_stalls_nobody_and_rejoins(tmp_path: Path, transport: str) -> None:
+    launcher = Launcher(lockstep_graph(tmp_path, transport), io.StringIO())
+    results: list[LaunchResult] = []
+    thread = threading.Thread(target=lambda: results.append(launcher.run(timeout=30)))
+    thread.start()
+    counted = tmp_path / "count.json"
+    try:
+        assert wait_for(lambda: read_json(counted)["count"] >= 200, 20)
+        relay = launcher.workers["relay"].proc
+        assert relay is not None
+        os.kill(relay.pid, signal.SIGKILL)
+        killed_at = time.monotonic()
+        starts = tmp_path / "starts"
+        assert wait_for(lambda: len(starts.read_text().split()) == 2, 10)
+        heard = read_json(counted)["count"]
+        assert wait_for(lambda: read_json(counted)["count"] >= heard + 200, 10)  # rejoined
+        rejoined_after = time.monotonic() - killed_at
+    finally:
+        launcher.signalled = "SIGTERM"
+        thread.join(15)
+    assert results and results[0].exit_code == 0, results[0].reason if results else "none"
+    assert results[0].agents["relay"].restarts == 1
+    steps = trace(tmp_path / "trace.csv")
+    assert np.array_equal(steps[:, 0], np.arange(1, len(steps) + 1))  # no step skipped
+    assert np.allclose(np.diff(steps[:, 1]), 1 / RATE)  # simulated time moves evenly
+    stall = float(np.diff(steps[:, 2]).max())  # the longest wall time between two steps
+    widest = read_json(counted)["widest"] / RATE  # simulated seconds the counter went without
+    print(f"\n{transport}: longest step {stall * 1000:.0f} ms, counter's gap {widest:.2f} s of "
+          f"simulated time, rejoined {rejoined_after:.2f} s after the kill")  # fmt: skip
+    assert stall < 0.5, stall  # lockstep_timeout is 5 s: nobody waited for the dead agent
+    assert widest > 0.1  # the relay really was gone for a while, and the counter heard no one
