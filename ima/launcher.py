@@ -31,8 +31,9 @@ from ima.security import check_exposure, load_curve
 from ima.stop import Stop, StopKind
 from ima.transport import CONTROL, endpoints
 
-STOP_GRACE = 1.5  # seconds a worker gets to tear down before it is killed
-START_TIMEOUT = 30.0
+START_TIMEOUT = 30.0  # s for a graph's agents to be ready, plus START_PER_AGENT for each
+START_PER_AGENT = 0.5
+EXIT_GRACE = 1.0  # s an agent whose teardown is done gets to leave before it is killed
 
 
 @dataclass
@@ -159,15 +160,16 @@ class Launcher:
 
     def _supervise(self, timeout: float | None) -> LaunchResult:
         t0 = time.monotonic()
+        start_timeout = START_TIMEOUT + START_PER_AGENT * len(self.workers)
         while True:
             if self.signalled is not None:
                 return self._result(0, Stop(StopKind.SIGNAL, None, f"stopped by {self.signalled}"))
             now = time.monotonic()
             if timeout is not None and now - t0 > timeout:
                 return self._result(0, Stop(StopKind.TIMEOUT, None, f"timeout after {timeout:g} s"))
-            if not self.started and now - t0 > START_TIMEOUT:
+            if not self.started and now - t0 > start_timeout:
                 late = [w.name for w in self.workers.values() if not w.ready]
-                what = f"agents not ready after {START_TIMEOUT:g} s: {late}"
+                what = f"agents not ready after {start_timeout:g} s: {late}"
                 return self._result(1, Stop(StopKind.NOT_READY, late[0] if late else None, what))
             if self.control.poll(20):
                 result = self._on_control()
@@ -258,21 +260,50 @@ class Launcher:
             self.output.flush()
 
     def _stop_all(self) -> None:
-        live = [w for w in self.workers.values() if w.proc is not None]
-        for w in live:
+        """Ask every agent to stop, then give each its own grace (``grace:`` in the graph) to
+        finish its teardown before it is killed; all graces run at the same time. An agent
+        that said its teardown is done gets :data:`EXIT_GRACE` more to leave, then goes
+        quietly (many interpreters exiting at once on few cores take a while)."""
+        live = {w.name: w for w in self.workers.values() if w.proc is not None}
+        for w in live.values():
             self.send(w.name, b"stop")
-        deadline = time.monotonic() + STOP_GRACE
-        for w in live:
-            assert w.proc is not None
+        t0 = time.monotonic()
+        done: dict[str, float] = {}
+        while live:
+            now = time.monotonic()
+            for name in self._torn_down():
+                done.setdefault(name, now)
+            for w in list(live.values()):
+                assert w.proc is not None
+                grace = self.graph.agents[w.name].grace
+                if w.proc.poll() is None:
+                    if w.name in done:
+                        if now < done[w.name] + EXIT_GRACE:
+                            continue
+                    elif now < t0 + grace:
+                        continue
+                    else:
+                        self._say(f"agent '{w.name}' did not stop within {grace:g} s; killed")
+                self._kill(w.proc)  # also whatever the agent started in its process group
+                w.proc.wait()
+                code = w.proc.returncode if w.name not in done else 0
+                if w.info.exit_code is None or code != 0:
+                    w.info.exit_code = code
+                w.proc = None
+                del live[w.name]
+            if live:
+                self.control.poll(20)
+
+    def _torn_down(self) -> list[str]:
+        """The agents whose 'done' (teardown finished) has come in on the control channel."""
+        names = []
+        while True:
             try:
-                w.proc.wait(max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                self._say(f"agent '{w.name}' did not stop within {STOP_GRACE} s; killed")
-            self._kill(w.proc)  # also whatever the agent started in its process group
-            w.proc.wait()
-            if w.info.exit_code is None or w.proc.returncode != 0:
-                w.info.exit_code = w.proc.returncode
-            w.proc = None
+                ident, kind, *_ = self.control.recv_multipart(zmq.NOBLOCK)
+            except zmq.Again:
+                return names
+            if kind == b"done":
+                names.append(ident.decode())
 
     def _install_signals(self) -> dict[int, object] | None:
         if threading.current_thread() is not threading.main_thread():

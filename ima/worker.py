@@ -8,6 +8,7 @@ simulated clock, the step protocol of :mod:`ima.lockstep`. It dies with its laun
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import json
 import logging
@@ -249,6 +250,9 @@ class AgentProcess:
             poller.register(sock, zmq.POLLIN)
         lookup = {sock: out for out, (sock, _) in self.pubs.items()}
         while any(counts[o] < self.expected[o] for o in counts):
+            self.receive_control()  # a stop while the graph is still starting
+            if self.stopping:
+                return
             left = deadline - time.monotonic()
             if left <= 0:
                 missing = [o for o in counts if counts[o] < self.expected[o]]
@@ -474,7 +478,7 @@ def main(argv: list[str] | None = None) -> int:
 
         signal.signal(signal.SIGTERM, on_term)
         runtime.agent.setup()
-        runtime.wait_subscribers(3.0 if restarted else 20.0)
+        runtime.wait_subscribers(3.0 if restarted else 20.0 + 0.5 * len(graph.order))
         if runtime.wait_start():
             profile_dir = os.environ.get("IMA_PROFILE")
             if profile_dir:  # a cProfile of the loop per agent, for finding where time goes
@@ -486,6 +490,9 @@ def main(argv: list[str] | None = None) -> int:
                 runtime.run()
         runtime.agent.teardown()
         runtime.agent._report_gaps()
+        with contextlib.suppress(zmq.ZMQError):  # the launcher need not wait for the exit
+            runtime.control.send(b"done", zmq.NOBLOCK)
+            runtime.control.close(linger=500)
         return 0
     except BaseException as exc:  # report every failure to the launcher, then die non-zero
         text = traceback.format_exc()

@@ -125,15 +125,35 @@ class Counter(Agent):
 
 
 class Marker(Agent):
-    """A tape-like agent: in its teardown it waits ``linger`` seconds, then writes a marker
-    file, as a recorder closing its file would."""
+    """A tape-like agent: it writes ``NAME.up`` when it first hears ``words`` (or, talking, at
+    its first tick), and in its teardown waits ``linger`` seconds, then writes ``NAME``, as a
+    recorder closing its file would. With ``talk`` it publishes ``words`` at its rate."""
 
     inputs: ClassVar[dict[str, Input]] = {"words": Input(Status, policy="queue")}
+    outputs: ClassVar[dict[str, type[Message]]] = {"words": Status}
 
     @dataclass
     class Params:
         folder: str = ""
         linger: float = 0.0
+        talk: bool = False
+        rate: float = 5.0
+
+    def setup(self) -> None:
+        self.up = False
+
+    def _mark_up(self) -> None:
+        if not self.up:
+            self.up = True
+            Path(self.params.folder, f"{self.name}.up").write_text("up\n")
+
+    def tick(self) -> None:
+        if self.params.talk:
+            self.publish("words", Status(text="hello"))
+            self._mark_up()
+
+    def on_words(self, msg: Status) -> None:
+        self._mark_up()
 
     def teardown(self) -> None:
         time.sleep(self.params.linger)

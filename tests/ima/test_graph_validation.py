@@ -166,3 +166,25 @@ def test_bad_set_option_is_a_user_error(tmp_path: Path, capsys: pytest.CaptureFi
     path = write(tmp_path, GOOD)
     assert main(["launch", str(path), "--set", "follower=3"]) == 2
     assert "agent.param=value" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("grace", ["0", "-1", "soon"])
+def test_a_bad_grace_names_its_key(tmp_path: Path, grace: str) -> None:
+    text = f"agents:\n  t:\n    kind: agents.examples:Talker\n    grace: {grace}\n"
+    err = error_of(tmp_path, text)
+    assert err.key == "agents.t.grace" and err.line == 4
+
+
+def test_grace_and_hosts_survive_the_round_trip_to_the_workers(tmp_path: Path) -> None:
+    g = Graph.from_dict({
+        "hosts": {"robot": {"address": "127.0.0.1", "port": 7600}},
+        "security": {"keys": str(tmp_path), "clients": ["robot"]},
+        "agents": {
+            "t": {"kind": "agents.examples:Talker", "host": "robot", "grace": 7.5},
+            "u": {"kind": "agents.examples:Talker", "host": "robot"},
+        },
+    })  # fmt: skip
+    assert (g.agents["t"].grace, g.agents["u"].grace) == (7.5, 3.0)
+    again = Graph.from_dict(g.to_dict())
+    assert again.agents["t"].grace == 7.5 and again.agents["t"].host == "robot"
+    assert again.security == g.security and again.hosts == g.hosts
