@@ -32,7 +32,9 @@ TIME = struct.Struct("<d")  # graph time at the end of the marked step
 ACK = struct.Struct("<q")  # step acknowledged to the clock owner
 ZERO_COPY = 65536  # frames at least this big cross without a copy, both ways (pyzmq's threshold)
 INLINE = 65536  # arrays smaller than this travel inside the first frame
-RECEIVE_IN_PLACE = 16384  # frames at least this big are received without a copy
+# frames at least this big are received without a copy; measured here, a 57.6 KB camera frame
+# folded into the first frame goes faster copied (libzmq reuses its receive buffer) than kept
+RECEIVE_IN_PLACE = ZERO_COPY
 HWM = 1000  # deep enough that draining returns the newest message, not the oldest survivors
 CONTROL = "_control"
 ACKS = "_acks"

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import gc
 import json
 import logging
 import math
@@ -58,6 +59,8 @@ _CLOCK_OFFSET = len(topic_prefix("clock"))
 _RCVTIMEO = zmq.RCVTIMEO
 _CONTROL_CHECK = 0.1  # s: how often a worker blocked on its one input looks at its control socket
 _pack_head = HEAD.pack
+# the socket's own send, without pyzmq's Python wrapper (routing ids and groups, unused here)
+_send = zmq.backend.Socket.send
 
 
 class _ProcessPort:
@@ -199,12 +202,12 @@ class AgentProcess:
         arrays = pack(msg, parts, INLINE)
         parts.append(_pack_head(self.step, self.ordinal, len(arrays)))
         if not arrays:
-            sock.send(b"".join(parts))
+            _send(sock, b"".join(parts))
             return
-        sock.send(b"".join(parts), _MORE)
+        _send(sock, b"".join(parts), _MORE)
         last = len(arrays) - 1
         for i, frame in enumerate(arrays):
-            sock.send(frame, _MORE if i < last else 0, copy=len(frame) < ZERO_COPY)
+            _send(sock, frame, _MORE if i < last else 0, copy=len(frame) < ZERO_COPY)
 
     def send_markers(self, step: int) -> None:
         for sock, prefix in self.pubs.values():
@@ -340,12 +343,18 @@ class AgentProcess:
         deliver = self.agent._deliver
         monotonic = time.monotonic
         ticking = self.schedule is not None and (not self.sim or self.is_owner)
-        waiting = math.ceil(_CONTROL_CHECK * 1000)
+        waiting = waiting_max = math.ceil(_CONTROL_CHECK * 1000)
         sock.setsockopt(_RCVTIMEO, waiting)
         next_check = monotonic() + _CONTROL_CHECK
+        wall = time.time
+        due = -math.inf  # the next tick, in the clock _tick reads
         while not self.stopping:
             if ticking:
-                ms = math.ceil(self._tick(_CONTROL_CHECK) * 1000)
+                left = due - wall()
+                if left <= 0.0:
+                    left = self._tick(_CONTROL_CHECK)
+                    due = wall() + left
+                ms = waiting_max if left >= _CONTROL_CHECK else math.ceil(left * 1000)
                 if ms != waiting:
                     sock.setsockopt(_RCVTIMEO, ms)
                     waiting = ms
@@ -478,6 +487,7 @@ def main(argv: list[str] | None = None) -> int:
 
         signal.signal(signal.SIGTERM, on_term)
         runtime.agent.setup()
+        gc.freeze()  # what the imports and setup made lives on: spare it every full collection
         runtime.wait_subscribers(3.0 if restarted else 20.0 + 0.5 * len(graph.order))
         if runtime.wait_start():
             profile_dir = os.environ.get("IMA_PROFILE")
