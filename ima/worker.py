@@ -117,7 +117,10 @@ class AgentProcess:
         hosts = graph.hosts
 
         def server_of(agent: str) -> str:
-            return graph.agents[agent].host or "" if hosts else this_key(graph, None)
+            """Whose public key a connection to ``agent``'s endpoints expects."""
+            if hosts:
+                return graph.agents[agent].host or ""
+            return this_key(graph, None)
 
         self.pubs: dict[str, tuple[zmq.Socket, bytes]] = {}
         self.expected: dict[str, int] = {}
@@ -347,14 +350,15 @@ class AgentProcess:
         sock.setsockopt(_RCVTIMEO, waiting)
         next_check = monotonic() + _CONTROL_CHECK
         wall = time.time
+        schedule = self.schedule
         due = -math.inf  # the next tick, in the clock _tick reads
         while not self.stopping:
             if ticking:
                 left = due - wall()
                 if left <= 0.0:
                     left = self._tick(_CONTROL_CHECK)
-                    due = wall() + left
-                ms = waiting_max if left >= _CONTROL_CHECK else math.ceil(left * 1000)
+                    due = schedule.next  # type: ignore[union-attr]
+                ms = waiting_max if left >= _CONTROL_CHECK else math.ceil(max(left, 0.0) * 1000)
                 if ms != waiting:
                     sock.setsockopt(_RCVTIMEO, ms)
                     waiting = ms
