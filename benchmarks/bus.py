@@ -14,7 +14,8 @@ under ``dora run``, pyarrow uint8 arrays), interleaved with the others in the sa
 dora-rs is not installed or does not run, the benchmark says so and leaves it out.
 
 Over tcp the 64 B and frame cases are also run with CURVE on every link (keys made for the run)
-and reported as a ratio to the same case without it.
+and reported as a ratio to the same case without it, beside the same ratio for bare pyzmq (what
+libzmq's encryption itself costs).
 
 Besides the latency, each case reports the CPU time (user + system, every thread of both
 processes) spent per round trip. The latency of a round trip on a virtual machine is dominated by
@@ -39,6 +40,7 @@ from typing import ClassVar
 
 import numpy as np
 import zmq
+import zmq.auth
 
 from ima.agent import Agent, Input
 from ima.graph import Graph
@@ -236,17 +238,31 @@ def bare_endpoints(transport: str, work: Path) -> tuple[str, str]:
     return f"ipc://{work}/bare-a", f"ipc://{work}/bare-b"
 
 
-def bare_echo(ping: str, pong: str, size: int, out: str) -> None:
+def curve_keys(sock: zmq.Socket, secret_file: str, server: bool) -> None:
+    """Bare CURVE on one socket with the key pair in ``secret_file`` (as server or client)."""
+    public, secret = zmq.auth.load_certificate(secret_file)
+    sock.curve_publickey, sock.curve_secretkey = public, secret
+    if server:
+        sock.curve_server = True
+    else:
+        sock.curve_serverkey = public
+
+
+def bare_echo(ping: str, pong: str, size: int, out: str, keys: str = "") -> None:
     """The other end of the bare round trip: SUB on ``ping``, PUB on ``pong``, a blocking loop.
     Frames are copied below the bus's zero-copy size and kept in place above it, as the bus does.
-    Writes the CPU seconds spent from the :data:`WARMUP`-th message of ``size`` bytes to STOP."""
+    Writes the CPU seconds spent from the :data:`WARMUP`-th message of ``size`` bytes to STOP.
+    With ``keys`` (a secret key file) both sockets use CURVE."""
     copy = size < ZERO_COPY
     count, cpu = 0, 0.0
     ctx = zmq.Context()
     sub = ctx.socket(zmq.SUB)
     sub.setsockopt(zmq.SUBSCRIBE, b"")
-    sub.connect(ping)
     pub = ctx.socket(zmq.PUB)
+    if keys:
+        curve_keys(sub, keys, server=False)
+        curve_keys(pub, keys, server=True)
+    sub.connect(ping)
     pub.bind(pong)
     while True:
         frame = sub.recv(copy=copy)
@@ -261,18 +277,27 @@ def bare_echo(ping: str, pong: str, size: int, out: str) -> None:
     ctx.destroy(linger=0)
 
 
-def bare_round_trip(case: str, transport: str, n: int, work: Path) -> tuple[list[float], float]:
-    """As :func:`framework_round_trip`, through bare pyzmq sockets."""
+def bare_round_trip(
+    case: str, transport: str, n: int, work: Path, curve: bool = False
+) -> tuple[list[float], float]:
+    """As :func:`framework_round_trip`, through bare pyzmq sockets (with ``curve``, CURVE on
+    all four)."""
     ping, pong = bare_endpoints(transport, work)
     echo_out = work / f"bare-echo-{case}-{transport}.json"
+    keys = str(work / "keys" / "ima.key_secret") if curve else ""
+    if curve and not Path(keys).exists():
+        make_keys(work / "keys", "ima")
     ctx = zmq.Context()
     pub = ctx.socket(zmq.PUB)
+    sub = ctx.socket(zmq.SUB)
+    if curve:
+        curve_keys(pub, keys, server=True)
+        curve_keys(sub, keys, server=False)
     pub.bind(ping)
     size = BARE_BYTES[case]
     echo = subprocess.Popen(
-        [sys.executable, __file__, "--bare-echo", ping, pong, str(size), str(echo_out)]
+        [sys.executable, __file__, "--bare-echo", ping, pong, str(size), str(echo_out), keys]
     )
-    sub = ctx.socket(zmq.SUB)
     sub.setsockopt(zmq.SUBSCRIBE, b"")
     sub.connect(pong)
     payload = bytes(size)
@@ -441,18 +466,19 @@ def stream(n: int, work: Path) -> dict[str, float]:
 
 def print_table(results: dict[str, dict[str, float]]) -> None:
     """The round trips side by side: medians in microseconds, ratios to bare pyzmq (dora-rs)
-    and to the same case without CURVE."""
+    and to the same case without CURVE (the framework's, then bare pyzmq's)."""
 
     def cell(r: dict[str, float], key: str, width: int, digits: int) -> str:
         return f"{r[key]:{width}.{digits}f}" if key in r else f"{'-':>{width}s}"
 
     print(f"\n{'case':10s} {'framework':>9s} {'bare':>7s} {'ratio':>5s} {'dora-rs':>8s} "
-          f"{'ratio':>5s} {'CURVE':>7s} {'ratio':>5s} {'CPU fw':>7s} {'CPU bare':>8s} "
+          f"{'ratio':>5s} {'CURVE':>7s} {'ratio':>5s} {'bare':>5s} {'CPU fw':>7s} {'CPU bare':>8s} "
           f"{'CPU dora':>8s}")  # fmt: skip
     for key, r in results.items():
         print(f"{key:10s} {r['framework_us']:9.1f} {r['bare_us']:7.1f} {r['ratio']:5.2f} "
               f"{cell(r, 'dora_us', 8, 1)} {cell(r, 'dora_ratio', 5, 2)} "
               f"{cell(r, 'curve_us', 7, 1)} {cell(r, 'curve_ratio', 5, 2)} "
+              f"{cell(r, 'bare_curve_ratio', 5, 2)} "
               f"{r['framework_cpu_us']:7.1f} {r['bare_cpu_us']:8.1f} "
               f"{cell(r, 'dora_cpu_us', 8, 1)}")  # fmt: skip
     print(flush=True)
@@ -468,13 +494,13 @@ def main() -> None:
     parser.add_argument(
         "--peers", action="store_true", help="also measure dora-rs 1.1 on the same cases"
     )
-    parser.add_argument("--bare-echo", nargs=4, help=argparse.SUPPRESS)
+    parser.add_argument("--bare-echo", nargs=5, help=argparse.SUPPRESS)
     parser.add_argument("--dora-ping", nargs=3, help=argparse.SUPPRESS)
     parser.add_argument("--dora-echo", nargs=1, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.bare_echo:
-        ping, pong, size, out = args.bare_echo
-        bare_echo(ping, pong, int(size), out)
+        ping, pong, size, out, keys = args.bare_echo
+        bare_echo(ping, pong, int(size), out, keys)
         return
     if args.dora_ping:
         n, size, out = args.dora_ping
@@ -499,6 +525,7 @@ def main() -> None:
                 dora_cpu: list[float] = []
                 curve: list[float] = []
                 curve_cpu: list[float] = []
+                bare_curve: list[float] = []
                 with_curve = transport == "tcp" and case in CURVE_CASES
                 with_dora = not peer_missing and transport == "ipc" and case in DORA_CASES
                 per_round = max(args.round_trips // args.rounds, 200)
@@ -522,6 +549,10 @@ def main() -> None:
                         )
                         curve += times[WARMUP:]
                         curve_cpu.append(cpu / per_round)
+                        times, _ = bare_round_trip(
+                            case, transport, per_round + WARMUP, work, curve=True
+                        )
+                        bare_curve += times[WARMUP:]
                     times, cpu = bare_round_trip(case, transport, per_round + WARMUP, work)
                     bare += times[WARMUP:]
                     bare_cpu.append(cpu / per_round)
@@ -544,14 +575,18 @@ def main() -> None:
                 if curve:
                     curve_us = statistics.median(curve) * 1e6
                     curve_cpu_us = statistics.median(curve_cpu) * 1e6
+                    bare_curve_us = statistics.median(bare_curve) * 1e6
                     results[key] |= {
                         "curve_us": round(curve_us, 1),
                         "curve_ratio": round(curve_us / fw_us, 3),
                         "curve_cpu_us": round(curve_cpu_us, 1),
                         "curve_cpu_ratio": round(curve_cpu_us / fw_cpu_us, 3),
+                        "bare_curve_us": round(bare_curve_us, 1),
+                        "bare_curve_ratio": round(bare_curve_us / bare_us, 3),
                     }
                     line += (f"   with CURVE {curve_us:8.1f} us ({curve_us / fw_us:4.2f}x, "
-                             f"CPU {curve_cpu_us / fw_cpu_us:4.2f}x)")  # fmt: skip
+                             f"CPU {curve_cpu_us / fw_cpu_us:4.2f}x; bare pyzmq with CURVE "
+                             f"{bare_curve_us / bare_us:4.2f}x)")  # fmt: skip
                 if dora:
                     dora_us = statistics.median(dora) * 1e6
                     dora_cpu_us = statistics.median(dora_cpu) * 1e6
