@@ -198,7 +198,7 @@ class Graph:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values that :meth:`from_dict` turns back into this graph."""
-        agents = {}
+        agents: dict[str, dict[str, Any]] = {}
         for name, spec in self.agents.items():
             agents[name] = {
                 "kind": spec.kind,

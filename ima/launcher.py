@@ -296,7 +296,7 @@ class Launcher:
 
     def _torn_down(self) -> list[str]:
         """The agents whose 'done' (teardown finished) has come in on the control channel."""
-        names = []
+        names: list[str] = []
         while True:
             try:
                 ident, kind, *_ = self.control.recv_multipart(zmq.NOBLOCK)

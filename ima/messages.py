@@ -263,8 +263,9 @@ class _Codec:
         if self.plain:  # the fast path of scalar-only messages: msgpack, built in C
             if buffers:
                 raise ImaError(f"damaged {self.cls.type_name} message: frames after its meta")
+            assert self.msgpack is not None
             try:
-                return self.msgpack.decode(memoryview(raw)[start + 4 : stop])  # type: ignore[no-any-return]
+                return self.msgpack.decode(memoryview(raw)[start + 4 : stop])
             except msgspec.DecodeError as exc:
                 raise ImaError(f"damaged {self.cls.type_name} message: {exc}") from None
         try:

@@ -210,7 +210,7 @@ class AgentProcess:
         _send(sock, b"".join(parts), _MORE)
         last = len(arrays) - 1
         for i, frame in enumerate(arrays):
-            _send(sock, frame, _MORE if i < last else 0, copy=len(frame) < ZERO_COPY)
+            _send(sock, frame, _MORE if i < last else 0, copy=len(frame) < ZERO_COPY)  # type: ignore[call-overload]
 
     def send_markers(self, step: int) -> None:
         for sock, prefix in self.pubs.values():
@@ -357,7 +357,7 @@ class AgentProcess:
                 left = due - wall()
                 if left <= 0.0:
                     left = self._tick(_CONTROL_CHECK)
-                    due = schedule.next  # type: ignore[union-attr]
+                    due = schedule.next if schedule is not None and schedule.next else due
                 ms = waiting_max if left >= _CONTROL_CHECK else math.ceil(max(left, 0.0) * 1000)
                 if ms != waiting:
                     sock.setsockopt(_RCVTIMEO, ms)
