@@ -225,7 +225,7 @@ def record_trial(
 
         limit = meta.get("time_limit") or plan.time_limit
         max_time = None if limit is None else limit + 5.0  # the operator's limit comes first
-        reason = runner.run(until=step, max_time=max_time)
+        reason = runner.run(until=step, max_time=max_time)  # a Stop: its words go in the record
         duration = runner.time
         operator = runner.agents.get("operator")
         recorder = runner.agents["recorder"]
@@ -253,7 +253,7 @@ def record_trial(
         messages=writer.message_count,
         megabytes=writer.bytes_written / 1e6,
         gaps=len(writer.gaps),
-        reason=reason,
+        reason=str(reason),
         path_length=length,
         wall_seconds=time.monotonic() - wall0,
     )

@@ -19,6 +19,7 @@ import sys
 import threading
 import time
 from collections import deque
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import TextIO
 
@@ -82,7 +83,10 @@ class Launcher:
         output: TextIO | None = None,
         as_host: str | None = None,
         keys: str | None = None,
+        watched: Iterable[str] = (),
     ) -> None:
+        """``watched``: outputs (``agent/output``) a :class:`~ima.tap.Tap` will listen to; their
+        publishers wait for it as for the graph's own subscribers, so it misses nothing."""
         self.graph = graph
         self.output = output if output is not None else sys.stdout
         self._out_lock = threading.Lock()
@@ -93,7 +97,17 @@ class Launcher:
         self.run_dir = run_folder.make()
         self.ends = endpoints(graph, self.run_dir)
         self.spec_path = self.run_dir / "graph.json"
-        spec = {"graph": graph.to_dict(), "endpoints": self.ends, "as_host": as_host, "keys": keys}
+        self.watched = sorted(set(watched))
+        for address in self.watched:
+            if address not in self.ends:
+                raise ImaError(f"no output '{address}' to watch in graph '{graph.name}'")
+        spec = {
+            "graph": graph.to_dict(),
+            "endpoints": self.ends,
+            "as_host": as_host,
+            "keys": keys,
+            "watched": self.watched,
+        }
         self.spec_path.write_text(json.dumps(spec, indent=1))
         self.workers = {n: _Worker(n) for n in local}
         self.started = False

@@ -33,15 +33,12 @@ class StopKind(enum.Enum):
         return self not in (StopKind.AGENT_FAILED, StopKind.NOT_READY)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
+@dataclass(frozen=True, slots=True)
 class Stop:
     """One run's end: its kind, the agent concerned (if any), the words and a machine code.
 
     ``detail`` is the human text: the agent's own reason for a request, the runner's sentence
     otherwise. ``code`` is what an agent passed as ``stop_graph(reason, code=...)``.
-
-    While callers move from strings to kinds, a stop also compares equal to its text and answers
-    ``startswith``, ``removeprefix`` and ``in`` on it, as the plain strings it replaces did.
     """
 
     kind: StopKind
@@ -58,31 +55,6 @@ class Stop:
         if self.kind is StopKind.REQUESTED and self.agent is not None:
             return f"agent '{self.agent}' stopped the graph: {self.detail}"
         return self.detail
-
-    # --- transitional: a stop read as the string it replaces ---------------------------------
-    def __eq__(self, other: object) -> bool:
-        if isinstance(other, str):
-            return self.detail == other
-        if isinstance(other, Stop):
-            return (self.kind, self.agent, self.detail, self.code) == (
-                other.kind,
-                other.agent,
-                other.detail,
-                other.code,
-            )
-        return NotImplemented
-
-    def __hash__(self) -> int:
-        return hash(self.detail)
-
-    def __contains__(self, text: str) -> bool:
-        return text in self.detail
-
-    def startswith(self, prefix: str | tuple[str, ...]) -> bool:
-        return self.detail.startswith(prefix)
-
-    def removeprefix(self, prefix: str) -> str:
-        return self.detail.removeprefix(prefix)
 
 
 def check_code(code: str | None) -> str | None:

@@ -19,6 +19,7 @@ import signal
 import sys
 import time
 import traceback
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -92,6 +93,7 @@ class AgentProcess:
         ends: dict[str, str],
         restarted: bool,
         curve: Curve | None = None,
+        watched: Sequence[str] = (),
     ) -> None:
         self.graph = graph
         self.name = name
@@ -140,6 +142,8 @@ class AgentProcess:
             subs = len([a for a, _ in fed if graph.agents[a].host == here])
             if self.sim and self.is_owner and output == "clock":
                 subs += sum(1 for a in graph.order if a != name and graph.agents[a].host == here)
+            if f"{name}/{output}" in watched:
+                subs += 1  # a tap of the launcher's that must not miss the first messages
             self.expected[output] = subs
 
         self.inputs: list[InputSocket] = []
@@ -482,7 +486,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         graph = Graph.from_dict(spec["graph"])
         curve = load_curve(graph, spec.get("as_host"), spec.get("keys"))
-        runtime = AgentProcess(graph, name, spec["endpoints"], restarted, curve)
+        watched = spec.get("watched", [])
+        runtime = AgentProcess(graph, name, spec["endpoints"], restarted, curve, watched)
 
         def on_term(signum: int, frame: Any) -> None:
             stop["flag"] = True

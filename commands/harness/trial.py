@@ -314,9 +314,10 @@ def _processes(
     graph: Graph, watch: Watch, limit: float, output: TextIO | None
 ) -> tuple[Stop, float]:
     problems = _Problems(output if output is not None else sys.stderr)
-    launcher = Launcher(graph, problems)  # type: ignore[arg-type]
+    taps = watch.taps(graph)
+    launcher = Launcher(graph, problems, watched=taps)  # type: ignore[arg-type]
     tap = Tap(launcher.ends)
-    for address, callback in watch.taps(graph).items():
+    for address, callback in taps.items():
         tap.subscribe(address, callback)
     with tap:
         # lockstep runs faster than real time, rarely slower: the judge ends the run on

@@ -39,6 +39,5 @@ def test_demo_teaches_learns_and_the_learned_chain_beats_the_replay(tmp_path):
     assert processes.ending is Ending.ROUTE_DONE
     a, b = inline.trajectory, processes.trajectory
     n = min(len(a), len(b))
-    # the same path to the bit; a stop asked for across processes takes a step or two to land
-    assert abs(len(a) - len(b)) <= 3 and np.array_equal(a[:n], b[:n])
+    assert abs(len(a) - len(b)) <= 1 and np.array_equal(a[:n], b[:n])  # the same path, to the bit
     assert [c.state for c in inline.changes] == [c.state for c in processes.changes]

@@ -124,7 +124,7 @@ def test_latest_gets_the_newest_of_each_step_and_counts_the_rest_queue_gets_all(
         }
     )
     with InlineRunner(g) as r:
-        assert r.run(max_time=0.3).startswith("reached")
+        assert r.run(max_time=0.3).kind is StopKind.TIMEOUT
         sink = r.agents["sink"]
     assert sink.newest == [12, 22, 32]  # type: ignore[attr-defined]
     assert sink.every == [10, 11, 12, 20, 21, 22, 30, 31, 32]  # type: ignore[attr-defined]
@@ -145,7 +145,8 @@ def test_wall_clock_delivers_first_in_first_out() -> None:
         }
     )
     with InlineRunner(g) as r:
-        assert r.run(max_time=5.0) == "said 4 times"
+        stop = r.run(max_time=5.0)
+        assert (stop.kind, stop.agent, str(stop)) == (StopKind.REQUESTED, "talker", "said 4 times")
         assert r.agents["listener"].heard == [f"hello {i}" for i in range(1, 5)]  # type: ignore[attr-defined]
 
 

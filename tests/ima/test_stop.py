@@ -94,13 +94,13 @@ def test_time_limit_condition_and_nothing_to_tick_are_their_own_kinds() -> None:
     assert stop.kind is StopKind.ALL_FINISHED and str(stop) == "nothing left to tick"
 
 
-def test_a_stop_still_reads_as_the_string_it_replaces() -> None:
+def test_a_stop_is_a_value_with_its_words_beside_it() -> None:
     stop = Stop(StopKind.REQUESTED, "sequencer", "route done in s3 (distance)", "route_done")
-    assert stop == "route done in s3 (distance)" and stop != "route done"
-    assert "route done" in stop and stop.startswith(("reached", "route"))
-    assert stop.removeprefix("route ") == "done in s3 (distance)"
+    assert str(stop) == "route done in s3 (distance)"
+    assert stop.sentence == "agent 'sequencer' stopped the graph: route done in s3 (distance)"
     same = Stop(StopKind.REQUESTED, "sequencer", stop.detail, "route_done")
     assert stop == same and stop != Stop(StopKind.REQUESTED, "sequencer", stop.detail, None)
+    assert stop != stop.detail  # compared as a value, never as its text
     assert not StopKind.AGENT_FAILED.clean and StopKind.SIGNAL.clean
 
 
