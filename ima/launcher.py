@@ -32,6 +32,8 @@ from ima.security import check_exposure, load_curve
 from ima.stop import Stop, StopKind
 from ima.transport import CONTROL, endpoints
 
+STATUS_FILE = "status.json"  # the run's state, rewritten every STATUS_PERIOD s
+STATUS_PERIOD = 1.0
 START_TIMEOUT = 30.0  # s for a graph's agents to be ready, plus START_PER_AGENT for each
 START_PER_AGENT = 0.5
 EXIT_GRACE = 1.0  # s an agent whose teardown is done gets to leave before it is killed
@@ -43,6 +45,7 @@ class AgentExit:
     exit_code: int | None = None
     restarts: int = 0
     traceback: str | None = None
+    gaps: dict[str, int] = field(default_factory=dict)  # messages each input missed
 
 
 @dataclass
@@ -110,6 +113,7 @@ class Launcher:
         }
         self.spec_path.write_text(json.dumps(spec, indent=1))
         self.workers = {n: _Worker(n) for n in local}
+        self._status_due = 0.0
         self.started = False
         self.signalled: str | None = None
         self.ctx = zmq.Context()
@@ -189,6 +193,9 @@ class Launcher:
                 result = self._on_control()
                 if result is not None:
                     return result
+            if now >= self._status_due:
+                self._status_due = now + STATUS_PERIOD
+                self._write_status()
             for w in self.workers.values():
                 if w.restart_at is not None and now >= w.restart_at:
                     w.restart_at = None
@@ -199,6 +206,25 @@ class Launcher:
                         return result
             if all(w.finished for w in self.workers.values()):
                 return self._result(0, Stop(StopKind.ALL_FINISHED, None, "every agent finished"))
+
+    def _write_status(self) -> None:
+        """The run's state for ``ima graph show``: each agent's process, restarts and gaps."""
+        agents = {
+            name: {
+                "pid": w.proc.pid if w.proc is not None else None,
+                "running": w.proc is not None and w.proc.poll() is None,
+                "ready": w.ready,
+                "restarts": w.info.restarts,
+                "exit_code": w.info.exit_code,
+                "gaps": w.info.gaps,
+            }
+            for name, w in self.workers.items()
+        }
+        doc = {"graph": self.graph.name, "started": self.started, "agents": agents}
+        tmp = self.run_dir / "status.json.tmp"
+        with contextlib.suppress(OSError):
+            tmp.write_text(json.dumps(doc))
+            tmp.replace(self.run_dir / STATUS_FILE)
 
     def _on_control(self) -> LaunchResult | None:
         while True:
@@ -223,6 +249,9 @@ class Launcher:
                 return self._result(0, stop)
             elif kind == b"crash":
                 w.crash_text = rest[0].decode(errors="replace") if rest else None
+            elif kind == b"gaps" and rest:
+                with contextlib.suppress(ValueError):
+                    w.info.gaps = {str(k): int(v) for k, v in json.loads(rest[0]).items()}
 
     def _on_exit(self, w: _Worker) -> LaunchResult | None:
         assert w.proc is not None

@@ -63,3 +63,20 @@ def remove_stale(base: Path | None = None) -> list[Path]:
             shutil.rmtree(folder, ignore_errors=True)
             removed.append(folder)
     return removed
+
+
+def live(base: Path | None = None) -> list[Path]:
+    """This user's run folders whose launcher is still running, newest first."""
+    root = Path(base if base is not None else tempfile.gettempdir())
+    out = []
+    for folder in root.glob(f"{PREFIX}*"):
+        try:
+            if folder.is_symlink() or folder.stat().st_uid != os.getuid():
+                continue
+            pid_text, _, started = (folder / OWNER).read_text().strip().partition(" ")
+            pid = int(pid_text)
+        except (OSError, ValueError):
+            continue
+        if _alive(pid, started):
+            out.append(folder)
+    return sorted(out, key=lambda f: f.stat().st_mtime, reverse=True)

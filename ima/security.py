@@ -209,3 +209,11 @@ def load_curve(graph: Graph, as_host: str | None, keys: str | None = None) -> Cu
         allowed = {_read_public(folder, c, "an allowed client") for c in clients}
         allowed.add(public)  # this host's own agents always talk to each other
     return Curve(public, secret, servers, frozenset(allowed))
+
+
+def server_of(graph: Graph, agent: str) -> str:
+    """Whose public key a connection to ``agent``'s endpoints expects: its host's, in a graph
+    of several hosts, else this graph's own key."""
+    if graph.hosts:
+        return graph.agents[agent].host or ""
+    return this_key(graph, None)

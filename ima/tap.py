@@ -15,7 +15,9 @@ from collections.abc import Callable, Mapping
 import zmq
 
 from ima.errors import ImaError
+from ima.graph import Graph
 from ima.messages import Message
+from ima.security import Curve, server_of
 from ima.transport import MARK, connect_options, read, topic_prefix, unpack
 
 Callback = Callable[[Message], None]
@@ -25,9 +27,21 @@ Configure = Callable[[zmq.Socket], None]
 class Tap:
     """Subscribe to outputs by address (``agent/output``) of a graph's endpoint table."""
 
-    def __init__(self, endpoints: Mapping[str, str], configure: Configure | None = None) -> None:
+    def __init__(
+        self,
+        endpoints: Mapping[str, str],
+        configure: Configure | None = None,
+        curve: Curve | None = None,
+        graph: Graph | None = None,
+    ) -> None:
+        """``curve`` (with the ``graph``, to know whose key each output is served with) makes
+        every subscription a CURVE client, for a graph with ``security:``."""
+        if curve is not None and graph is None:
+            raise ImaError("a CURVE tap needs the graph, to know whose key serves each output")
         self.endpoints = dict(endpoints)
         self._configure = configure
+        self._curve = curve
+        self._graph = graph
         self._ctx = zmq.Context()
         self._socks: dict[zmq.Socket, tuple[int, list[Callback]]] = {}
         self._by_address: dict[str, zmq.Socket] = {}
@@ -52,7 +66,11 @@ class Tap:
             if self._configure is not None:
                 self._configure(sock)
             sock.setsockopt(zmq.SUBSCRIBE, topic_prefix(output))
-            sock.connect(end)
+            if self._curve is not None and self._graph is not None:
+                agent = address.partition("/")[0]
+                self._curve.connect(sock, server_of(self._graph, agent), end)
+            else:
+                sock.connect(end)
             self._by_address[address] = sock
             self._socks[sock] = (len(topic_prefix(output)), [])
         self._socks[sock][1].append(callback)
@@ -69,6 +87,8 @@ class Tap:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(2.0)
+        if self._curve is not None:
+            self._curve.stop()
         self._ctx.destroy(linger=0)
 
     def __enter__(self) -> Tap:

@@ -31,7 +31,7 @@ from ima.errors import ImaError
 from ima.graph import Graph
 from ima.lockstep import Lockstep
 from ima.messages import Message, decode, encode, pack
-from ima.security import Curve, load_curve, this_key
+from ima.security import Curve, load_curve, server_of
 from ima.transport import (
     ACKS,
     CONTROL,
@@ -116,13 +116,6 @@ class AgentProcess:
         if curve is not None:
             curve.start(ctx)  # before the first bind: the ZAP handler must be there
         here = self.spec.host
-        hosts = graph.hosts
-
-        def server_of(agent: str) -> str:
-            """Whose public key a connection to ``agent``'s endpoints expects."""
-            if hosts:
-                return graph.agents[agent].host or ""
-            return this_key(graph, None)
 
         self.pubs: dict[str, tuple[zmq.Socket, bytes]] = {}
         self.expected: dict[str, int] = {}
@@ -153,7 +146,7 @@ class AgentProcess:
             sock.setsockopt(zmq.RCVHWM, HWM if conn.policy == "latest" else max(conn.depth, 1))
             sock.setsockopt(zmq.SUBSCRIBE, b"")
             if curve is not None:
-                curve.connect(sock, server_of(conn.agent), ends[conn.address])
+                curve.connect(sock, server_of(graph, conn.agent), ends[conn.address])
             else:
                 sock.connect(ends[conn.address])
             inp = InputSocket(conn, sock, index[conn.agent], True, slot)
@@ -166,7 +159,7 @@ class AgentProcess:
             self.clock_sub.setsockopt(zmq.SUBSCRIBE, b"")
             clock_end = ends[f"{graph.clock_owner}/clock"]
             if curve is not None:
-                curve.connect(self.clock_sub, server_of(graph.clock_owner or ""), clock_end)
+                curve.connect(self.clock_sub, server_of(graph, graph.clock_owner or ""), clock_end)
             else:
                 self.clock_sub.connect(clock_end)
 
@@ -177,7 +170,6 @@ class AgentProcess:
                 curve.serve(self.service_sock)
             bind(self.service_sock, ends[service_key(name)])
         self._requesters: dict[str, zmq.Socket] = {}
-        self._server_of = server_of
 
         self.control = ctx.socket(zmq.DEALER)
         self.control.setsockopt(zmq.IDENTITY, name.encode())
@@ -197,6 +189,7 @@ class AgentProcess:
 
         self.schedule = TickSchedule(self.spec.rate) if self.spec.rate else None
         self.agent: Agent = self.spec.cls(name, self.spec.params, _ProcessPort(self))
+        self._gaps_told: dict[str, int] = {}
 
     # --- what the agent's port calls --------------------------------------------------------
     def now(self) -> float:
@@ -238,7 +231,7 @@ class AgentProcess:
             sock.setsockopt(zmq.REQ_CORRELATE, 1)
             connect_options(sock)
             if self.curve is not None:
-                self.curve.connect(sock, self._server_of(agent), end)
+                self.curve.connect(sock, server_of(self.graph, agent), end)
             else:
                 sock.connect(end)
             self._requesters[agent] = sock
@@ -287,9 +280,15 @@ class AgentProcess:
         return False
 
     def check_parent(self) -> None:
-        """Stop when the launcher is gone; reconnect inputs whose CURVE handshake failed."""
+        """Stop when the launcher is gone; reconnect inputs whose CURVE handshake failed; tell
+        the launcher the inputs' missed messages when they have grown."""
         if os.getppid() != PARENT:
             self.stopping = True
+        gaps = self.agent.gaps
+        if gaps != self._gaps_told and any(gaps.values()):
+            self._gaps_told = dict(gaps)
+            with contextlib.suppress(zmq.ZMQError):
+                self.control.send_multipart([b"gaps", json.dumps(gaps).encode()], zmq.NOBLOCK)
         if self.curve is not None:
             self.curve.heal()
 
