@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Literal, Protocol
 
 from ima.errors import ImaError
-from ima.messages import Clock, Header, Message
+from ima.messages import Clock, Header, M, Message
 from ima.stop import check_code
 
 Policy = Literal["latest", "queue"]
@@ -131,6 +131,12 @@ class Agent:
             msg = _clone(msg)
         msg.header = Header(self._port.now(), seq, self.name, msg.header.frame_id)
         self._port.send(output, msg)
+
+    def last(self, name: str, cls: type[M]) -> M | None:
+        """The newest message on input ``name`` if it is a ``cls`` (None before the first, or
+        for another type): ``self.last("laser", LaserScan)`` is typed for the checker."""
+        msg = self.latest.get(name)
+        return msg if isinstance(msg, cls) else None
 
     def now(self) -> float:
         """The graph clock: wall time, or the simulator's time."""

@@ -400,8 +400,9 @@ def _agent_spec(
             )
         values["rate"] = rate
     params = validate(cls.Params, values, doc, (*path, "params"))
-    if has_rate_param and params.rate is not None:
-        rate = validate(_Rate, {"rate": params.rate}, doc, (*path, "params")).rate
+    declared_rate = getattr(params, "rate", None)
+    if has_rate_param and declared_rate is not None:
+        rate = validate(_Rate, {"rate": declared_rate}, doc, (*path, "params")).rate
     for service, method in cls.services.items():
         if not callable(getattr(cls, method, None)):
             what = f"{cls.__name__} declares service '{service}' but has no method '{method}'"

@@ -185,7 +185,7 @@ class InlineRunner:
             if schedule.due(max(time.time(), due)):
                 self.agents[name].tick()
             self._drain()
-            heapq.heappush(heap, (schedule.next, i, name))  # type: ignore[arg-type]
+            heapq.heappush(heap, (schedule.next or due, i, name))
 
     def _drain(self) -> None:
         fifo = self._fifo

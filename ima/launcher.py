@@ -21,7 +21,7 @@ import time
 from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import TextIO
+from typing import Any, TextIO
 
 import zmq
 
@@ -348,10 +348,10 @@ class Launcher:
             if kind == b"done":
                 names.append(ident.decode())
 
-    def _install_signals(self) -> dict[int, object] | None:
+    def _install_signals(self) -> dict[int, Any] | None:
         if threading.current_thread() is not threading.main_thread():
             return None
-        previous = {}
+        previous: dict[int, Any] = {}
         for sig in (signal.SIGINT, signal.SIGTERM):
 
             def handler(signum: int, frame: object) -> None:
@@ -360,7 +360,7 @@ class Launcher:
             previous[sig] = signal.signal(sig, handler)
         return previous
 
-    def _restore_signals(self, previous: dict[int, object] | None) -> None:
+    def _restore_signals(self, previous: dict[int, Any] | None) -> None:
         if previous:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)  # type: ignore[arg-type]

@@ -86,7 +86,7 @@ class Lockstep:
         sock, offset, copy = inp.sock, inp.offset, inp.copy
         name, latest, producer = inp.conn.input, inp.conn.policy == "latest", inp.producer_index
         slot = inp.slot
-        while sock.get(_EVENTS) & _POLLIN:
+        while int(sock.get(_EVENTS)) & _POLLIN:
             step, ordinal, frames = read(sock, offset, copy)
             if ordinal == MARK:
                 self.markers[name] = step
@@ -97,7 +97,7 @@ class Lockstep:
     def receive_clock(self) -> None:
         sock = self.rt.clock_sub
         assert sock is not None
-        while sock.get(_EVENTS) & _POLLIN:
+        while int(sock.get(_EVENTS)) & _POLLIN:
             step, ordinal, value = read(sock, _CLOCK_OFFSET, True)
             if ordinal == MARK:
                 self.clock_times[step] = value
@@ -194,7 +194,8 @@ class Lockstep:
             for old in [s for s in self.clock_times if s < k]:
                 del self.clock_times[old]
         index = rt.index
-        batch, rest = [], []
+        batch: list[_Pending] = []
+        rest: list[_Pending] = []
         for p in self.pending:
             (batch if p[0] <= (k if p[1] < index else k - 1) else rest).append(p)
         self.pending = rest

@@ -65,8 +65,10 @@ _CODECS: dict[type[Message], _Codec] = {}
 _BY_CODE: dict[int, _Codec] = {}
 
 
+@typing.dataclass_transform(field_specifiers=(dataclasses.field, field))
 def message(name: str) -> Callable[[type[M]], type[M]]:
-    """Register a message dataclass under a stable wire name such as ``"ima/LaserScan"``."""
+    """Register a message dataclass under a stable wire name such as ``"ima/LaserScan"``: the
+    class becomes a slotted dataclass (type checkers know it as one) with its codec."""
 
     def register(cls: type[M]) -> type[M]:
         cls = dataclass(slots=True)(cls)
@@ -166,7 +168,7 @@ class _Codec:
         self.arrays: list[str] = []
         self.jsons: list[str] = []
         fmt = "<IQd"  # type code, seq, stamp
-        for f in dataclasses.fields(cls):
+        for f in dataclasses.fields(typing.cast(Any, cls)):
             if f.name == "header":
                 continue
             tp = hints[f.name]
@@ -206,8 +208,9 @@ class _Codec:
         self.get_arrays = _getter(self.arrays)
         # decoded values come in this order; positional construction when it is the field order
         self.order = [*scalars, *self.strings, *self.jsons, *self.arrays]
-        names = [f.name for f in dataclasses.fields(cls) if f.name != "header"]
-        self.positional = names == self.order and dataclasses.fields(cls)[0].name == "header"
+        declared = dataclasses.fields(typing.cast(Any, cls))
+        names = [f.name for f in declared if f.name != "header"]
+        self.positional = names == self.order and declared[0].name == "header"
 
     # --- encoding ---------------------------------------------------------------------------
     def encode(self, msg: Message) -> list[Buffer]:
@@ -255,7 +258,7 @@ class _Codec:
         into += texts
         if folded:
             into.append(_PADS[pad])
-            into += folded
+            into += typing.cast(list[Buffer], folded)  # arrays are buffers: joined as bytes
         return frames
 
     # --- decoding ---------------------------------------------------------------------------
@@ -314,9 +317,12 @@ class _Codec:
                 f"damaged {self.cls.type_name} message: meta frame or array frames of a wrong "
                 f"length ({len(buffers)} frames, {taken} expected)"
             )
+        build: Any = self.cls
         if self.positional:
-            return self.cls(header, *fields)
-        return self.cls(header=header, **dict(zip(self.order, fields, strict=True)))
+            return typing.cast(Message, build(header, *fields))
+        return typing.cast(
+            Message, build(header=header, **dict(zip(self.order, fields, strict=True)))
+        )
 
 
 _PADS = [bytes(n) for n in range(8)]

@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib
 import sys
 from importlib.metadata import EntryPoint, entry_points
+from typing import Any
 
 from ima.agent import Agent
 
@@ -42,7 +43,7 @@ def resolve_kind(kind: str) -> type[Agent]:
             raise KindError(
                 f"cannot import module '{module_name}' for kind '{kind}': {exc}"
             ) from None
-        obj = module
+        obj: Any = module
         for part in attr.split("."):
             obj = getattr(obj, part, None)
             if obj is None:

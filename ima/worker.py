@@ -30,7 +30,7 @@ from ima.clock import TickSchedule
 from ima.errors import ImaError
 from ima.graph import Graph
 from ima.lockstep import Lockstep
-from ima.messages import Message, decode, encode, pack
+from ima.messages import Buffer, Message, decode, encode, pack
 from ima.security import Curve, load_curve, server_of
 from ima.transport import (
     ACKS,
@@ -198,7 +198,7 @@ class AgentProcess:
     def send(self, output: str, msg: Message) -> None:
         sock, prefix = self.pubs[output]
         self.ordinal += 1
-        parts = [prefix]
+        parts: list[Buffer] = [prefix]
         arrays = pack(msg, parts, INLINE)
         parts.append(_pack_head(self.step, self.ordinal, len(arrays)))
         if not arrays:
@@ -262,7 +262,7 @@ class AgentProcess:
                 if self.restarted:
                     return
                 raise ImaError(f"agent '{self.name}': no subscribers on {missing} in {timeout} s")
-            for sock, _ in poller.poll(min(left, 0.1) * 1000):
+            for sock, _ in poller.poll(int(min(left, 0.1) * 1000)):
                 while True:
                     try:
                         frame = sock.recv(zmq.NOBLOCK)
@@ -384,7 +384,7 @@ class AgentProcess:
     def _drain(self, inp: InputSocket) -> Any:
         """Read what is waiting on a ``latest`` input; the newest message's payload, if any."""
         sock, last = inp.sock, None
-        while sock.get(_EVENTS) & _POLLIN:
+        while int(sock.get(_EVENTS)) & _POLLIN:
             _, ordinal, payload = read(sock, inp.offset, inp.copy)
             if ordinal != MARK:
                 last = payload
@@ -409,7 +409,7 @@ class AgentProcess:
 
     def receive_clock(self) -> None:
         assert self.clock_sub is not None
-        while self.clock_sub.get(_EVENTS) & _POLLIN:
+        while int(self.clock_sub.get(_EVENTS)) & _POLLIN:
             step, ordinal, value = read(self.clock_sub, _CLOCK_OFFSET, True)
             if ordinal == MARK:
                 self.step, self.time = step, value
@@ -423,7 +423,7 @@ class AgentProcess:
         envelope, (service, *frames) = parts[:cut], parts[cut:]
         method_name = self.agent.services.get(service.decode())
         if method_name is None:
-            reply = [b"err", f"no service '{service.decode()}'".encode()]
+            reply: list[Buffer] = [b"err", f"no service '{service.decode()}'".encode()]
         else:
             answer = getattr(self.agent, method_name)(decode(frames))
             answer.header.stamp = self.now()

@@ -91,9 +91,8 @@ class RecordingReader:
         """Decode ``topics`` (all by default); a callable chooses them from the trial's
         metadata (which the recorder writes first) when the first message comes."""
         choose = topics if callable(topics) else None
-        if choose is not None:
-            topics = None
-        wanted = None if topics is None else {*topics, GAPS_TOPIC}
+        listed: Iterable[str] | None = None if callable(topics) else topics
+        wanted = None if listed is None else {*listed, GAPS_TOPIC}
         messages: dict[str, list[Message]] = {}
         times: dict[str, list[int]] = {}
         metadata: dict[str, dict[str, Any]] = {}
@@ -107,8 +106,8 @@ class RecordingReader:
                 for record in _guarded(records):
                     if isinstance(record, McapMessage):
                         if choose is not None:
-                            topics = list(choose(metadata.get(TRIAL_RECORD, {})))
-                            wanted, choose = {*topics, GAPS_TOPIC}, None
+                            listed = list(choose(metadata.get(TRIAL_RECORD, {})))
+                            wanted, choose = {*listed, GAPS_TOPIC}, None
                         channel, codec = channels[record.channel_id]
                         times.setdefault(channel.topic, []).append(record.log_time)
                         if codec is not None and (wanted is None or channel.topic in wanted):
@@ -134,7 +133,7 @@ class RecordingReader:
         if damage is None and end is None:
             damage = f"no '{END_RECORD}' record: the recorder did not close the trial"
         gaps = [Gap.from_status(m) for m in messages.get(GAPS_TOPIC, []) if isinstance(m, Status)]
-        if topics is not None and GAPS_TOPIC not in set(topics):
+        if listed is not None and GAPS_TOPIC not in set(listed):
             messages.pop(GAPS_TOPIC, None)
         return Recording(
             path=self.path,
