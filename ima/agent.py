@@ -83,6 +83,9 @@ class Agent:
     def __init__(self, name: str, params: Any, port: Port) -> None:
         self.name = name
         self.params = params
+        # True when the runner started this agent again after its process died (set before
+        # ``setup``): an agent that keeps no state on disk can pick up where the world is
+        self.restarted = False
         self.log = logging.getLogger(name)
         self.gaps: dict[str, int] = {n: 0 for n in self.inputs}
         self.latest: dict[str, Message] = {}
@@ -100,7 +103,7 @@ class Agent:
 
     # --- lifecycle hooks --------------------------------------------------------------------
     def setup(self) -> None:
-        """Called once before the first message or tick."""
+        """Called once before the first message or tick (``self.restarted`` already set)."""
 
     def tick(self) -> None:
         """Called at the agent's rate on the graph clock."""

@@ -71,7 +71,9 @@ class InlineRunner:
         self.agents: dict[str, Agent] = {}
         for name in graph.order:
             spec = graph.agents[name]
-            self.agents[name] = spec.cls(name, spec.params, _InlinePort(self, name))
+            agent = spec.cls(name, spec.params, _InlinePort(self, name))
+            agent.restarted = False  # inline, nothing is ever restarted
+            self.agents[name] = agent
         for name in graph.order:
             for conn in graph.agents[name].inputs.values():
                 route = (self.agents[name], conn.input, conn.policy == "latest")

@@ -189,6 +189,7 @@ class AgentProcess:
 
         self.schedule = TickSchedule(self.spec.rate) if self.spec.rate else None
         self.agent: Agent = self.spec.cls(name, self.spec.params, _ProcessPort(self))
+        self.agent.restarted = restarted  # before setup: a restarted agent may resume
         self._gaps_told: dict[str, int] = {}
 
     # --- what the agent's port calls --------------------------------------------------------

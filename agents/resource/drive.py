@@ -31,6 +31,7 @@ robot in.
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -38,7 +39,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from behaviors.arbiter import DEADMAN_TIMEOUT, Arbiter
-from behaviors.command import Command, Limits
+from behaviors.command import STOP, Command, Limits
 from behaviors.emergency_stop import STOP_DISTANCE, emergency_stop
 from behaviors.perception import Mounts, Perception
 from behaviors.sonar_filter import SonarDebounce
@@ -47,10 +48,36 @@ from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError
 from ima.config.types import Distance, Hz, PositiveCount, PositiveSeconds, Seconds
 from ima.messages import LaserScan, Message, Odometry, RangeArray, Status, Twist
-from ima.robot import load_robot
+from ima.robot import Robot, load_robot
 
 # Inputs a graph may connect; the active ones and their order come from the ``layers`` param.
 LAYER_INPUTS = ("reflex", "teleop", "sequencer", "auto", "avoid", "wander", "layer0", "layer1")
+RANGE_SENSORS = ("laser", "sonar")  # what the emergency stop sees by; the drive watches them
+SENSOR_TIMEOUT = 0.3  # s of graph time without a scan before the base stops
+
+
+class Blind(enum.StrEnum):
+    """Why the drive cannot trust a range sensor it watches (``Status.data["blind"]``)."""
+
+    SILENT = "silent"  # nothing heard for longer than ``sensor_timeout``, or never
+    INVALID = "invalid"  # the newest message holds no valid reading
+
+
+class Halt(enum.StrEnum):
+    """Why the drive holds the base still (``Status.data["halt"]``; ``None`` when it drives)."""
+
+    DEADMAN = "deadman"  # no layer has a fresh command
+    POISONED = "poisoned"  # a layer sent a malformed command
+    BLIND = "blind"  # a watched range sensor is silent or invalid
+    ESTOP = "estop"  # an obstacle within the stop distance (turning may still pass)
+
+
+def has_valid_reading(ranges: np.ndarray, range_min: float) -> bool:
+    """Whether a scan holds at least one range the emergency stop can use: finite and at
+    least the minimum, or +inf ("nothing in range", REP 117)."""
+    r = np.asarray(ranges, dtype=float)
+    with np.errstate(invalid="ignore"):
+        return bool(np.any((np.isfinite(r) & (r >= max(range_min, 0.0))) | (r == np.inf)))
 
 
 @dataclass
@@ -62,6 +89,8 @@ class DriveState:
     estop: bool
     rejections: int
     turn_blocked: bool = False
+    blind: dict[str, Blind] = field(default_factory=dict)
+    halt: Halt | None = None
 
 
 class DriveAgent(Agent):
@@ -80,7 +109,8 @@ class DriveAgent(Agent):
     class Params:
         """``robot`` names the description the body, the limits and the sensor mounts come
         from; ``layers`` highest priority first; ``side_margin`` widens the body onto the swept
-        lane."""
+        lane; ``sensors`` the range sensors whose silence (``sensor_timeout`` of graph time, 0
+        to watch none) or invalid scans stop the base (default: those the robot has)."""
 
         robot: str = "scooter"
         layers: list[str] = field(default_factory=lambda: ["teleop", "auto", "wander"])
@@ -93,6 +123,8 @@ class DriveAgent(Agent):
         turn_guard: bool = True
         turn_margin: Distance = 0.05
         echo_memory: Seconds = 6.0
+        sensors: list[str] | None = None
+        sensor_timeout: Seconds = SENSOR_TIMEOUT
 
         def __post_init__(self) -> None:
             if not self.layers:
@@ -105,6 +137,20 @@ class DriveAgent(Agent):
                     )
             if len(set(self.layers)) != len(self.layers):
                 raise ParamError(f"layers repeat in {self.layers}", "layers")
+            robot = load_robot(self.robot)
+            for i, name in enumerate(self.sensors or []):
+                if name not in RANGE_SENSORS or name not in robot.present:
+                    have = [s for s in RANGE_SENSORS if s in robot.present]
+                    what = f"'{name}' is not a range sensor of robot '{robot.name}' ({have})"
+                    raise ParamError(what, f"sensors[{i}]")
+            for name in watched_sensors(robot, self.sensors) if self.sensor_timeout else []:
+                period = 1.0 / getattr(robot.sensors, name).rate
+                if self.sensor_timeout <= period:
+                    what = (
+                        f"sensor_timeout {self.sensor_timeout:g} s is not longer than the "
+                        f"{name}'s period ({period:g} s at its described rate)"
+                    )
+                    raise ParamError(what, "sensor_timeout")
 
     def setup(self) -> None:
         p = self.params
@@ -121,15 +167,22 @@ class DriveAgent(Agent):
         self.state = DriveState(Command(), None, False, 0)
         self._ignored: set[str] = set()
         self._echoes: list[tuple[float, np.ndarray]] = []  # (stamp, laser echoes, odom frame)
+        watched = watched_sensors(robot, p.sensors) if p.estop and p.sensor_timeout else []
+        self.watched: tuple[str, ...] = tuple(watched)
+        self._valid: dict[str, bool] = {}  # watched sensor -> its newest message had a reading
+        self._blind_said: dict[str, Blind] = {}
 
     def on_input(self, name: str, msg: Message) -> None:
         if name == "laser":
+            assert isinstance(msg, LaserScan)
+            self._valid[name] = has_valid_reading(msg.ranges, msg.range_min)
             self._remember(msg.header.stamp)
             return  # kept in self.latest
         if name == "odom":
             return  # kept in self.latest
         if name == "sonar":
             assert isinstance(msg, RangeArray)
+            self._valid[name] = has_valid_reading(msg.ranges, msg.range_min)
             self.sonar_ranges = self.debounce(msg.ranges)
             return
         assert isinstance(msg, Twist)
@@ -190,19 +243,41 @@ class DriveAgent(Agent):
             sonar_ranges=self.sonar_ranges,
         )
 
+    def blind(self, now: float) -> dict[str, Blind]:
+        """The watched range sensors the emergency stop cannot see by at ``now``: silent past
+        ``sensor_timeout`` of graph time (by their messages' stamps), or invalid."""
+        out: dict[str, Blind] = {}
+        for name in self.watched:
+            msg = self.latest.get(name)
+            if msg is None or abs(now - msg.header.stamp) > self.params.sensor_timeout:
+                out[name] = Blind.SILENT
+            elif not self._valid.get(name, False):
+                out[name] = Blind.INVALID
+        return out
+
     def decide(self, now: float) -> DriveState:
-        """One arbitration: the winner, through the emergency stop; pure but for the inputs."""
+        """One arbitration: the winner, through the sensors' deadman and the emergency stop;
+        pure but for the inputs."""
         p = self.params
         cmd, winner = self.arbiter.output(now)
         estop = blocked = False
-        if p.estop and (cmd.v != 0.0 or cmd.omega != 0.0):
+        blind = self.blind(now)
+        halt: Halt | None = None
+        if winner is None:
+            halt = Halt.DEADMAN
+        elif winner in self.arbiter.poisoned(now):
+            halt = Halt.POISONED
+        elif blind:
+            cmd, halt = STOP, Halt.BLIND
+        elif p.estop and (cmd.v != 0.0 or cmd.omega != 0.0):
             seen = self.perception()
             safe = emergency_stop(cmd, seen, self.body, p.stop_distance, p.side_margin)
             estop = safe.v != cmd.v
             if p.turn_guard and safe.omega != 0.0:
                 safe, blocked = self._guard_turn(seen, safe)
             cmd = safe
-        return DriveState(cmd, winner, estop, self.rejections, blocked)
+            halt = Halt.ESTOP if estop else None
+        return DriveState(cmd, winner, estop, self.rejections, blocked, blind, halt)
 
     def _guard_turn(self, seen: Perception, cmd: Command) -> tuple[Command, bool]:
         """``cmd`` if its arc is clear; else straight on (already checked by the emergency
@@ -231,9 +306,33 @@ class DriveAgent(Agent):
             "turn_blocked": state.turn_blocked,
             "rejections": state.rejections,
             "poisoned": self.arbiter.poisoned(self.now()),
+            "halt": None if state.halt is None else state.halt.value,
+            "blind": {name: why.value for name, why in state.blind.items()},
         }
         if self.last_rejection is not None:
             data["last_rejection"] = self.last_rejection
-        level = "warn" if state.estop or data["poisoned"] else "info"
+        self._say_blind(state.blind)
+        level = "warn" if state.estop or data["poisoned"] or state.blind else "info"
         text = f"winner {state.winner or 'none (deadman)'}" + (", estop" if state.estop else "")
+        if state.blind:
+            text += ", base stopped: " + ", ".join(f"{n} {w}" for n, w in state.blind.items())
         self.publish("status", Status(level=level, text=text, data=data))
+
+    def _say_blind(self, blind: dict[str, Blind]) -> None:
+        """Log each change of a watched sensor's health once, not every tick."""
+        for name in self.watched:
+            why = blind.get(name)
+            if why is not None and self._blind_said.get(name) is not why:
+                self.log.warning("%s %s: base stopped", name, why.value)
+            elif why is None and name in self._blind_said:
+                self.log.info("%s back", name)
+            if why is None:
+                self._blind_said.pop(name, None)
+            else:
+                self._blind_said[name] = why
+
+
+def watched_sensors(robot: Robot, sensors: list[str] | None) -> list[str]:
+    """The range sensors a drive watches: ``sensors``, or every one the robot has."""
+    names = RANGE_SENSORS if sensors is None else sensors
+    return [n for n in names if n in robot.present]

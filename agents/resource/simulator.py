@@ -9,9 +9,10 @@ the description gives. Each tick is one physics step with the newest base comman
 that came due are published after it, stamped with the simulated time the agent has just moved
 the clock to.
 
-Like a real base controller, the simulated base stops by itself when commands stop: ``cmd``
-older than the base's ``cmd_timeout`` (0.5 s of simulated time for Scooter) is replaced by a
-stop, whoever stopped sending.
+Like a real base controller, the simulated base stops by itself when commands stop: no physics
+step that would end more than the base's ``cmd_timeout`` (0.5 s of simulated time for Scooter)
+after the last command was sent (its stamp, or its arrival if that is earlier) is driven with it,
+whoever stopped sending. That is the contract of every base resource agent (``docs/safety.md``).
 """
 
 from __future__ import annotations
@@ -159,11 +160,13 @@ class SimulatorAgent(Agent):
         else:
             self.log.warning("non-finite twist from %s: base stopped", msg.header.source)
             self.cmd = (0.0, 0.0)
-        self._cmd_at = self.now()
+        now, sent = self.now(), msg.header.stamp
+        self._cmd_at = min(sent, now) if math.isfinite(sent) else now
 
     def tick(self) -> None:
         sim = self.sim
-        if self.cmd != (0.0, 0.0) and sim.time - self._cmd_at > self.robot.base.cmd_timeout:
+        ends = sim.time + sim.dt - self._cmd_at  # the command's age when this step ends
+        if self.cmd != (0.0, 0.0) and ends > self.robot.base.cmd_timeout + 1e-9:
             self.log.warning("no command for %.2f s: base stopped", sim.time - self._cmd_at)
             self.cmd = (0.0, 0.0)  # the base controller's own deadman
         readings = sim.step(*self.cmd)

@@ -12,7 +12,9 @@ it never drives on after either. ``start`` picks the first state: ``initial``, `
 state, and the place along it, whose learned profile matches the first features best: see
 :meth:`FsmRuntime.locate`) or a state's name. Another FSM
 file is loaded into the running graph with the ``load_fsm`` service (``Status`` with
-``data: {path, start}``), which restarts the route from that file.
+``data: {path, start}``), which restarts the route from that file. A sequencer whose process
+was restarted mid-route (``self.restarted``) starts as ``auto`` whatever ``start`` says: it
+resumes where the robot is, not from the route's beginning.
 
 A straight state with a learned compass heading holds it: every tick the heading set point of
 ``move_forward`` is the learned heading seen from the live compass and yaw
@@ -204,16 +206,19 @@ class SequencerAgent(Agent):
     def _begin(self, sample: dict[str, float]) -> None:
         rt = self.runtime
         progress = 0.0
-        if self.start == "auto":
+        start = "auto" if self.restarted else self.start  # a restart resumes mid-route
+        if start == "auto":
             self.start_scores = rt.match_distances(sample)
             first, progress = rt.locate(sample)
-        elif self.start == "initial":
+        elif start == "initial":
             first = rt.spec.initial
         else:
-            first = self.start
+            first = start
         rt.start(first, progress)
         self.started = True
-        evidence: dict[str, Any] = {"start": self.start, "fsm": self.fsm_path}
+        evidence: dict[str, Any] = {"start": start, "fsm": self.fsm_path}
+        if self.restarted:
+            evidence["restarted"] = True
         if self.start_scores:
             evidence["match_distance"] = {k: round(v, 4) for k, v in self.start_scores.items()}
             if rt.spec.state(first).profile is not None:

@@ -198,6 +198,7 @@ def test_a_lone_short_sonar_echo_does_not_stop_the_base_but_a_repeated_one_does(
 
 def test_the_laser_stops_the_base_at_once_without_waiting_for_a_second_scan() -> None:
     agent, _ = drive_alone(layers=["auto"])
+    agent._deliver("sonar", sonar_ring(SCOOTER.sensors.sonar, np.full(17, 10.0, np.float32)))
     scan = clear_scan()
     scan[85:96] = 0.2 + 0.45  # 0.45 m in front of the bumper (laser 0.3 m ahead of 0.5)
     agent._deliver("laser", laser_scan(SCOOTER.sensors.laser, scan))
@@ -259,6 +260,7 @@ def test_a_box_drawn_level_with_the_rear_still_blocks_the_corner_swing_with_odom
 
     agent, _ = drive_alone(layers=["auto"], estop=True)
     sonar = sonar_ring(SCOOTER.sensors.sonar, np.full(17, 10.0, dtype=np.float32))
+    sonar.header.stamp = 2.8  # the sonar heard when the turn is decided
     agent._deliver("sonar", sonar)
     agent._deliver("sonar", sonar)
     scan = clear_scan()
