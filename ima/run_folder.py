@@ -47,26 +47,8 @@ def make(base: Path | None = None) -> Path:
     return folder
 
 
-def remove_stale(base: Path | None = None) -> list[Path]:
-    """Remove the run folders whose owning launcher is gone; the folders removed."""
-    root = Path(base if base is not None else tempfile.gettempdir())
-    removed = []
-    for folder in root.glob(f"{PREFIX}*"):
-        try:
-            if folder.is_symlink() or folder.stat().st_uid != os.getuid():
-                continue
-            pid_text, _, started = (folder / OWNER).read_text().strip().partition(" ")
-            pid = int(pid_text)
-        except (OSError, ValueError):
-            continue  # not a launcher's folder, or one still being made
-        if not _alive(pid, started):
-            shutil.rmtree(folder, ignore_errors=True)
-            removed.append(folder)
-    return removed
-
-
-def live(base: Path | None = None) -> list[Path]:
-    """This user's run folders whose launcher is still running, newest first."""
+def _owned(base: Path | None) -> list[tuple[Path, bool]]:
+    """This user's run folders with whether their launcher still runs."""
     root = Path(base if base is not None else tempfile.gettempdir())
     out = []
     for folder in root.glob(f"{PREFIX}*"):
@@ -76,7 +58,22 @@ def live(base: Path | None = None) -> list[Path]:
             pid_text, _, started = (folder / OWNER).read_text().strip().partition(" ")
             pid = int(pid_text)
         except (OSError, ValueError):
-            continue
-        if _alive(pid, started):
-            out.append(folder)
-    return sorted(out, key=lambda f: f.stat().st_mtime, reverse=True)
+            continue  # not a launcher's folder, or one still being made
+        out.append((folder, _alive(pid, started)))
+    return out
+
+
+def remove_stale(base: Path | None = None) -> list[Path]:
+    """Remove the run folders whose owning launcher is gone; the folders removed."""
+    removed = []
+    for folder, alive in _owned(base):
+        if not alive:
+            shutil.rmtree(folder, ignore_errors=True)
+            removed.append(folder)
+    return removed
+
+
+def live(base: Path | None = None) -> list[Path]:
+    """This user's run folders whose launcher is still running, newest first."""
+    folders = [folder for folder, alive in _owned(base) if alive]
+    return sorted(folders, key=lambda f: f.stat().st_mtime, reverse=True)
