@@ -9,7 +9,8 @@ thesis's robot.
 
 Frames follow ROS: x forward, y left, z up, angles counter-clockwise; a mount is the sensor's
 pose in ``base_link``, whose origin is the centre of rotation. Angles are written in degrees
-(``*_deg``) and held in radians.
+(``*_deg``) and held in radians. Each sensor names the ROS 2 message type it publishes
+(``ros_type``), which ``ima import`` reads and ``ima teach --export rosbag2`` writes.
 """
 
 from __future__ import annotations
@@ -42,6 +43,22 @@ from ima.registry import ROBOT_GROUP, group
 
 Degrees = Annotated[float, Field(ge=-360.0, le=360.0)]
 Topic = Annotated[str, Field(pattern=r"^/[A-Za-z0-9_/]*$")]
+
+#: The ROS 2 message types each sensor kind may publish, the first its default.
+ROS_TYPES: dict[str, tuple[str, ...]] = {
+    "cmd": ("geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped"),
+    "laser": ("sensor_msgs/msg/LaserScan",),
+    "sonar": ("sensor_msgs/msg/Range",),
+    "odom": ("nav_msgs/msg/Odometry",),
+    "dmu": ("sensor_msgs/msg/Imu",),
+    "compass": ("sensor_msgs/msg/MagneticField",),
+    "camera": ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage"),
+}
+#: The components of :data:`DMU_COMPONENTS` a ``sensor_msgs/msg/Imu`` carries: attitude (from
+#: its orientation quaternion), angular velocity and linear acceleration.
+IMU_MESSAGE_COMPONENTS: tuple[str, ...] = (
+    "ax", "ay", "az", "roll", "pitch", "yaw", "roll_rate", "pitch_rate", "yaw_rate",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -92,6 +109,9 @@ class Base:
     cmd_topic: Topic = "/cmd_vel"
     cmd_timeout: PositiveSeconds = 0.5
     frame_id: str = "base_link"
+    cmd_type: Literal["geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped"] = (
+        "geometry_msgs/msg/Twist"
+    )
 
     @property
     def reverse_limit(self) -> float:
@@ -118,11 +138,18 @@ class Laser(_Sensor):
     range_max: PositiveDistance = 8.0
     resolution: NonNegative = 0.0
     noise: NonNegative = 0.0
+    ros_type: Literal["sensor_msgs/msg/LaserScan"] = "sensor_msgs/msg/LaserScan"
 
     def __post_init__(self) -> None:
         if self.angle_max_deg <= self.angle_min_deg:
             what = f"angle_max_deg {self.angle_max_deg} is not beyond angle_min_deg"
             raise ParamError(f"{what} {self.angle_min_deg}", "angle_max_deg")
+        if self.angle_max_deg - self.angle_min_deg >= 360.0:
+            raise ParamError(
+                f"the beams span {self.angle_max_deg - self.angle_min_deg:g} degrees: a full "
+                "turn ends one increment short of 360 (0 to 359 for 360 beams)",
+                "angle_max_deg",
+            )
         if self.range_max <= self.range_min:
             raise ParamError("range_max must be beyond range_min", "range_max")
 
@@ -138,6 +165,20 @@ class Laser(_Sensor):
     def increment(self) -> float:
         return math.radians(self.angle_max_deg - self.angle_min_deg) / (self.beams - 1)
 
+    @property
+    def full_circle(self) -> bool:
+        """Whether the beams go all the way round (the last one increment short of the
+        first), so that runs of beams wrap from the last beam to the first."""
+        return abs(self.beams * self.increment - math.tau) <= 0.5 * self.increment
+
+    @cached_property
+    def bearings(self) -> np.ndarray:
+        """Beam i's direction in ``base_link`` (rad, in [-pi, pi)): its angle plus the
+        mount's yaw."""
+        b = np.remainder(self.angles + self.mount.yaw + math.pi, math.tau) - math.pi
+        b.setflags(write=False)
+        return b
+
 
 @dataclass(frozen=True)
 class Sonar(_Sensor):
@@ -148,6 +189,12 @@ class Sonar(_Sensor):
     range_min: Distance = 0.0
     range_max: PositiveDistance = 10.0
     resolution: NonNegative = 0.0
+    ros_type: Literal["sensor_msgs/msg/Range"] = "sensor_msgs/msg/Range"
+
+    def frame_of(self, i: int) -> str:
+        """Transducer i's frame (``sonar_3``): a ring is published as one ``Range`` per
+        transducer on the ring's topic, each in its own frame."""
+        return f"{self.frame_id}_{i}"
 
     @cached_property
     def origins(self) -> np.ndarray:
@@ -166,6 +213,7 @@ class Imu(_Sensor):
     thesis's DMU gives all 15; a ``sensor_msgs/Imu`` gives attitude, rates and acceleration)."""
 
     components: list[str] = field(default_factory=lambda: list(DMU_COMPONENTS))
+    ros_type: Literal["sensor_msgs/msg/Imu"] = "sensor_msgs/msg/Imu"
 
     def __post_init__(self) -> None:
         for i, c in enumerate(self.components):
@@ -174,6 +222,15 @@ class Imu(_Sensor):
                 raise ParamError(
                     f"unknown IMU component '{c}' (known: {known})", f"components[{i}]"
                 )
+        if len(set(self.components)) != len(self.components):
+            raise ParamError("an IMU component is listed twice", "components")
+
+    @property
+    def ros_components(self) -> tuple[str, ...]:
+        """The components its ROS message carries (a ``sensor_msgs/msg/Imu`` has no
+        displacement or velocity), in :data:`DMU_COMPONENTS` order."""
+        return tuple(c for c in DMU_COMPONENTS if c in self.components and c in
+                     IMU_MESSAGE_COMPONENTS)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -181,6 +238,7 @@ class Compass(_Sensor):
     """An absolute heading: degrees clockwise from magnetic north."""
 
     noise_deg: NonNegative = 0.0
+    ros_type: Literal["sensor_msgs/msg/MagneticField"] = "sensor_msgs/msg/MagneticField"
 
 
 @dataclass(frozen=True)
@@ -188,6 +246,7 @@ class Odometry(_Sensor):
     """Wheel odometry (``nav_msgs/Odometry``): pose in ``frame_id``, of ``child_frame_id``."""
 
     child_frame_id: str = "base_link"
+    ros_type: Literal["nav_msgs/msg/Odometry"] = "nav_msgs/msg/Odometry"
 
 
 @dataclass(frozen=True)
@@ -199,6 +258,24 @@ class Camera(_Sensor):
     hfov_deg: Annotated[float, Field(gt=1, lt=180)] = 85.0
     encoding: Literal["rgb8", "jpeg", "png"] = "rgb8"
     jpeg_quality: Annotated[int, Field(ge=1, le=100)] = 90
+    ros_type: Literal["sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage"] | None = None
+
+    def __post_init__(self) -> None:
+        raw = self.encoding == "rgb8"
+        if self.ros_type is not None and (self.ros_type == "sensor_msgs/msg/Image") != raw:
+            want = "sensor_msgs/msg/Image" if raw else "sensor_msgs/msg/CompressedImage"
+            raise ParamError(
+                f"a camera of encoding '{self.encoding}' publishes {want}, not {self.ros_type}",
+                "ros_type",
+            )
+
+    @property
+    def message_type(self) -> str:
+        """Its ROS message type: raw frames as ``Image``, JPEG or PNG as ``CompressedImage``."""
+        if self.ros_type is not None:
+            return self.ros_type
+        return "sensor_msgs/msg/Image" if self.encoding == "rgb8" else (
+            "sensor_msgs/msg/CompressedImage")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -246,6 +323,16 @@ class Robot:
         out = {name: s.topic for name, s in self.present.items()}
         out["cmd"] = self.base.cmd_topic
         out["teleop"] = self.teleop_topic
+        return out
+
+    @property
+    def ros_types(self) -> dict[str, str]:
+        """Stream name -> the ROS 2 message type it is published as (``cmd`` and ``teleop``
+        as the base's command type)."""
+        out: dict[str, str] = {}
+        for name, s in self.present.items():
+            out[name] = s.message_type if isinstance(s, Camera) else str(s.ros_type)  # type: ignore[attr-defined]
+        out["cmd"] = out["teleop"] = self.base.cmd_type
         return out
 
 

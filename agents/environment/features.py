@@ -33,7 +33,13 @@ from ima.messages import (
 )
 from ima.recording.images import decode_image, encode_jpeg
 from ima.robot import load_robot
-from sequencer.features.candidates import FeatureParams, available, compute_features, is_candidate
+from sequencer.features.candidates import (
+    FeatureParams,
+    SensorLayout,
+    available,
+    compute_features,
+    is_candidate,
+)
 from sequencer.features.signals import SignalStream
 
 LIVE_SIGNALS = ("laser", "sonar", "odom", "dmu", "compass")
@@ -71,7 +77,9 @@ class FeaturesAgent(Agent):
                     raise ParamError(f"unknown candidate feature '{n}'", f"names[{i}]")
 
     def setup(self) -> None:
-        present = load_robot(self.params.robot).present
+        robot = load_robot(self.params.robot)
+        present = robot.present
+        self.layout = SensorLayout.of(robot)  # which candidates the robot's sensors give
         self.streams = {n: SignalStream(n) for n in LIVE_SIGNALS if n in present}
         self.rows: dict[str, np.ndarray] = {}
         self.samples = 0
@@ -104,9 +112,9 @@ class FeaturesAgent(Agent):
             return  # nothing heard yet
         names = self.params.names or None
         if names is not None:
-            have = set(available(signals, frames is not None))
+            have = set(available(signals, frames is not None, self.layout))
             names = [n for n in names if n in have]
-        table = compute_features(signals, frames, names, FeatureParams())
+        table = compute_features(signals, frames, names, FeatureParams(), self.layout)
         self.samples += 1
         values = np.array([float(v[0]) for v in table.values.values()], dtype=np.float64)
         self.publish("features", Features(names=table.names, values=values))

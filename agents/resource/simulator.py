@@ -40,7 +40,7 @@ from ima.messages import (
     RangeArray,
     Twist,
 )
-from ima.robot import Laser, Robot, Sonar, load_robot
+from ima.robot import STREAMS, Laser, Robot, Sonar, load_robot
 from sims.simulation import TRUTH, Simulation
 from sims.world_file import load_world
 
@@ -66,7 +66,9 @@ class SimulatorAgent(Agent):
     class Params:
         """``robot`` a built-in robot or a description file; ``rate`` the physics rate (one step
         per tick); ``rates`` the streams' rates in Hz by name (the robot's sensors, at their
-        described rates if unset, and the simulator's ``pose`` and ``contact``, 3 Hz).
+        described rates if unset, and the simulator's ``pose`` and ``contact``, 3 Hz; a rate
+        for a kind of sensor this robot does not have is left unused, so that one graph runs
+        any robot).
         ``boxes`` are ``[x, y, width, height]`` (centre and size, metres); ``walkers`` extra
         people as ``{path: [[x, y], ...], speed, loop}``."""
 
@@ -96,7 +98,7 @@ class SimulatorAgent(Agent):
                         "rate",
                     )
                 self.physics_hz = self.rate
-            streams = [*load_robot(self.robot).present, *TRUTH]
+            streams = [*STREAMS, *TRUTH]
             for key in self.rates:
                 if key not in streams:
                     what = f"unknown sensor '{key}' (streams: {', '.join(streams)})"
@@ -114,6 +116,10 @@ class SimulatorAgent(Agent):
             route = world.route(p.route)
             start = route.start
         self.robot: Robot = load_robot(p.robot)
+        known = {*self.robot.present, *TRUTH}
+        unused = sorted(set(p.rates) - known)
+        if unused:
+            self.log.info("robot '%s' has no %s: rates left unused", p.robot, ", ".join(unused))
         self.sim = Simulation(
             world,
             seed=p.seed,
@@ -121,7 +127,7 @@ class SimulatorAgent(Agent):
             people=p.people,
             start=start,
             physics_hz=p.physics_hz,
-            rates=p.rates,
+            rates={k: v for k, v in p.rates.items() if k in known},
             camera=p.camera,
             slip=p.slip,
             robot=self.robot,

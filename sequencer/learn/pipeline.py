@@ -17,7 +17,16 @@ from typing import Any
 import numpy as np
 
 from ima.errors import ImaError, ImaWarning
-from sequencer.features.candidates import FRAMES, FeatureParams, candidates, compute_features
+from sequencer.features.candidates import (
+    FRAMES,
+    Candidate,
+    FeatureParams,
+    SensorLayout,
+    candidates,
+    compute_features,
+    lookup,
+    period_of,
+)
 from sequencer.learn.align import Alignment, align
 from sequencer.learn.chain import Chain, build_chain
 from sequencer.learn.exemplar import Exemplar, exemplar
@@ -95,15 +104,17 @@ def check_trials(trials: Sequence[Trial]) -> None:
 
 
 def feature_tables(trials: Sequence[Trial], config: LearnConfig, notes: list[str]):
-    """Per-trial (T, F) feature matrices over the candidates every trial can give."""
-    reg = candidates()
+    """Per-trial (T, F) feature matrices over the candidates every trial can give; which
+    candidates a trial has comes from its robot's sensors (its ``sensor_layout``)."""
+    layouts = {t.name: trial_layout(t) for t in trials}
     if config.features is not None:
         wanted = list(config.features)
         for t in trials:
             for n in wanted:
-                if n not in reg:
+                c = lookup(n)
+                if c is None:
                     raise ImaError(f"unknown candidate feature '{n}'", key="features")
-                for s in reg[n].needs:
+                for s in c.needs:
                     has = t.frames is not None if s == FRAMES else s in t.signals
                     if not has:
                         raise ImaError(
@@ -114,13 +125,17 @@ def feature_tables(trials: Sequence[Trial], config: LearnConfig, notes: list[str
     else:
         wanted = []
         left_out: dict[tuple[str, tuple[str, ...]], list[str]] = {}
-        for n, c in reg.items():
+        union: dict[str, Candidate] = {}
+        for t in trials:
+            union.update(candidates(layouts[t.name]))
+        for n, c in union.items():
             ok = True
             for s in c.needs:
                 lacking = tuple(
                     t.name
                     for t in trials
                     if not (t.frames is not None if s == FRAMES else s in t.signals)
+                    or not c.on(layouts[t.name])
                 )
                 if lacking:
                     ok = False
@@ -135,7 +150,10 @@ def feature_tables(trials: Sequence[Trial], config: LearnConfig, notes: list[str
                 f"{', '.join(feats)} left out",
             )
     tables = {
-        t.name: compute_features(t.signals, t.frames, wanted, config.feature_params) for t in trials
+        t.name: compute_features(
+            t.signals, t.frames, wanted, config.feature_params, layouts[t.name]
+        )
+        for t in trials
     }
     bad: dict[str, list[str]] = {}
     for t, tab in tables.items():
@@ -157,8 +175,18 @@ def feature_tables(trials: Sequence[Trial], config: LearnConfig, notes: list[str
             hint="the trials need at least one sensor signal besides 'cmd'",
         )
     mats = {t: tab.matrix(names) for t, tab in tables.items()}
-    periods = np.array([np.nan if reg[n].circular is None else reg[n].circular for n in names])
+    circular = {n: period_of(n) for n in names}
+    periods = np.array([np.nan if circular[n] is None else circular[n] for n in names])
     return mats, names, periods
+
+
+def trial_layout(trial: Trial) -> SensorLayout:
+    """The sensors of the robot that recorded ``trial`` (its metadata's ``sensor_layout``, as
+    the dataset loader reads it off the robot's description), else read off its signals."""
+    layout = trial.metadata.get("sensor_layout")
+    if isinstance(layout, SensorLayout):
+        return layout
+    return SensorLayout.infer(trial.signals, trial.frames is not None)
 
 
 def learn(

@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from ima.errors import ImaError
-from sequencer.features.candidates import candidates, compute_features, longest_run
+from ima.robot import load_robot
+from sequencer.features.candidates import (
+    SensorLayout,
+    candidates,
+    compute_features,
+    longest_run,
+)
 
 
 def test_longest_run():
@@ -38,7 +44,8 @@ def test_camera_counts_on_a_known_image():
 
 
 def test_every_sensor_component_is_a_candidate_and_cmd_is_not():
-    names = set(candidates())
+    names = set(candidates(SensorLayout.of(load_robot("scooter"))))
+    assert "sonar.17" not in names
     assert {"sonar.0", "sonar.16", "odom.theta", "dmu.yaw", "dmu.yaw_rate", "compass"} <= names
     assert {f"hue.{k}" for k in range(10)} <= names
     assert not any(n.startswith("cmd") for n in names)

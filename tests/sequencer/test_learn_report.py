@@ -20,7 +20,7 @@ from matplotlib.text import Text
 from synthetic import make_trials
 
 from ima.messages import DMU_COMPONENTS
-from sequencer.features.candidates import candidates
+from sequencer.features.candidates import SensorLayout, candidates
 from sequencer.learn import report
 from sequencer.learn.pipeline import LearnConfig, learn
 from sequencer.learn.units import UNKNOWN, feature_unit
@@ -205,7 +205,9 @@ def test_pages_split_evenly_and_keep_the_order():
 
 
 def test_every_candidate_has_a_unit():
-    units = {name: feature_unit(name) for name in candidates()}
+    units = {name: feature_unit(name) for name in candidates(SensorLayout.infer(
+        {"sonar": np.zeros((1, 17)), "laser": np.zeros((1, 181)), "odom": 0, "dmu": 0,
+         "compass": 0}, True))}  # fmt: skip
     assert UNKNOWN not in units.values()
     assert {feature_unit(f"dmu.{c}") for c in DMU_COMPONENTS} == {
         "m", "m/s", "m/s²", "rad", "rad/s"
