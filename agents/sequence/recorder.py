@@ -8,10 +8,16 @@ not. Camera frames arrive raw (``Image`` rgb8) and are stored as JPEG. The write
 topic's sequence numbers, so a message lost on the way is written down as a gap, never a silent
 hole. A clean teardown closes the file (complete); a killed recorder leaves a file that reads up
 to its last flushed chunk and is flagged incomplete.
+
+For a ROS or Foxglove user the file is complete: the transform tree (``world -> odom ->
+base_link -> each sensor``, :mod:`ima.recording.transforms`) is written beside the streams, and
+log times are on the wall-clock epoch (the graph's time at setup is the wall-clock time then)
+with each message's own stamp, the simulated time, kept in it.
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Annotated, Any, ClassVar
 
@@ -26,6 +32,7 @@ from ima.messages import (
     CompressedImage,
     Contact,
     Dmu,
+    Header,
     Image,
     LaserScan,
     Message,
@@ -34,7 +41,13 @@ from ima.messages import (
     RangeArray,
     Twist,
 )
-from ima.recording import RecordingWriter, encode_jpeg
+from ima.recording import FrameTransforms, RecordingWriter, encode_jpeg
+from ima.recording.transforms import (
+    TF_STATIC_TOPIC,
+    TF_TOPIC,
+    TransformTree,
+    static_transforms,
+)
 from ima.robot import load_robot
 from sequencer.features.signals import recorded_topics
 
@@ -78,6 +91,8 @@ class RecorderAgent(Agent):
         metadata: dict[str, Any] = field(default_factory=dict)  # anything else about the trial
         jpeg_quality: Annotated[int, Field(ge=1, le=100)] = 90
         flush_period: PositiveSeconds = 1.0  # s of log time between flushes: what a kill loses
+        log_epoch: Annotated[float, Field(ge=0)] | None = None  # s; None: from the wall clock
+        transforms: bool = True  # write the transform tree (/tf, /tf_static)
 
     def setup(self) -> None:
         p = self.params
@@ -95,8 +110,18 @@ class RecorderAgent(Agent):
             "sample_period": p.sample_period,
             **p.metadata,
         }
-        self.writer = RecordingWriter(p.path, meta, flush_period=p.flush_period)
+        epoch = p.log_epoch if p.log_epoch is not None else self._wall_epoch()
+        self.writer = RecordingWriter(p.path, meta, flush_period=p.flush_period, epoch=epoch)
         self.received = 0
+        self.robot = robot
+        self._tree = TransformTree(robot) if p.transforms else None
+        self._static_written = not p.transforms
+
+    def _wall_epoch(self) -> float:
+        """Wall-clock time at graph time 0: the offset of a simulated clock, 0 for a graph
+        that runs on the wall clock already."""
+        offset = time.time() - self.now()
+        return offset if offset > 1.0 else 0.0
 
     def on_input(self, name: str, msg: Message) -> None:
         if name == "camera":
@@ -114,7 +139,24 @@ class RecorderAgent(Agent):
                     key=f"{self.name}.camera",
                 )
         self.received += 1
+        if not self._static_written:
+            self._static_written = True
+            static = static_transforms(self.robot)
+            self._transforms(TF_STATIC_TOPIC, msg.header.stamp, static)
         self.writer.write(self.topics.get(name, f"/{name}"), msg)
+        if self._tree is not None:
+            if name == "odom" and isinstance(msg, Odometry):
+                moved = self._tree.on_odometry(msg.x, msg.y, msg.theta)
+                self._transforms(TF_TOPIC, msg.header.stamp, moved)
+            elif name == "pose" and isinstance(msg, Pose2D):
+                moved = self._tree.on_truth(msg.x, msg.y, msg.theta)
+                self._transforms(TF_TOPIC, msg.header.stamp, moved)
+
+    def _transforms(self, topic: str, stamp: float, transforms: list[dict[str, Any]]) -> None:
+        if transforms:
+            seq = self.writer.counts[topic]
+            header = Header(stamp=stamp, seq=seq, source=self.name)
+            self.writer.write(topic, FrameTransforms(header=header, transforms=transforms))
 
     def teardown(self) -> None:
         writer = getattr(self, "writer", None)

@@ -6,9 +6,9 @@ in :mod:`ima.recording.schemas`.
 """
 
 from ima.recording.gaps import Gap
-from ima.recording.images import decode_image, encode_jpeg
-from ima.recording.reader import Recording, RecordingReader, read_recording
-from ima.recording.schemas import CANONICAL_TOPICS, GAPS_TOPIC
+from ima.recording.images import decode_image, encode_jpeg, image_rgb
+from ima.recording.reader import NotATrial, Recording, RecordingReader, read_recording
+from ima.recording.schemas import CANONICAL_TOPICS, GAPS_TOPIC, FrameTransforms
 from ima.recording.writer import END_RECORD, TRIAL_RECORD, RecordingWriter
 
 __all__ = [
@@ -16,11 +16,14 @@ __all__ = [
     "END_RECORD",
     "GAPS_TOPIC",
     "TRIAL_RECORD",
+    "FrameTransforms",
     "Gap",
+    "NotATrial",
     "Recording",
     "RecordingReader",
     "RecordingWriter",
     "decode_image",
     "encode_jpeg",
+    "image_rgb",
     "read_recording",
 ]

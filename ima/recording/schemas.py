@@ -1,15 +1,22 @@
 """How ima messages are laid out in an MCAP recording: JSON messages with jsonschema schemas.
 
 Where Foxglove has a well-known schema (``foxglove.LaserScan``, ``foxglove.CompressedImage``,
-``foxglove.PoseInFrame``) the message uses its name and shape, so the Foxglove app plots a
-recording as it is. Every other ima type gets a schema of its own (``ima.Twist``, ...), derived
-from the dataclass. Either way each JSON message also carries an ``ima`` object with the header
-(stamp, seq, source, frame_id), the fields Foxglove has no place for and each array's dtype and
-shape, so that reading back yields the exact message that was written: ``seq`` is what gap checks
-run on, and float32 ranges come back as the same float32 values.
+``foxglove.RawImage``, ``foxglove.PoseInFrame`` for the ground truth and the odometry,
+``foxglove.FrameTransforms`` for the transform tree) the message uses its name and shape, so the
+Foxglove app shows a recording as it is, the robot in 3D included. Every other ima type gets a
+schema of its own (``ima.Twist``, ...), derived from the dataclass. Either way each JSON message
+also carries an ``ima`` object with the header (stamp, seq, source, frame_id), the fields
+Foxglove has no place for and each array's dtype and shape, so that reading back yields the
+exact message that was written: ``seq`` is what gap checks run on, and float32 ranges come back
+as the same float32 values.
 
 JSON has no NaN or infinity: non-finite array entries are written as ``null`` and listed by flat
 index under ``ima.special``.
+
+Time: a message's MCAP log time and its Foxglove ``timestamp`` are on the wall-clock epoch (the
+writer's ``epoch`` plus the stamp: a simulated run's stamps count from 0), while ``ima.stamp``
+keeps the stamp itself. A message read back without an ``ima`` stamp takes its ``timestamp``,
+else its log time.
 """
 
 from __future__ import annotations
@@ -20,7 +27,7 @@ import json
 import math
 import typing
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache
 from typing import Any
 
@@ -33,6 +40,7 @@ from ima.messages import (
     Contact,
     Dmu,
     Header,
+    Image,
     LaserScan,
     Message,
     Odometry,
@@ -42,6 +50,18 @@ from ima.messages import (
     Twist,
     message_type,
 )
+
+
+@dataclass
+class FrameTransforms(Message):
+    """Transforms of the tree at one instant, each ``{parent, child, x, y, z, yaw}`` (m, rad):
+    what a recording holds so that a viewer places the robot and its sensors. Recording only
+    (no wire codec): the recorder makes them from the description and the odometry."""
+
+    type_name = "ima/FrameTransforms"
+    header: Header = field(default_factory=Header)
+    transforms: list[dict[str, Any]] = field(default_factory=list)
+
 
 MESSAGE_ENCODING = "json"
 SCHEMA_ENCODING = "jsonschema"
@@ -58,6 +78,8 @@ CANONICAL_TOPICS: dict[str, type[Message]] = {
     "/camera": CompressedImage,
     "/pose": Pose2D,
     "/contact": Contact,
+    "/tf": FrameTransforms,
+    "/tf_static": FrameTransforms,
     GAPS_TOPIC: Status,
 }
 
@@ -96,8 +118,8 @@ _IMA = {
 }
 
 
-def _timestamp(stamp: float) -> Json:
-    ns = stamp_ns(stamp)
+def _timestamp(stamp: float, epoch: float = 0.0) -> Json:
+    ns = stamp_ns(epoch + stamp)
     return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
 
 
@@ -159,8 +181,8 @@ class Codec:
 
     schema_name: str
     schema: Json
-    encode: Callable[[Message], Json]
-    decode: Callable[[Json], Message]
+    encode: Callable[..., Json]  # (msg, epoch=0.0): epoch s added to the Foxglove timestamps
+    decode: Callable[..., Message]  # (obj, log_time=0.0): the stamp when the object has none
 
     @property
     def schema_bytes(self) -> bytes:
@@ -178,13 +200,19 @@ def _ima_meta(msg: Message) -> Json:
     }
 
 
-def _header(obj: Json) -> tuple[Header, Json]:
-    meta = obj.get("ima") or {}
+def _header(obj: Json, log_time: float = 0.0) -> tuple[Header, Json]:
+    """The header: the ``ima`` object's stamp, else the Foxglove ``timestamp``, else the
+    message's log time (s)."""
+    meta = obj.get("ima")
+    if not isinstance(meta, dict):
+        meta = {}
+    ts = obj.get("timestamp")
     if "stamp" in meta:
         stamp = float(meta["stamp"])
-    else:
-        ts = obj.get("timestamp") or {}
+    elif isinstance(ts, dict) and ("sec" in ts or "nsec" in ts):
         stamp = int(ts.get("sec", 0)) + int(ts.get("nsec", 0)) * 1e-9
+    else:
+        stamp = log_time
     header = Header(
         stamp=stamp,
         seq=int(meta.get("seq", 0)),
@@ -194,7 +222,7 @@ def _header(obj: Json) -> tuple[Header, Json]:
     return header, meta
 
 
-def _encode_laser(msg: Message) -> Json:
+def _encode_laser(msg: Message, epoch: float = 0.0) -> Json:
     assert isinstance(msg, LaserScan)
     meta = _ima_meta(msg)
     meta["fields"] = {
@@ -204,7 +232,7 @@ def _encode_laser(msg: Message) -> Json:
     }
     ranges = array_to_json(msg.ranges, "ranges", meta)
     return {
-        "timestamp": _timestamp(msg.header.stamp),
+        "timestamp": _timestamp(msg.header.stamp, epoch),
         "frame_id": msg.header.frame_id,
         "pose": _planar_pose(0.0, 0.0, 0.0),
         "start_angle": msg.angle_min,
@@ -215,8 +243,8 @@ def _encode_laser(msg: Message) -> Json:
     }
 
 
-def _decode_laser(obj: Json) -> Message:
-    header, meta = _header(obj)
+def _decode_laser(obj: Json, log_time: float = 0.0) -> Message:
+    header, meta = _header(obj, log_time)
     ranges = array_from_json(obj.get("ranges", []), "ranges", meta, default="<f4")
     start, end = float(obj.get("start_angle", 0.0)), float(obj.get("end_angle", 0.0))
     fields = meta.get("fields", {})
@@ -232,12 +260,12 @@ def _decode_laser(obj: Json) -> Message:
     )
 
 
-def _encode_image(msg: Message) -> Json:
+def _encode_image(msg: Message, epoch: float = 0.0) -> Json:
     assert isinstance(msg, CompressedImage)
     meta = _ima_meta(msg)
     data = np.asarray(msg.data, dtype=np.uint8)
     return {
-        "timestamp": _timestamp(msg.header.stamp),
+        "timestamp": _timestamp(msg.header.stamp, epoch),
         "frame_id": msg.header.frame_id,
         "data": base64.b64encode(data.tobytes()).decode("ascii"),
         "format": msg.format,
@@ -245,26 +273,26 @@ def _encode_image(msg: Message) -> Json:
     }
 
 
-def _decode_image(obj: Json) -> Message:
-    header, _ = _header(obj)
+def _decode_image(obj: Json, log_time: float = 0.0) -> Message:
+    header, _ = _header(obj, log_time)
     data = np.frombuffer(base64.b64decode(obj.get("data", "")), dtype=np.uint8).copy()
     return CompressedImage(header=header, format=str(obj.get("format", "jpeg")), data=data)
 
 
-def _encode_pose(msg: Message) -> Json:
+def _encode_pose(msg: Message, epoch: float = 0.0) -> Json:
     assert isinstance(msg, Pose2D)
     meta = _ima_meta(msg)
     meta["fields"] = {"theta": msg.theta}
     return {
-        "timestamp": _timestamp(msg.header.stamp),
+        "timestamp": _timestamp(msg.header.stamp, epoch),
         "frame_id": msg.header.frame_id,
         "pose": _planar_pose(msg.x, msg.y, msg.theta),
         "ima": meta,
     }
 
 
-def _decode_pose(obj: Json) -> Message:
-    header, meta = _header(obj)
+def _decode_pose(obj: Json, log_time: float = 0.0) -> Message:
+    header, meta = _header(obj, log_time)
     pose = obj.get("pose", {})
     pos, q = pose.get("position", {}), pose.get("orientation", {})
     yaw = 2.0 * math.atan2(float(q.get("z", 0.0)), float(q.get("w", 1.0)))
@@ -272,6 +300,130 @@ def _decode_pose(obj: Json) -> Message:
     return Pose2D(
         header=header, x=float(pos.get("x", 0.0)), y=float(pos.get("y", 0.0)), theta=theta
     )
+
+
+def _encode_odometry(msg: Message, epoch: float = 0.0) -> Json:
+    assert isinstance(msg, Odometry)
+    meta = _ima_meta(msg)
+    meta["fields"] = {"theta": msg.theta, "v": msg.v, "omega": msg.omega}
+    return {
+        "timestamp": _timestamp(msg.header.stamp, epoch),
+        "frame_id": msg.header.frame_id,
+        "pose": _planar_pose(msg.x, msg.y, msg.theta),
+        "ima": meta,
+    }
+
+
+def _decode_odometry(obj: Json, log_time: float = 0.0) -> Message:
+    p = _decode_pose(obj, log_time)
+    assert isinstance(p, Pose2D)
+    fields = (obj.get("ima") or {}).get("fields", {})
+    return Odometry(
+        header=p.header,
+        x=p.x,
+        y=p.y,
+        theta=p.theta,
+        v=float(fields.get("v", 0.0)),
+        omega=float(fields.get("omega", 0.0)),
+    )
+
+
+#: channels per pixel of the raw image encodings read back
+RAW_CHANNELS = {"rgb8": 3, "bgr8": 3, "rgba8": 4, "bgra8": 4, "mono8": 1, "8UC1": 1, "8UC3": 3}
+
+
+def _encode_raw_image(msg: Message, epoch: float = 0.0) -> Json:
+    assert isinstance(msg, Image)
+    data = np.ascontiguousarray(msg.data, dtype=np.uint8)
+    height, width = data.shape[:2] if data.ndim >= 2 else (0, 0)
+    return {
+        "timestamp": _timestamp(msg.header.stamp, epoch),
+        "frame_id": msg.header.frame_id,
+        "width": int(width),
+        "height": int(height),
+        "encoding": msg.encoding,
+        "step": int(data.strides[0]) if data.ndim >= 2 else 0,
+        "data": base64.b64encode(data.tobytes()).decode("ascii"),
+        "ima": _ima_meta(msg),
+    }
+
+
+def _decode_raw_image(obj: Json, log_time: float = 0.0) -> Message:
+    header, _ = _header(obj, log_time)
+    encoding = str(obj.get("encoding", "rgb8"))
+    width, height = int(obj.get("width", 0)), int(obj.get("height", 0))
+    step = int(obj.get("step", 0))
+    raw = np.frombuffer(base64.b64decode(obj.get("data", "")), dtype=np.uint8)
+    return Image(header=header, encoding=encoding, data=raw_pixels(raw, width, height, step,
+                                                                  encoding))  # fmt: skip
+
+
+def raw_pixels(raw: np.ndarray, width: int, height: int, step: int, encoding: str) -> np.ndarray:
+    """(height, width, channels) ``uint8`` pixels of a raw image's rows of ``step`` bytes."""
+    channels = RAW_CHANNELS.get(encoding)
+    if channels is None:
+        known = ", ".join(RAW_CHANNELS)
+        raise ImaError(f"raw image encoding '{encoding}' is not read", hint=f"known: {known}")
+    step = step or width * channels
+    if width <= 0 or height <= 0 or step < width * channels or raw.size < step * height:
+        raise ImaError(
+            f"raw image of {width}x{height} {encoding}, step {step}, holds {raw.size} bytes"
+        )
+    rows = raw[: step * height].reshape(height, step)[:, : width * channels]
+    return rows.reshape(height, width, channels).copy()
+
+
+def _encode_transforms(msg: Message, epoch: float = 0.0) -> Json:
+    assert isinstance(msg, FrameTransforms)
+    ts = _timestamp(msg.header.stamp, epoch)
+    out = []
+    for t in msg.transforms:
+        yaw = float(t.get("yaw", 0.0))
+        out.append(
+            {
+                "timestamp": ts,
+                "parent_frame_id": t["parent"],
+                "child_frame_id": t["child"],
+                "translation": {
+                    "x": float(t.get("x", 0.0)),
+                    "y": float(t.get("y", 0.0)),
+                    "z": float(t.get("z", 0.0)),
+                },
+                "rotation": {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)},
+            }
+        )
+    return {"transforms": out, "ima": _ima_meta(msg)}
+
+
+def _decode_transforms(obj: Json, log_time: float = 0.0) -> Message:
+    header, _ = _header(obj, log_time)
+    out = []
+    for t in obj.get("transforms", []):
+        tr, q = t.get("translation", {}), t.get("rotation", {})
+        yaw = 2.0 * math.atan2(float(q.get("z", 0.0)), float(q.get("w", 1.0)))
+        out.append(
+            {
+                "parent": str(t.get("parent_frame_id", "")),
+                "child": str(t.get("child_frame_id", "")),
+                "x": float(tr.get("x", 0.0)),
+                "y": float(tr.get("y", 0.0)),
+                "z": float(tr.get("z", 0.0)),
+                "yaw": math.remainder(yaw, math.tau),
+            }
+        )
+    return FrameTransforms(header=header, transforms=out)
+
+
+_VECTOR3 = {
+    "type": "object",
+    "title": "foxglove.Vector3",
+    "properties": {"x": _NUMBER, "y": _NUMBER, "z": _NUMBER},
+}
+_QUATERNION = {
+    "type": "object",
+    "title": "foxglove.Quaternion",
+    "properties": {"x": _NUMBER, "y": _NUMBER, "z": _NUMBER, "w": _NUMBER},
+}
 
 
 def _foxglove_schema(name: str, props: Json) -> Json:
@@ -316,7 +468,56 @@ _FOXGLOVE: dict[type[Message], Codec] = {
         _encode_pose,
         _decode_pose,
     ),
+    Odometry: Codec(
+        "foxglove.PoseInFrame",
+        _foxglove_schema("foxglove.PoseInFrame", {"pose": _POSE}),
+        _encode_odometry,
+        _decode_odometry,
+    ),
+    Image: Codec(
+        "foxglove.RawImage",
+        _foxglove_schema(
+            "foxglove.RawImage",
+            {
+                "width": {"type": "integer"},
+                "height": {"type": "integer"},
+                "encoding": {"type": "string"},
+                "step": {"type": "integer"},
+                "data": {"type": "string", "contentEncoding": "base64"},
+            },
+        ),
+        _encode_raw_image,
+        _decode_raw_image,
+    ),
+    FrameTransforms: Codec(
+        "foxglove.FrameTransforms",
+        {
+            "title": "foxglove.FrameTransforms",
+            "type": "object",
+            "properties": {
+                "transforms": {
+                    "type": "array",
+                    "items": {
+                        "type": "object",
+                        "title": "foxglove.FrameTransform",
+                        "properties": {
+                            "timestamp": _TIME,
+                            "parent_frame_id": {"type": "string"},
+                            "child_frame_id": {"type": "string"},
+                            "translation": _VECTOR3,
+                            "rotation": _QUATERNION,
+                        },
+                    },
+                },
+                "ima": _IMA,
+            },
+        },
+        _encode_transforms,
+        _decode_transforms,
+    ),
 }
+#: the class a Foxglove schema is read as when the channel does not say (``ima.type``)
+_FOXGLOVE_DEFAULT = {"foxglove.PoseInFrame": Pose2D}
 
 
 def _json_type(tp: Any) -> Json:
@@ -347,7 +548,7 @@ def _generic(cls: type[Message]) -> Codec:
         "properties": {"ima": _IMA, **{n: _json_type(hints[n]) for n in fields}},
     }
 
-    def encode(msg: Message) -> Json:
+    def encode(msg: Message, epoch: float = 0.0) -> Json:
         meta = _ima_meta(msg)
         out: Json = {}
         for n in fields:
@@ -356,8 +557,8 @@ def _generic(cls: type[Message]) -> Codec:
         out["ima"] = meta
         return out
 
-    def decode(obj: Json) -> Message:
-        header, meta = _header(obj)
+    def decode(obj: Json, log_time: float = 0.0) -> Message:
+        header, meta = _header(obj, log_time)
         kwargs = {
             n: array_from_json(obj[n], n, meta) if n in arrays else obj[n]
             for n in fields
@@ -374,15 +575,21 @@ def codec_for(cls: type[Message]) -> Codec:
     return _FOXGLOVE.get(cls) or _generic(cls)
 
 
-def codec_for_schema(schema_name: str, obj: Json | None = None) -> Codec:
-    """The codec that reads a channel of ``schema_name`` (an ``ima.*`` or known Foxglove name)."""
-    for cls, codec in _FOXGLOVE.items():
-        if codec.schema_name == schema_name:
-            return codec_for(cls)
+def codec_for_schema(schema_name: str, ima_type: str | None = None) -> Codec:
+    """The codec that reads a channel of ``schema_name`` (an ``ima.*`` or known Foxglove name);
+    ``ima_type`` (the channel's ``ima.type``) says which ima message a Foxglove schema that
+    several share (``foxglove.PoseInFrame``: ground truth or odometry) holds."""
+    matches = [cls for cls, codec in _FOXGLOVE.items() if codec.schema_name == schema_name]
+    if matches:
+        for cls in matches:
+            if cls.type_name == ima_type:
+                return codec_for(cls)
+        return codec_for(_FOXGLOVE_DEFAULT.get(schema_name, matches[0]))
     if not schema_name.startswith("ima."):
+        known = sorted({c.schema_name for c in _FOXGLOVE.values()})
         raise ImaError(
             f"no reader for schema '{schema_name}'",
-            hint="recordings hold ima.* or foxglove LaserScan/CompressedImage/PoseInFrame",
+            hint=f"recordings hold ima.* or {', '.join(known)}",
         )
     return codec_for(message_type(schema_name.replace(".", "/", 1)))
 

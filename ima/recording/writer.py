@@ -4,6 +4,10 @@ Messages are collected in small chunks; a chunk goes to the operating system as 
 full or a second of log time has passed (``flush_period``), so a SIGKILL or a full disk leaves a
 file that the reader can read up to the last chunk written. Only a clean :meth:`close` writes the
 ``ima.trial.end`` record and the MCAP summary; a file without them is read as incomplete.
+
+Log times are on the wall-clock epoch: ``epoch`` (s, written into the metadata as
+``log_epoch``) is added to every stamp, so a simulated trial, whose stamps count from 0, plays
+back in a viewer at the time it was recorded, its simulated stamps kept in each message.
 """
 
 from __future__ import annotations
@@ -92,8 +96,12 @@ class RecordingWriter:
         *,
         chunk_size: int = 256 * 1024,
         flush_period: float = 1.0,
+        epoch: float = 0.0,
     ) -> None:
         self.path = Path(path)
+        if not (np.isfinite(epoch) and epoch >= 0):
+            raise ImaError(f"log epoch {epoch!r} must be a time >= 0 s", file=self.path)
+        self.epoch = float(epoch)
         if not hasattr(Writer, "flush"):  # added to the Python mcap writer in 1.6
             raise ImaError(
                 "the installed mcap package cannot flush a chunk on demand",
@@ -104,6 +112,7 @@ class RecordingWriter:
             "software": software_version(),
             "format": FORMAT_VERSION,
             **metadata,
+            "log_epoch": self.epoch,
         }
         encoded = encode_metadata(self.metadata)
         self.flush_period = flush_period
@@ -148,9 +157,9 @@ class RecordingWriter:
 
     def _put(self, topic: str, msg: Message) -> None:
         channel = self._channel(topic, type(msg))
-        log_time = stamp_ns(msg.header.stamp)
+        log_time = stamp_ns(self.epoch + msg.header.stamp)
         try:
-            obj = codec_for(type(msg)).encode(msg)
+            obj = codec_for(type(msg)).encode(msg, self.epoch)
             data = json.dumps(obj, separators=(",", ":"), default=_plain).encode()
         except (TypeError, ValueError) as exc:
             raise ImaError(

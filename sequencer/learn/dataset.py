@@ -13,6 +13,12 @@ every signal has a sample; the trial ends at the last sample of any signal.
 A signal that falls silent for longer than ``max_gap`` (or starts or stops that much away from
 the others) is an error naming the trial, the signal and the time: aligning across such a hole
 would quietly repeat a stale reading for seconds.
+
+A file of the folder that is not a trial (empty, not MCAP, or an MCAP that no ima recorder
+wrote: import those with ``ima import``) is skipped with a warning naming it, so one stray file
+does not keep the intact trials from being learned. Each trial carries its robot's
+:class:`~sequencer.features.candidates.SensorLayout` in its metadata (``sensor_layout``): the
+candidate features are those its sensors give.
 """
 
 from __future__ import annotations
@@ -26,9 +32,10 @@ import numpy as np
 
 from ima.config import validate
 from ima.errors import ImaError, ImaWarning
-from ima.messages import CompressedImage
-from ima.recording import Recording, decode_image, read_recording
+from ima.messages import CompressedImage, Image
+from ima.recording import NotATrial, Recording, image_rgb, read_recording
 from ima.robot import Robot, load_robot
+from sequencer.features.candidates import SensorLayout
 from sequencer.features.signals import SignalStream, recorded_topics
 from sequencer.learn.trial import Trial
 
@@ -46,8 +53,10 @@ def load_trials(
     require: Iterable[str] = ("cmd",),
     frames: bool = True,
     allow_incomplete: bool = True,
+    robot: Robot | str | None = None,
 ) -> list[Trial]:
-    """Every ``trial_*.mcap`` in ``folder``, sorted by name, as aligned trials."""
+    """Every ``trial_*.mcap`` in ``folder``, sorted by name, as aligned trials; ``robot``
+    (a description, a built-in's name or a file) overrides the one each recording names."""
     folder = Path(folder)
     if not folder.is_dir():
         raise ImaError("no such data folder", file=folder, hint="give the folder of trial_*.mcap")
@@ -58,7 +67,20 @@ def load_trials(
             file=folder,
             hint="record trials with `ima teach ... --out` first",
         )
-    return [load_trial(p, tau, max_gap, require, frames, allow_incomplete) for p in paths]
+    trials = []
+    for p in paths:
+        try:
+            trials.append(load_trial(p, tau, max_gap, require, frames, allow_incomplete, robot))
+        except NotATrial as exc:
+            warnings.warn(f"{p}: skipped, {exc.what}", ImaWarning, stacklevel=2)
+    if not trials:
+        raise ImaError(
+            f"none of the {len(paths)} trial_*.mcap file(s) in the folder is a trial recording",
+            file=folder,
+            hint="record trials with `ima teach`, or bring ROS 2 / Foxglove recordings in with "
+            "`ima import SOURCE... --robot NAME --out DIR`",
+        )
+    return trials
 
 
 def load_trial(
@@ -68,9 +90,12 @@ def load_trial(
     require: Iterable[str] = ("cmd",),
     frames: bool = True,
     allow_incomplete: bool = True,
+    robot: Robot | str | None = None,
 ) -> Trial:
-    """One recording as a trial; see :func:`load_trials`."""
+    """One recording as a trial; see :func:`load_trials`. A file that is not a trial recording
+    raises :class:`~ima.recording.NotATrial`."""
     path = Path(path)
+    given = load_robot(robot) if isinstance(robot, (str, Path)) else robot
     require = tuple(require)
     if not tau > 0 or not max_gap > 0:
         raise ImaError(f"tau ({tau}) and max_gap ({max_gap}) must be positive seconds")
@@ -79,15 +104,27 @@ def load_trial(
         known = ", ".join([*SIGNALS, FRAMES])
         raise ImaError(f"unknown required signal(s) {unknown}", hint=f"known: {known}")
 
+    def robot_of(metadata: dict[str, Any]) -> Robot:
+        return given if given is not None else recorded_robot(metadata, path)
+
     def wanted(metadata: dict[str, Any]) -> list[str]:
-        chosen = recorded_topics(recorded_robot(metadata, path))
+        chosen = recorded_topics(robot_of(metadata))
         keep = [chosen[s] for s in SIGNALS if s in chosen]
         if (frames or FRAMES in require) and "camera" in chosen:
             keep.append(chosen["camera"])
         return keep
 
+    if path.is_file() and path.stat().st_size == 0:
+        raise NotATrial("an empty file (0 bytes)", file=path)
     rec = read_recording(path, wanted)
-    topics = recorded_topics(recorded_robot(rec.metadata, path))
+    if not rec.trial:
+        raise NotATrial(
+            "an MCAP file no ima recorder wrote (it has no 'ima.trial' record)",
+            file=path,
+            hint=f"bring it in with `ima import {path} --robot NAME --out DIR`",
+        )
+    trial_robot = robot_of(rec.metadata)
+    topics = recorded_topics(trial_robot)
     if not rec.complete:
         if not allow_incomplete:
             raise ImaError(
@@ -121,6 +158,8 @@ def load_trial(
         "damage": rec.damage,
         "gaps": rec.gaps,
         "end": rec.end,
+        "robot": trial_robot.name,
+        "sensor_layout": SensorLayout.of(trial_robot),
     }
     return Trial(rec.name, tau, signals, images, metadata, t0=float(t0))
 
@@ -193,8 +232,8 @@ def _hold(stamps: np.ndarray, ticks: np.ndarray) -> np.ndarray:
     return np.clip(np.searchsorted(stamps, ticks + _EPS, side="right") - 1, 0, len(stamps) - 1)
 
 
-def _camera(rec: Recording, topic: str) -> tuple[np.ndarray, list[CompressedImage]] | None:
-    msgs = [m for m in rec.messages.get(topic, []) if isinstance(m, CompressedImage)]
+def _camera(rec: Recording, topic: str) -> tuple[np.ndarray, list[CompressedImage | Image]] | None:
+    msgs = [m for m in rec.messages.get(topic, []) if isinstance(m, (CompressedImage, Image))]
     if not msgs:
         return None
     msgs.sort(key=lambda m: m.header.stamp)
@@ -203,7 +242,7 @@ def _camera(rec: Recording, topic: str) -> tuple[np.ndarray, list[CompressedImag
 
 def _frames(
     rec: Recording,
-    camera: tuple[np.ndarray, list[CompressedImage]],
+    camera: tuple[np.ndarray, list[CompressedImage | Image]],
     ticks: np.ndarray,
     path: Path,
     topic: str,
@@ -211,7 +250,7 @@ def _frames(
     """The frame held at each tick, each JPEG decoded once."""
     stamps, msgs = camera
     picked = _hold(stamps, ticks)
-    decoded = {int(i): decode_image(msgs[i]) for i in np.unique(picked)}
+    decoded = {int(i): image_rgb(msgs[i]) for i in np.unique(picked)}
     shapes = {f.shape for f in decoded.values()}
     if len(shapes) != 1:
         raise ImaError(

@@ -188,7 +188,9 @@ def test_every_topic_and_the_metadata_read_back_with_the_mcap_reader(tmp_path: P
                 assert obj["format"] == "jpeg"
                 jpegs.append(base64.b64decode(obj["data"]))
         metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    tf = {t: counts.pop(t) for t in ("/tf", "/tf_static")}
     assert counts == {f"/{t}": source.sent[t] for t in TOPICS}
+    assert tf["/tf_static"] == 1 and tf["/tf"] >= source.sent["odom"]
     assert counts["/camera"] == 30 and counts["/laser"] == 9 and counts["/contact"] == 1
     assert schemas["/laser"] == "foxglove.LaserScan"
     assert schemas["/camera"] == "foxglove.CompressedImage"

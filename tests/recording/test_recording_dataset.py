@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import shutil
 import warnings
 
@@ -130,7 +131,7 @@ def test_incomplete_recordings_warn_or_fail(recorded, tmp_path):
         load_trial(cut, allow_incomplete=False)
 
 
-def test_a_folder_loads_sorted_and_rejects_foreign_files(tmp_path):
+def test_a_folder_loads_sorted_and_skips_foreign_files(tmp_path):
     for i in (2, 0, 1):
         record(tmp_path / f"trial_{i:03d}.mcap", seconds=2.0 + i, seed=i)
     (tmp_path / "notes.txt").write_text("not a trial")
@@ -140,10 +141,35 @@ def test_a_folder_loads_sorted_and_rejects_foreign_files(tmp_path):
     assert [t.name for t in trials] == ["trial_000", "trial_001", "trial_002"]
     assert [len(t) for t in trials] == [6, 9, 12]
     (tmp_path / "trial_003.mcap").write_bytes(b"PK\x03\x04zip")
-    with pytest.raises(ImaError, match=r"trial_003\.mcap.*not an MCAP file"):
+    (tmp_path / "trial_004.mcap").write_bytes(b"")
+    with mcap_file(tmp_path / "trial_005.mcap") as w:  # an MCAP another program wrote
+        w.start(profile="", library="elsewhere")
+        schema = w.register_schema("std.Float", "jsonschema", b"{}")
+        channel = w.register_channel("/x", "json", schema)
+        w.add_message(channel, 5, b'{"data": 1}', 5)
+        w.finish()
+    with pytest.warns(ImaWarning) as caught:
+        trials = load_trials(tmp_path, frames=False)
+    assert [t.name for t in trials] == ["trial_000", "trial_001", "trial_002"]
+    said = [str(w.message) for w in caught]
+    assert any("trial_003.mcap: skipped, not an MCAP file" in m for m in said)
+    assert any("trial_004.mcap: skipped, an empty file" in m for m in said)
+    assert any("trial_005.mcap: skipped, an MCAP file no ima recorder wrote" in m for m in said)
+    for name in ("trial_000", "trial_001", "trial_002"):
+        (tmp_path / f"{name}.mcap").unlink()
+    with pytest.raises(ImaError, match="none of the 3 trial_"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
         load_trials(tmp_path)
     empty = tmp_path / "empty"
     empty.mkdir()
     with pytest.raises(ImaError, match="no trial_"):
         load_trials(empty)
     shutil.rmtree(empty)
+
+
+@contextlib.contextmanager
+def mcap_file(path):
+    from mcap.writer import Writer
+
+    with path.open("wb") as f:
+        yield Writer(f)
