@@ -1,7 +1,7 @@
 """How ima messages are laid out in an MCAP recording: JSON messages with jsonschema schemas.
 
 Where Foxglove has a well-known schema (``foxglove.LaserScan``, ``foxglove.CompressedImage``,
-``foxglove.RawImage``, ``foxglove.PoseInFrame`` for the ground truth and the odometry,
+``foxglove.RawImage``, ``foxglove.PoseInFrame`` for the ground truth, ``foxglove.Odometry``,
 ``foxglove.FrameTransforms`` for the transform tree) the message uses its name and shape, so the
 Foxglove app shows a recording as it is, the robot in 3D included. Every other ima type gets a
 schema of its own (``ima.Twist``, ...), derived from the dataclass. Either way each JSON message
@@ -305,11 +305,14 @@ def _decode_pose(obj: Json, log_time: float = 0.0) -> Message:
 def _encode_odometry(msg: Message, epoch: float = 0.0) -> Json:
     assert isinstance(msg, Odometry)
     meta = _ima_meta(msg)
-    meta["fields"] = {"theta": msg.theta, "v": msg.v, "omega": msg.omega}
+    meta["fields"] = {"theta": msg.theta}
     return {
         "timestamp": _timestamp(msg.header.stamp, epoch),
         "frame_id": msg.header.frame_id,
+        "body_frame_id": meta.get("child_frame_id", ""),
         "pose": _planar_pose(msg.x, msg.y, msg.theta),
+        "linear_velocity": {"x": msg.v, "y": 0.0, "z": 0.0},
+        "angular_velocity": {"x": 0.0, "y": 0.0, "z": msg.omega},
         "ima": meta,
     }
 
@@ -317,14 +320,13 @@ def _encode_odometry(msg: Message, epoch: float = 0.0) -> Json:
 def _decode_odometry(obj: Json, log_time: float = 0.0) -> Message:
     p = _decode_pose(obj, log_time)
     assert isinstance(p, Pose2D)
-    fields = (obj.get("ima") or {}).get("fields", {})
     return Odometry(
         header=p.header,
         x=p.x,
         y=p.y,
         theta=p.theta,
-        v=float(fields.get("v", 0.0)),
-        omega=float(fields.get("omega", 0.0)),
+        v=float((obj.get("linear_velocity") or {}).get("x", 0.0)),
+        omega=float((obj.get("angular_velocity") or {}).get("z", 0.0)),
     )
 
 
@@ -469,8 +471,16 @@ _FOXGLOVE: dict[type[Message], Codec] = {
         _decode_pose,
     ),
     Odometry: Codec(
-        "foxglove.PoseInFrame",
-        _foxglove_schema("foxglove.PoseInFrame", {"pose": _POSE}),
+        "foxglove.Odometry",
+        _foxglove_schema(
+            "foxglove.Odometry",
+            {
+                "body_frame_id": {"type": "string"},
+                "pose": _POSE,
+                "linear_velocity": _VECTOR3,
+                "angular_velocity": _VECTOR3,
+            },
+        ),
         _encode_odometry,
         _decode_odometry,
     ),

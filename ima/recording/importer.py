@@ -1,0 +1,410 @@
+"""A recording of a robot written by ROS 2 or Foxglove tools, as one ima trial.
+
+The robot's description says which stream is on which topic (its sensors', ``cmd`` its
+command's, ``teleop`` the operator's own); ``topics`` overrides any (``none`` leaves a
+described sensor out); the simulator's ground truth, when a file has it, is read from
+``/pose``. Each message becomes the ima message of its stream (:mod:`ima.recording.ros_messages`),
+stamped with its header stamp, else its log time, on the wall-clock epoch, and the trial is
+written with the description it was read with, so ``ima learn`` derives its features from the
+sensors that were there.
+
+Honest about what it does not use or cannot read:
+
+* a file without the command topic, or without a sensor the description names, is an error
+  naming the file, the topic and the topics it has (``--topic NAME=TOPIC`` to read another);
+* a topic of a type its stream cannot be read from is an error (a required stream) or a
+  warning (an optional one), naming topic, type and what the stream is read from;
+* every channel no stream reads is a warning naming its topic, encoding and schema;
+* a scan whose beam count or angles differ from the description's, a compressed frame that
+  does not decode, a message that does not convert: dropped, with one warning per topic
+  saying how many and from when; all of a stream dropped is an error;
+* stamps out of order are sorted, with a warning naming the topic and how many.
+
+Sensor data the message type cannot carry is left out of the trial's description (a
+``sensor_msgs/msg/Imu`` has no displacement: an IMU described with it keeps only the
+components the message has), with a warning.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import math
+import time
+from collections import defaultdict
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from ima.config import to_plain
+from ima.errors import ImaError
+from ima.messages import DMU_COMPONENTS, CompressedImage, Dmu, Image, LaserScan, Message, RangeArray
+from ima.recording.images import encode_jpeg, image_rgb
+from ima.recording.ros_messages import RangeReading, as_object, reader_for
+from ima.recording.sources import Source, open_source
+from ima.recording.writer import TRIAL_RECORD, RecordingWriter
+from ima.robot import IMU_MESSAGE_COMPONENTS, STREAMS, Robot
+
+TRUTH_TOPIC = "/pose"
+OPTIONAL = ("teleop", "pose")
+OFF = ("none", "")
+ANGLE_TOLERANCE = 1e-3  # rad: a scan's start and step against the description's
+_YAW = DMU_COMPONENTS.index("yaw")
+
+
+@dataclass
+class StreamReport:
+    topic: str
+    msgtype: str
+    read: int = 0
+    kept: int = 0
+
+
+@dataclass
+class ImportResult:
+    """What one source gave: the trial written, the streams read, what was said about it."""
+
+    source: str
+    kind: str
+    out: str
+    robot: str
+    messages: int  # messages read and converted
+    written: int
+    seconds: float  # recorded time span
+    wall_seconds: float
+    streams: dict[str, StreamReport] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+
+
+def stream_topics(robot: Robot, overrides: Mapping[str, str] | None = None) -> dict[str, str]:
+    """Stream -> the topic it is read from: the description's, the ground truth's ``/pose``,
+    then ``overrides`` (``none`` drops a stream)."""
+    topics = {**robot.topics, "pose": TRUTH_TOPIC}
+    for name, topic in (overrides or {}).items():
+        if name not in topics and name not in STREAMS:
+            known = ", ".join(topics)
+            raise ImaError(f"unknown stream '{name}'", key="--topic", hint=f"streams: {known}")
+        if name not in topics:
+            raise ImaError(
+                f"robot '{robot.name}' has no {name}",
+                key="--topic",
+                hint="describe the sensor in the robot's description first",
+            )
+        topics[name] = topic
+    return {k: v for k, v in topics.items() if v not in OFF}
+
+
+def import_recording(
+    source: str | Path,
+    robot: Robot,
+    out: str | Path,
+    overrides: Mapping[str, str] | None = None,
+    metadata: Mapping[str, Any] | None = None,
+) -> ImportResult:
+    """Read ``source`` (a rosbag2 folder or an MCAP file) as a recording of ``robot`` and
+    write it as the ima trial ``out``."""
+    wall0 = time.perf_counter()
+    src = open_source(source)
+    path = Path(source)
+    said: list[str] = []
+    topics = stream_topics(robot, overrides)
+    dropped = [n for n in robot.present if n not in topics]
+    robot = _without(robot, dropped)
+    chosen = _choose(src, robot, topics, said)
+    by_topic = {t: s for s, t in chosen.items()}
+    for ch in src.channels.values():
+        if ch.topic not in by_topic:
+            said.append(
+                f"channel '{ch.topic}' skipped: no stream of robot '{robot.name}' reads it "
+                f"(encoding '{ch.encoding}', schema '{ch.msgtype}')"
+            )
+    readers = {s: reader_for(s, src.channels[t].msgtype) for s, t in chosen.items()}
+    collected: dict[str, list[tuple[float, Any]]] = defaultdict(list)
+    failed: dict[str, list[float]] = defaultdict(list)
+    reports = {s: StreamReport(t, src.channels[t].msgtype) for s, t in chosen.items()}
+    count = 0
+    for topic, log_ns, obj in src.messages(by_topic):
+        stream = by_topic[topic]
+        log_time = log_ns * 1e-9
+        count += 1
+        try:
+            msg = obj if isinstance(obj, Message) else readers[stream](_wrap(obj), log_time)
+        except (AttributeError, TypeError, ValueError, ImaError):
+            failed[stream].append(log_time)
+            continue
+        collected[stream].append((msg.header.stamp, msg))
+    for stream, times in failed.items():
+        said.append(
+            f"{len(times)} message(s) on '{chosen[stream]}' do not convert to {stream} "
+            f"(first at log time {min(times):.3f} s): dropped"
+        )
+    streams: dict[str, list[Message]] = {}
+    for stream in chosen:
+        pairs = collected.get(stream, [])
+        stamps = np.array([p[0] for p in pairs])
+        back = int(np.sum(np.diff(stamps) < 0)) if len(stamps) > 1 else 0
+        if back:
+            said.append(
+                f"'{chosen[stream]}': {back} stamp(s) out of order (a stamp before the one "
+                "ahead of it in the file): sorted by stamp"
+            )
+        order = np.argsort(stamps, kind="stable") if back else range(len(pairs))
+        msgs = [pairs[i][1] for i in order]
+        reports[stream].read = len(msgs)
+        streams[stream] = _check(stream, msgs, robot, chosen[stream], said)
+        reports[stream].kept = len(streams[stream])
+        if not streams[stream] and (stream not in OPTIONAL):
+            raise ImaError(
+                f"no usable '{stream}' message on '{chosen[stream]}'",
+                file=path,
+                key=chosen[stream],
+                hint="; ".join(said[-2:]) or "the topic holds no messages",
+            )
+    if "dmu" in streams:
+        _unwrap_yaw(streams["dmu"])
+        robot = _imu_as_carried(robot, chosen["dmu"], said)
+    trial_meta = _metadata(src, robot, metadata, streams)
+    written = _write(Path(out), trial_meta, streams, robot)
+    firsts = [m[0].header.stamp for m in streams.values() if m]
+    lasts = [m[-1].header.stamp for m in streams.values() if m]
+    return ImportResult(
+        source=str(path),
+        kind=src.kind,
+        out=str(out),
+        robot=robot.name,
+        messages=count,
+        written=written,
+        seconds=max(lasts) - min(firsts) if firsts else 0.0,
+        wall_seconds=time.perf_counter() - wall0,
+        streams=reports,
+        warnings=said,
+    )
+
+
+def _wrap(obj: Any) -> Any:
+    return as_object(obj)
+
+
+def _without(robot: Robot, streams: list[str]) -> Robot:
+    if not streams:
+        return robot
+    sensors = dataclasses.replace(robot.sensors, **dict.fromkeys(streams))
+    return dataclasses.replace(robot, sensors=sensors)
+
+
+def _choose(src: Source, robot: Robot, topics: dict[str, str], said: list[str]) -> dict[str, str]:
+    """Stream -> topic of the source for each stream there is; errors for what must be."""
+    chosen: dict[str, str] = {}
+    have = ", ".join(f"{c.topic} ({c.msgtype})" for c in src.channels.values()) or "none"
+    for stream, topic in topics.items():
+        ch = src.channels.get(topic)
+        required = stream not in OPTIONAL
+        if ch is None:
+            if not required:
+                continue
+            what = "command" if stream == "cmd" else f"{stream} sensor"
+            raise ImaError(
+                f"robot '{robot.name}' has its {what} on '{topic}', and the recording has no "
+                f"'{topic}'",
+                file=src.path,
+                key=topic,
+                hint=f"topics there: {have}; read it from another with --topic {stream}=TOPIC"
+                + ("" if stream == "cmd" else f", or leave it out with --topic {stream}=none"),
+            )
+        problem = ""
+        if not ch.readable:
+            problem = f"'{topic}' ({ch.msgtype}, {ch.encoding}) cannot be decoded: {ch.why}"
+        else:
+            try:
+                reader_for(stream, ch.msgtype)
+            except ImaError as exc:
+                problem = f"'{topic}' is {ch.msgtype}: {exc.what} ({exc.hint})"
+        if problem:
+            if required:
+                raise ImaError(
+                    problem,
+                    file=src.path,
+                    key=topic,
+                    hint=f"give the {stream} topic with --topic {stream}=TOPIC",
+                )
+            said.append(f"{problem}: {stream} not imported")
+            continue
+        chosen[stream] = topic
+    return chosen
+
+
+def _check(stream: str, msgs: list[Any], robot: Robot, topic: str, said: list[str]) -> list[Any]:
+    """The messages of a stream that agree with the description; one warning per kind of
+    disagreement."""
+    if stream == "laser" and robot.sensors.laser is not None:
+        spec = robot.sensors.laser
+        start, step = math.radians(spec.angle_min_deg), spec.increment
+        good = []
+        bad: list[LaserScan] = []
+        for m in msgs:
+            ok = (
+                len(m.ranges) == spec.beams
+                and abs(m.angle_min - start) <= ANGLE_TOLERANCE
+                and abs(m.angle_increment - step) <= ANGLE_TOLERANCE
+            )
+            (good if ok else bad).append(m)
+        if bad:
+            b = bad[0]
+            said.append(
+                f"'{topic}': {len(bad)} scan(s) of {len(b.ranges)} beams from "
+                f"{math.degrees(b.angle_min):.1f} deg by {math.degrees(b.angle_increment):.3f} "
+                f"deg (first at {b.header.stamp:.3f} s), where the description has "
+                f"{spec.beams} from {spec.angle_min_deg:g} by {math.degrees(step):.3f}: dropped; "
+                "describe the laser as it scans (beams, angle_min_deg, angle_max_deg)"
+            )
+        return good
+    if stream == "sonar" and robot.sensors.sonar is not None:
+        return _sweeps(msgs, robot, topic, said)
+    if stream == "camera":
+        out = []
+        bad_at: list[float] = []
+        quality = robot.sensors.camera.jpeg_quality if robot.sensors.camera else 90
+        for m in msgs:
+            if isinstance(m, CompressedImage):
+                arr = np.asarray(m.data, dtype=np.uint8)
+                if arr.size == 0 or cv2.imdecode(arr, cv2.IMREAD_COLOR) is None:
+                    bad_at.append(m.header.stamp)
+                    continue
+                out.append(m)
+            elif isinstance(m, Image):
+                try:
+                    out.append(encode_jpeg(image_rgb(m), m.header, quality))
+                except ImaError:
+                    bad_at.append(m.header.stamp)
+        if bad_at:
+            said.append(
+                f"'{topic}': {len(bad_at)} frame(s) do not decode (first at {bad_at[0]:.3f} s): "
+                "dropped"
+            )
+        return out
+    return msgs
+
+
+def _sweeps(readings: list[RangeReading], robot: Robot, topic: str, said: list[str]):
+    """``Range`` readings, one per transducer, as ring sweeps: a sweep closes when a transducer
+    it already holds reads again; a transducer not heard in a sweep keeps its last reading."""
+    sonar = robot.sensors.sonar
+    assert sonar is not None
+    n = len(sonar.transducers)
+    index = {sonar.frame_of(i): i for i in range(n)}
+    unknown = sorted({r.header.frame_id for r in readings} - set(index))
+    if unknown:
+        said.append(
+            f"'{topic}': readings in frames {', '.join(unknown[:5])} are no transducer of the "
+            f"description (frames {sonar.frame_of(0)} .. {sonar.frame_of(n - 1)}): dropped"
+        )
+    last = np.full(n, np.nan, dtype=np.float32)
+    seen: set[int] = set()
+    out: list[RangeArray] = []
+    first = None
+    for r in readings:
+        i = index.get(r.header.frame_id)
+        if i is None:
+            continue
+        if i in seen:
+            out.append(_sweep(first, last, sonar))
+            seen.clear()
+        if not seen:
+            first = r
+        seen.add(i)
+        last[i] = r.range
+    if seen:
+        out.append(_sweep(first, last, sonar))
+    return [s for s in out if np.isfinite(s.ranges).all()]
+
+
+def _sweep(first: RangeReading | None, ranges: np.ndarray, sonar: Any) -> RangeArray:
+    assert first is not None
+    msg = RangeArray(
+        range_min=first.min_range,
+        range_max=first.max_range,
+        field_of_view=first.field_of_view,
+        ranges=ranges.copy(),
+        angles=np.asarray(sonar.angles, dtype=np.float32),
+    )
+    msg.header.stamp = first.header.stamp
+    msg.header.frame_id = sonar.frame_id
+    return msg
+
+
+def _imu_as_carried(robot: Robot, topic: str, said: list[str]) -> Robot:
+    """The description with only the IMU components a ``sensor_msgs/msg/Imu`` carries."""
+    imu = robot.sensors.dmu
+    assert imu is not None
+    keep = [c for c in imu.components if c in IMU_MESSAGE_COMPONENTS]
+    lost = [c for c in imu.components if c not in keep]
+    if not lost:
+        return robot
+    said.append(
+        f"'{topic}': a sensor_msgs/msg/Imu has no {', '.join(lost)}: the trial's IMU keeps "
+        f"{', '.join(keep)}"
+    )
+    sensors = dataclasses.replace(robot.sensors, dmu=dataclasses.replace(imu, components=keep))
+    return dataclasses.replace(robot, sensors=sensors)
+
+
+def _unwrap_yaw(msgs: list[Dmu]) -> None:
+    """The IMU's yaw continuous along the trial, as the recorder keeps it."""
+    yaw = np.array([m.values[_YAW] for m in msgs])
+    ok = np.isfinite(yaw)
+    if ok.sum() > 1:
+        yaw[ok] = np.unwrap(yaw[ok])
+    for m, y in zip(msgs, yaw, strict=True):
+        values = np.array(m.values, dtype=float)
+        values[_YAW] = y
+        m.values = values
+
+
+def _metadata(
+    src: Source, robot: Robot, given: Mapping[str, Any] | None, streams: dict[str, list[Any]]
+) -> dict[str, Any]:
+    """The trial's metadata: what the source says of itself (an ima trial's record, or what
+    ``ima teach --export rosbag2`` put in the bag), then ``given``, then the robot read."""
+    meta: dict[str, Any] = {}
+    custom = src.metadata.get("custom_data", {})
+    if isinstance(custom, dict) and isinstance(custom.get(TRIAL_RECORD), str):
+        with contextlib.suppress(ValueError):
+            meta.update(json.loads(custom[TRIAL_RECORD]))
+    if TRIAL_RECORD in src.metadata:
+        from ima.recording.schemas import decode_metadata
+
+        meta.update(decode_metadata(src.metadata[TRIAL_RECORD]))
+    for key in ("robot_description", "log_epoch", "format", "software"):
+        meta.pop(key, None)
+    meta.update(given or {})
+    meta.update(
+        {
+            "robot": robot.name,
+            "robot_description": to_plain(robot),
+            "source": str(src.path),
+            "source_kind": src.kind,
+        }
+    )
+    meta.setdefault("sample_period", 1.0 / 3.0)
+    meta.setdefault("operator", "imported")
+    return meta
+
+
+def _write(out: Path, meta: dict[str, Any], streams: dict[str, list[Any]], robot: Robot) -> int:
+    """Every stream under the description's topic, in stamp order, numbered per topic."""
+    topics = {**robot.topics, "pose": TRUTH_TOPIC}
+    merged = sorted(
+        ((m.header.stamp, k, name, m) for name, msgs in streams.items() for k, m in
+         enumerate(msgs)),
+        key=lambda e: e[0],
+    )  # fmt: skip
+    with RecordingWriter(out, meta, epoch=0.0) as writer:
+        for _, k, name, msg in merged:
+            msg.header.seq = k
+            writer.write(topics[name], msg)
+        return writer.message_count

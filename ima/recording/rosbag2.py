@@ -1,0 +1,255 @@
+"""An ima trial as a rosbag2, for ROS 2 tools: ``ros2 bag play``, RViz, Foxglove, ``ima import``.
+
+Each stream goes out under its topic as the ROS 2 message type the robot's description gives
+it (the command as ``Twist`` or ``TwistStamped``, the scan as ``LaserScan``, each sonar
+transducer's reading as a ``Range`` in its own frame, odometry as ``nav_msgs/Odometry``, the
+IMU as ``Imu``, the compass as the ``MagneticField`` whose heading it read, the camera as
+``Image`` or ``CompressedImage``), the ground truth as a ``PoseStamped`` on ``/pose``, and the
+transform tree on ``/tf`` and ``/tf_static``. Stamps and log times are the trial's wall-clock
+times (its ``log_epoch`` plus each simulated stamp). The trial's metadata travels in the bag's
+``custom_data`` (``ima.trial``), so importing the bag gives the trial back with its world,
+route and start. Written with the ``rosbags`` writer, sqlite3 or MCAP storage.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ima.config import to_plain, validate
+from ima.errors import ImaError
+from ima.messages import (
+    DMU_COMPONENTS,
+    Compass,
+    CompressedImage,
+    Dmu,
+    LaserScan,
+    Message,
+    Odometry,
+    Pose2D,
+    RangeArray,
+    Twist,
+)
+from ima.recording.images import decode_image
+from ima.recording.reader import read_recording
+from ima.recording.ros_messages import FIELD_T
+from ima.recording.schemas import FrameTransforms
+from ima.recording.transforms import TF_STATIC_TOPIC, TF_TOPIC, base_frame
+from ima.recording.writer import TRIAL_RECORD
+from ima.robot import Robot, load_robot
+
+STORAGES = ("mcap", "sqlite3")
+_I = {c: i for i, c in enumerate(DMU_COMPONENTS)}
+
+
+def export_rosbag2(
+    trial: str | Path, out: str | Path, storage: str = "mcap", robot: Robot | None = None
+) -> Path:
+    """Write the ima trial ``trial`` as the rosbag2 folder ``out`` (replaced if there)."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    if storage not in STORAGES:
+        raise ImaError(f"unknown rosbag2 storage '{storage}'", hint=f"one of {STORAGES}")
+    rec = read_recording(trial)
+    if not rec.trial:
+        raise ImaError("not an ima trial: nothing to export", file=trial)
+    meta = rec.metadata
+    if robot is None:
+        described = meta.get("robot_description")
+        if isinstance(described, dict):
+            robot = validate(Robot, described, file=trial)
+        else:
+            robot = load_robot(str(meta.get("robot") or "scooter"))
+    epoch = float(meta.get("log_epoch", 0.0) or 0.0)
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    make = _Maker(ts, robot, epoch)
+    out = Path(out)
+    if out.exists():
+        shutil.rmtree(out)
+    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    streams = {t: n for n, t in {**robot.topics, "pose": "/pose"}.items()}
+    entries: list[tuple[int, str, str, Any]] = []
+    for topic, msgs in rec.messages.items():
+        name = streams.get(topic)
+        for m in msgs:
+            for ros_topic, msgtype, obj in make.convert(name, topic, m):
+                entries.append((make.ns(m.header.stamp), ros_topic, msgtype, obj))
+    entries.sort(key=lambda e: e[0])
+    writer = Writer(out, version=9, storage_plugin=plugin)
+    custom = {**meta, "robot_description": to_plain(robot)}
+    writer.set_custom_data(TRIAL_RECORD, json.dumps(custom, separators=(",", ":")))
+    with writer:
+        conns: dict[str, Any] = {}
+        for ns, topic, msgtype, obj in entries:
+            conn = conns.get(topic)
+            if conn is None:
+                conn = conns[topic] = writer.add_connection(topic, msgtype, typestore=ts)
+            writer.write(conn, ns, ts.serialize_cdr(obj, msgtype))
+    return out
+
+
+class _Maker:
+    """ima messages to ``rosbags`` message objects of the description's types."""
+
+    def __init__(self, ts: Any, robot: Robot, epoch: float) -> None:
+        self.t = ts.types
+        self.robot = robot
+        self.epoch = epoch
+
+    def ns(self, stamp: float) -> int:
+        return round((self.epoch + stamp) * 1e9)
+
+    def header(self, stamp: float, frame: str) -> Any:
+        ns = self.ns(stamp)
+        time = self.t["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000,
+                                                      nanosec=ns % 1_000_000_000)  # fmt: skip
+        return self.t["std_msgs/msg/Header"](stamp=time, frame_id=frame)
+
+    def vec(self, x: float = 0.0, y: float = 0.0, z: float = 0.0) -> Any:
+        return self.t["geometry_msgs/msg/Vector3"](x=float(x), y=float(y), z=float(z))
+
+    def quat(self, roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0) -> Any:
+        cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+        cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+        cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+        return self.t["geometry_msgs/msg/Quaternion"](
+            x=sr * cp * cy - cr * sp * sy,
+            y=cr * sp * cy + sr * cp * sy,
+            z=cr * cp * sy - sr * sp * cy,
+            w=cr * cp * cy + sr * sp * sy,
+        )
+
+    def pose(self, x: float, y: float, yaw: float) -> Any:
+        point = self.t["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=0.0)
+        return self.t["geometry_msgs/msg/Pose"](position=point, orientation=self.quat(yaw=yaw))
+
+    def convert(self, name: str | None, topic: str, m: Message) -> list[tuple[str, str, Any]]:
+        t, h = self.t, m.header
+        if isinstance(m, Twist) and name in ("cmd", "teleop"):
+            twist = t["geometry_msgs/msg/Twist"](linear=self.vec(m.v), angular=self.vec(z=m.omega))
+            if self.robot.base.cmd_type.endswith("TwistStamped"):
+                stamped = t["geometry_msgs/msg/TwistStamped"](
+                    header=self.header(h.stamp, self.robot.base.frame_id), twist=twist
+                )
+                return [(topic, "geometry_msgs/msg/TwistStamped", stamped)]
+            return [(topic, "geometry_msgs/msg/Twist", twist)]
+        if isinstance(m, LaserScan):
+            spec = self.robot.sensors.laser
+            scan = t["sensor_msgs/msg/LaserScan"](
+                header=self.header(h.stamp, h.frame_id),
+                angle_min=m.angle_min,
+                angle_max=m.angle_max,
+                angle_increment=m.angle_increment,
+                time_increment=0.0,
+                scan_time=0.0 if spec is None else 1.0 / spec.rate,
+                range_min=m.range_min,
+                range_max=m.range_max,
+                ranges=np.asarray(m.ranges, dtype=np.float32),
+                intensities=np.zeros(0, np.float32),
+            )
+            return [(topic, "sensor_msgs/msg/LaserScan", scan)]
+        if isinstance(m, RangeArray):
+            sonar = self.robot.sensors.sonar
+            out = []
+            for i, r in enumerate(np.asarray(m.ranges, dtype=float)):
+                frame = sonar.frame_of(i) if sonar is not None else f"{h.frame_id}_{i}"
+                out.append(
+                    (
+                        topic,
+                        "sensor_msgs/msg/Range",
+                        t["sensor_msgs/msg/Range"](
+                            header=self.header(h.stamp, frame),
+                            radiation_type=0,
+                            field_of_view=m.field_of_view,
+                            min_range=m.range_min,
+                            max_range=m.range_max,
+                            range=float(r),
+                        ),
+                    )
+                )
+            return out
+        if isinstance(m, Odometry):
+            cov = np.zeros(36)
+            odom = t["nav_msgs/msg/Odometry"](
+                header=self.header(h.stamp, h.frame_id or "odom"),
+                child_frame_id=base_frame(self.robot),
+                pose=t["geometry_msgs/msg/PoseWithCovariance"](
+                    pose=self.pose(m.x, m.y, m.theta), covariance=cov
+                ),
+                twist=t["geometry_msgs/msg/TwistWithCovariance"](
+                    twist=t["geometry_msgs/msg/Twist"](
+                        linear=self.vec(m.v), angular=self.vec(z=m.omega)
+                    ),
+                    covariance=cov,
+                ),
+            )
+            return [(topic, "nav_msgs/msg/Odometry", odom)]
+        if isinstance(m, Dmu):
+            v = np.nan_to_num(np.asarray(m.values, dtype=float))
+            cov = np.zeros(9)
+            imu = t["sensor_msgs/msg/Imu"](
+                header=self.header(h.stamp, h.frame_id),
+                orientation=self.quat(v[_I["roll"]], v[_I["pitch"]], v[_I["yaw"]]),
+                orientation_covariance=cov,
+                angular_velocity=self.vec(
+                    v[_I["roll_rate"]], v[_I["pitch_rate"]], v[_I["yaw_rate"]]
+                ),
+                angular_velocity_covariance=cov,
+                linear_acceleration=self.vec(v[_I["ax"]], v[_I["ay"]], v[_I["az"]]),
+                linear_acceleration_covariance=cov,
+            )
+            return [(topic, "sensor_msgs/msg/Imu", imu)]
+        if isinstance(m, Compass):
+            hd = math.radians(m.heading_deg)
+            field = t["sensor_msgs/msg/MagneticField"](
+                header=self.header(h.stamp, h.frame_id),
+                magnetic_field=self.vec(FIELD_T * math.cos(hd), FIELD_T * math.sin(hd)),
+                magnetic_field_covariance=np.zeros(9),
+            )
+            return [(topic, "sensor_msgs/msg/MagneticField", field)]
+        if isinstance(m, CompressedImage):
+            cam = self.robot.sensors.camera
+            if cam is not None and cam.message_type.endswith("/Image"):
+                rgb = decode_image(m)
+                img = t["sensor_msgs/msg/Image"](
+                    header=self.header(h.stamp, h.frame_id),
+                    height=rgb.shape[0],
+                    width=rgb.shape[1],
+                    encoding="rgb8",
+                    is_bigendian=0,
+                    step=rgb.shape[1] * 3,
+                    data=np.ascontiguousarray(rgb).reshape(-1),
+                )
+                return [(topic, "sensor_msgs/msg/Image", img)]
+            img = t["sensor_msgs/msg/CompressedImage"](
+                header=self.header(h.stamp, h.frame_id),
+                format=m.format,
+                data=np.asarray(m.data, dtype=np.uint8),
+            )
+            return [(topic, "sensor_msgs/msg/CompressedImage", img)]
+        if isinstance(m, Pose2D):
+            pose = t["geometry_msgs/msg/PoseStamped"](
+                header=self.header(h.stamp, h.frame_id or "world"),
+                pose=self.pose(m.x, m.y, m.theta),
+            )
+            return [(topic, "geometry_msgs/msg/PoseStamped", pose)]
+        if isinstance(m, FrameTransforms) and topic in (TF_TOPIC, TF_STATIC_TOPIC):
+            tfs = [
+                t["geometry_msgs/msg/TransformStamped"](
+                    header=self.header(h.stamp, tr["parent"]),
+                    child_frame_id=tr["child"],
+                    transform=t["geometry_msgs/msg/Transform"](
+                        translation=self.vec(tr["x"], tr["y"], tr["z"]),
+                        rotation=self.quat(yaw=tr["yaw"]),
+                    ),
+                )
+                for tr in m.transforms
+            ]
+            return [(topic, "tf2_msgs/msg/TFMessage", t["tf2_msgs/msg/TFMessage"](transforms=tfs))]
+        return []  # contacts and the recorder's gap notes have no ROS message here
