@@ -55,6 +55,7 @@ OPTIONAL = ("teleop", "pose")
 OFF = ("none", "")
 ANGLE_TOLERANCE = 1e-3  # rad: a scan's start and step against the description's
 _YAW = DMU_COMPONENTS.index("yaw")
+_CHECK = cv2.IMREAD_REDUCED_GRAYSCALE_8  # a frame decodes: checked at an eighth of its size
 
 
 @dataclass
@@ -272,7 +273,7 @@ def _check(stream: str, msgs: list[Any], robot: Robot, topic: str, said: list[st
         for m in msgs:
             if isinstance(m, CompressedImage):
                 arr = np.asarray(m.data, dtype=np.uint8)
-                if arr.size == 0 or cv2.imdecode(arr, cv2.IMREAD_COLOR) is None:
+                if arr.size == 0 or cv2.imdecode(arr, _CHECK) is None:
                     bad_at.append(m.header.stamp)
                     continue
                 out.append(m)

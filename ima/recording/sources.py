@@ -92,10 +92,21 @@ def open_source(path: str | Path) -> Source:
 # --- CDR through rosbags ---------------------------------------------------------------------
 
 
+_STORES: dict[tuple[str, tuple[tuple[str, str], ...]], Any] = {}
+
+
 def typestore_for(definitions: dict[str, str], distro: str = "") -> Any:
     """A ``rosbags`` typestore that reads the given ``ros2msg`` definitions (type -> text):
     the first release's store they agree with (the bag's own release first), else one of
-    just those definitions."""
+    just those definitions. Stores are kept: the bags of one robot share one."""
+    key = (distro, tuple(sorted(definitions.items())))
+    store = _STORES.get(key)
+    if store is None:
+        store = _STORES[key] = _typestore(definitions, distro)
+    return store
+
+
+def _typestore(definitions: dict[str, str], distro: str) -> Any:
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
     from rosbags.typesys.base import TypesysError
 

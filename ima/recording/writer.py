@@ -12,7 +12,6 @@ back in a viewer at the time it was recorded, its simulated stamps kept in each 
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from collections import Counter
@@ -22,6 +21,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
+import msgspec
 import numpy as np
 from mcap.writer import CompressionType, Writer
 
@@ -55,6 +55,9 @@ def _plain(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
     raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+_ENCODE = msgspec.json.Encoder(enc_hook=_plain).encode  # compact JSON, as json.dumps writes it
 
 
 class _Unbuffered:
@@ -160,8 +163,8 @@ class RecordingWriter:
         log_time = stamp_ns(self.epoch + msg.header.stamp)
         try:
             obj = codec_for(type(msg)).encode(msg, self.epoch)
-            data = json.dumps(obj, separators=(",", ":"), default=_plain).encode()
-        except (TypeError, ValueError) as exc:
+            data = _ENCODE(obj)
+        except (TypeError, ValueError, OverflowError, msgspec.EncodeError) as exc:
             raise ImaError(
                 f"a {msg.type_name} on '{topic}' cannot be recorded: {exc}",
                 file=self.path,
