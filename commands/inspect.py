@@ -3,7 +3,10 @@
 One block per trial: its duration, whether the recording is complete, how many gaps the
 recorder wrote down (and how many messages they lost), then per topic the number of samples and
 their rate. A file that cannot be read is listed, not fatal, so one bad trial does not hide the
-others; the exit status is 1 when any trial is incomplete or unreadable.
+others; the exit status is 1 when any trial is incomplete or unreadable. A recording another
+program wrote (a rosbag2 folder, an MCAP of ROS 2, protobuf or JSON channels) is "not an ima
+trial": it is listed with its topics' types and encodings, which is no failure, and with
+``--robot`` each stream the description names is matched to its topic, a missing one named.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from pathlib import Path
 
 from ima.errors import ImaError
 from ima.recording import GAPS_TOPIC, read_recording
+from ima.robot import Robot, load_robot
 
 
 @dataclass
@@ -22,6 +26,9 @@ class TopicSummary:
     topic: str
     samples: int
     rate_hz: float
+    type: str = ""
+    encoding: str = ""
+    stream: str = ""  # the robot's stream read from it (with --robot)
 
 
 @dataclass
@@ -34,21 +41,33 @@ class TrialSummary:
     lost: int = 0
     topics: list[TopicSummary] = field(default_factory=list)
     note: str | None = None
+    robot: str = ""
+    missing: list[str] = field(default_factory=list)  # described streams without their topic
 
 
-def summarize(path: Path) -> TrialSummary:
+FOREIGN = "not an ima trial"
+
+
+def summarize(path: Path, robot: Robot | None = None) -> TrialSummary:
     """One recording's summary; reading decodes only the gap records."""
+    if path.is_dir():
+        return foreign(path, robot)
     try:
         rec = read_recording(path, topics=[])
     except ImaError as exc:
         return TrialSummary(path.stem, str(path), "unreadable", note=exc.what)
+    if not rec.trial:
+        return foreign(path, robot)
     topics = []
     for topic in rec.topics:
         if topic == GAPS_TOPIC:
             continue
         t = rec.log_times[topic]
         span = float(t.max() - t.min()) if len(t) > 1 else 0.0
-        topics.append(TopicSummary(topic, len(t), (len(t) - 1) / span if span > 0 else 0.0))
+        enc, schema = rec.channels.get(topic, ("", ""))
+        topics.append(
+            TopicSummary(topic, len(t), (len(t) - 1) / span if span > 0 else 0.0, schema, enc)
+        )
     return TrialSummary(
         name=rec.name,
         path=str(path),
@@ -58,15 +77,51 @@ def summarize(path: Path) -> TrialSummary:
         lost=sum(g.missing for g in rec.gaps),
         topics=topics,
         note=rec.damage,
+        robot=str(rec.metadata.get("robot", "")),
+    )
+
+
+def foreign(path: Path, robot: Robot | None) -> TrialSummary:
+    """A recording another program wrote: its topics, and how a robot's streams map onto them."""
+    from ima.recording.importer import stream_topics
+    from ima.recording.sources import open_source
+
+    try:
+        src = open_source(path)
+    except ImaError as exc:
+        return TrialSummary(path.stem, str(path), "unreadable", note=exc.what)
+    streams = {t: s for s, t in stream_topics(robot).items()} if robot is not None else {}
+    topics = [
+        TopicSummary(c.topic, c.count, 0.0, c.msgtype, c.encoding, streams.get(c.topic, ""))
+        for c in src.channels.values()
+    ]
+    missing = []
+    if robot is not None:
+        missing = [f"{s} ({t})" for t, s in streams.items() if t not in src.channels]
+        missing = [m for m in missing if not m.startswith(("teleop", "pose"))]
+    hint = "import it with `ima import " + str(path) + " --robot NAME --out DIR`"
+    if missing:
+        hint = f"the recording lacks {', '.join(missing)}; " + hint
+    return TrialSummary(
+        path.name,
+        str(path),
+        FOREIGN,
+        topics=topics,
+        note=f"{src.kind}: {hint}",
+        robot=robot.name if robot is not None else "",
+        missing=missing,
     )
 
 
 def trial_paths(data: Path) -> list[Path]:
-    if data.is_file():
+    if data.is_file() or (data / "metadata.yaml").is_file():
         return [data]
     if not data.is_dir():
         raise ImaError("no such data folder or recording", file=data)
     paths = sorted(data.glob("trial_*.mcap"))
+    if not paths:  # a folder of bags or other MCAP files
+        paths = sorted(p for p in data.iterdir() if p.suffix == ".mcap" or
+                       (p / "metadata.yaml").is_file())  # fmt: skip
     if not paths:
         raise ImaError(
             "no trial_*.mcap recordings in the folder",
@@ -86,7 +141,10 @@ def format_table(summaries: list[TrialSummary]) -> str:
         rows = s.topics or [TopicSummary("-", 0, 0.0)]
         for i, t in enumerate(rows):
             prefix = left if i == 0 else " " * len(left)
-            lines.append(f"{prefix}{t.topic:<10}{t.samples:>8}{t.rate_hz:>7.1f} Hz")
+            what = f"  {t.type} ({t.encoding})" if s.status == FOREIGN else ""
+            if t.stream:
+                what += f" -> {t.stream}"
+            lines.append(f"{prefix}{t.topic:<10}{t.samples:>8}{t.rate_hz:>7.1f} Hz{what}")
         if s.note:
             notes.append(f"{s.name}: {s.status}: {s.note}")
     complete = sum(s.status == "complete" for s in summaries)
@@ -95,12 +153,13 @@ def format_table(summaries: list[TrialSummary]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    summaries = [summarize(p) for p in trial_paths(Path(args.data))]
+    robot = load_robot(args.robot) if args.robot else None
+    summaries = [summarize(p, robot) for p in trial_paths(Path(args.data))]
     if args.json:
         print(json.dumps([asdict(s) for s in summaries], indent=2))
     else:
         print(format_table(summaries))
-    return 0 if all(s.status == "complete" for s in summaries) else 1
+    return 0 if all(s.status in ("complete", FOREIGN) and not s.missing for s in summaries) else 1
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -112,5 +171,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     parser.add_argument("data", metavar="DATA_DIR", help="folder of trial_*.mcap (or one file)")
     parser.add_argument("--json", action="store_true", help="print the summaries as JSON")
+    parser.add_argument(
+        "--robot", default=None, help="match a ROS 2 / Foxglove recording's topics to this robot"
+    )
     parser.set_defaults(func=run)
     return parser

@@ -24,6 +24,11 @@ def register(subparsers: Any) -> None:
     p.add_argument("--rho-threshold", type=float, default=None, help="min max|rho|")
     p.add_argument("--min-separation", type=float, default=None, help="0 disables")
     p.add_argument("--no-report", action="store_true", help="skip the figures and report.md")
+    p.add_argument(
+        "--robot",
+        default=None,
+        help="robot description to read the trials with (default: the one each trial names)",
+    )
     p.set_defaults(func=run)
 
 
@@ -53,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("always")
         warnings.showwarning = lambda m, *a, **k: print(f"warning: {m}", file=sys.stderr)
-        trials = load_trials(args.data)
+        trials = load_trials(args.data, robot=args.robot)
         result = learn(trials, config, _progress)
     out = Path(args.out)
     if not args.no_report:

@@ -62,6 +62,8 @@ class TeachPlan:
     time_limit: float | None = None
     camera: bool = True
     overwrite: bool = False
+    export: str | None = None  # "rosbag2": each trial also as a rosbag2 folder under out/rosbag2
+    export_storage: str = "mcap"
 
 
 @dataclass
@@ -296,6 +298,14 @@ def teach(plan: TeachPlan, stream: TextIO | None = None) -> list[TrialResult]:
         results.append(result)
     reached = sum(r.reached for r in results)
     out.write(f"{reached}/{len(results)} trial(s) reached the target\n")
+    if plan.export == "rosbag2":
+        from ima.recording.rosbag2 import export_rosbag2
+
+        for r in results:
+            bag = plan.out / "rosbag2" / Path(r.path).stem
+            export_rosbag2(r.path, bag, storage=plan.export_storage)
+            r.extra["rosbag2"] = str(bag)
+            out.write(f"{Path(r.path).name} -> {bag} (rosbag2, {plan.export_storage})\n")
     plan_values = {k: str(v) if isinstance(v, Path) else v for k, v in asdict(plan).items()}
     summary = {"plan": plan_values, "trials": [asdict(r) for r in results]}
     plan.out.mkdir(parents=True, exist_ok=True)
@@ -318,6 +328,8 @@ def _run(args: argparse.Namespace) -> int:
         time_limit=args.time_limit,
         camera=not args.no_camera,
         overwrite=args.overwrite,
+        export=args.export,
+        export_storage=args.export_storage,
     )
     results = teach(plan)
     return 0 if all(r.reached for r in results) or plan.keyboard else 1
@@ -346,4 +358,13 @@ def register(subparsers: Any) -> None:
     p.add_argument("--time-limit", type=float, default=None, help="seconds per trial at most")
     p.add_argument("--no-camera", action="store_true", help="record without camera frames")
     p.add_argument("--overwrite", action="store_true", help="replace recordings in --out")
+    p.add_argument(
+        "--export",
+        choices=("rosbag2",),
+        default=None,
+        help="also write each trial as a rosbag2 folder under OUT/rosbag2/",
+    )
+    p.add_argument(
+        "--export-storage", choices=("mcap", "sqlite3"), default="mcap", help="rosbag2 storage"
+    )
     p.set_defaults(func=_run)
