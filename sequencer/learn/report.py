@@ -333,6 +333,29 @@ def report_figures(result: LearnResult) -> Iterator[ReportFigure]:
         )
 
 
+def sensors_section(result: LearnResult) -> list[str]:
+    """Which sensors the trials' robot has, and which candidate features they gave."""
+    from sequencer.learn.pipeline import trial_layout
+
+    first = next(iter(result.trials.values()), None)
+    if first is None:
+        return []
+    layout = trial_layout(first)
+    robot = first.metadata.get("robot", "")
+    md = ["## Sensors and candidate features", ""]
+    md += [f"Robot `{robot}`." if robot else "Robot: not named by the recordings.", ""]
+    md += ["| sensor | what it gives | candidate features |", "|---|---|---|"]
+    prefixes = {"camera": ("hue.", "saturation", "brightness", "edges."), "compass": ("compass",)}
+    for name, what in layout.sensors().items():
+        starts = prefixes.get(name, (f"{name}.",))
+        feats = [n for n in result.names if n.startswith(starts)]
+        md.append(f"| {name} | {what} | {len(feats)}: {', '.join(feats)} |")
+    absent = [s for s in ("laser", "sonar", "odom", "dmu", "compass", "camera")
+              if s not in layout.sensors()]  # fmt: skip
+    md += ["", f"Absent: {', '.join(absent) or 'none'}; {len(result.names)} candidates.", ""]
+    return md
+
+
 def write_report(result: LearnResult, out: str | Path) -> Path:
     """Figures under ``out/figures`` and ``out/report.md``; returns the report's path."""
     out = Path(out)
@@ -354,6 +377,7 @@ def write_report(result: LearnResult, out: str | Path) -> Path:
         )
     if result.notes:
         md += ["Notes:", ""] + [f"- {n}" for n in result.notes] + [""]
+    md += sensors_section(result)
     md += [
         "## Chain",
         "",
