@@ -63,7 +63,13 @@ def learned_text(result: Any) -> str:
     return "\n".join(rows)
 
 
-def run_demo(out: Path, trials: int = 10, seed: int = 0, stream: TextIO | None = None) -> dict:
+def run_demo(
+    out: Path,
+    trials: int = 10,
+    seed: int = 0,
+    stream: TextIO | None = None,
+    robot: str = "scooter",
+) -> dict:
     """Teach, learn, evaluate; returns the summaries by policy (also in ``out/results.json``)."""
     from commands.harness.evaluation import evaluate, plot_trajectories
     from commands.teach import TeachPlan, teach
@@ -71,8 +77,11 @@ def run_demo(out: Path, trials: int = 10, seed: int = 0, stream: TextIO | None =
     say = stream if stream is not None else sys.stdout
     t0 = time.monotonic()
     recordings, model = out / "recordings", out / "model"
-    say.write(f"== 1/3 teach: five scripted trials of fgh3/route1 into {recordings}\n")
-    teach(TeachPlan(world="fgh3", route="route1", trials=5, out=recordings, overwrite=True), say)
+    say.write(f"== 1/3 teach: five scripted trials of fgh3/route1 ({robot}) into {recordings}\n")
+    plan = TeachPlan(
+        world="fgh3", route="route1", robot=robot, trials=5, out=recordings, overwrite=True
+    )
+    teach(plan, say)
     say.write(f"== 2/3 learn: the FSM into {model}\n")
     say.flush()
     result = learn_model(recordings, model, say)
@@ -86,7 +95,10 @@ def run_demo(out: Path, trials: int = 10, seed: int = 0, stream: TextIO | None =
             say.write(f"[evaluate] {text}\n")
             say.flush()
 
-        r = evaluate("fgh3", "route1", model / "fsm.yaml", trials, seed, policy, progress=progress)
+        r = evaluate(
+            "fgh3", "route1", model / "fsm.yaml", trials, seed, policy, progress=progress,
+            robot=robot,
+        )  # fmt: skip
         say.write(r.table() + "\n\n")
         results.append(r)
     summaries = [r.summary() for r in results]
@@ -122,7 +134,7 @@ def run_demo(out: Path, trials: int = 10, seed: int = 0, stream: TextIO | None =
 
 
 def _run(args: argparse.Namespace) -> int:
-    doc = run_demo(Path(args.out), args.trials, args.seed)
+    doc = run_demo(Path(args.out), args.trials, args.seed, robot=args.robot)
     return 0 if doc["learned"]["successes"] == doc["learned"]["trials"] else 1
 
 
@@ -135,4 +147,5 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", default="ima-demo", help="folder for everything the demo makes")
     p.add_argument("--trials", type=int, default=10, help="evaluation trials per policy")
     p.add_argument("--seed", type=int, default=0, help="seed of the evaluation starts")
+    p.add_argument("--robot", default="scooter", help="built-in robot or description file")
     p.set_defaults(func=_run)
