@@ -85,3 +85,48 @@ def test_camera_features_of_a_long_batch_equal_those_frame_by_frame():
             assert tab[name][k] == one[name][0]
     hues = np.stack([tab[f"hue.{i}"] for i in range(10)])
     assert np.all(hues.sum(axis=0) <= 120 * 160)
+
+
+def test_features_come_from_the_robots_sensors():
+    tb3 = SensorLayout.of(load_robot("turtlebot3"))
+    names = candidates(tb3)
+    assert not [n for n in names if n.startswith("sonar") or n == "compass"]
+    assert [n for n in names if n.startswith("dmu.")] == [
+        "dmu.ax", "dmu.ay", "dmu.az", "dmu.roll", "dmu.pitch", "dmu.yaw",
+        "dmu.roll_rate", "dmu.pitch_rate", "dmu.yaw_rate",
+    ]  # fmt: skip
+    assert {"laser.front", "laser.left", "laser.right", "hue.0", "odom.theta"} <= set(names)
+    ring = SensorLayout(sonar=24)
+    assert [n for n in candidates(ring) if n.startswith("sonar.")][-1] == "sonar.23"
+    assert "laser.front" not in candidates(SensorLayout())
+
+
+def test_laser_sectors_are_by_bearing_on_a_full_turn_scan():
+    """360 beams from 0 to 359 degrees: ahead is beams 355..359 and 0..5, left 85..95."""
+    tb3 = SensorLayout.of(load_robot("turtlebot3"))
+    ranges = np.full((1, 360), 3.0)
+    ranges[0, list(range(355, 360)) + list(range(6))] = 1.0  # a wall ahead
+    ranges[0, 85:96] = 2.0
+    ranges[0, 265:276] = 0.5
+    tab = compute_features({"laser": ranges}, layout=tb3)
+    assert tab["laser.front"][0] == 1.0 and tab["laser.left"][0] == 2.0
+    assert tab["laser.right"][0] == 0.5
+    # a run of far beams across the first beam wraps round: 350..359 and 0..9
+    ranges = np.full((1, 360), 1.0)
+    ranges[0, list(range(350, 360)) + list(range(10))] = 3.4
+    tab = compute_features({"laser": ranges}, names=["laser.longest_segment"], layout=tb3)
+    assert tab["laser.longest_segment"][0] == 20
+    with pytest.raises(ImaError, match="181 beams and the robot's description 360"):
+        compute_features({"laser": np.ones((1, 181))}, names=["laser.front"], layout=tb3)
+
+
+def test_scooter_sectors_are_those_of_the_beam_indices():
+    """Scooter's 181 beams one degree apart: the sectors by angle are beams 85..95, 175..180
+    and 0..5, as they were by index."""
+    scooter = SensorLayout.of(load_robot("scooter"))
+    rng = np.random.default_rng(1)
+    ranges = rng.uniform(0.5, 9.0, (50, 181))
+    tab = compute_features({"laser": ranges}, layout=scooter)
+    np.testing.assert_array_equal(tab["laser.front"], np.median(np.minimum(ranges[:, 85:96], 8), 1))
+    np.testing.assert_array_equal(tab["laser.left"], np.median(np.minimum(ranges[:, 175:], 8), 1))
+    np.testing.assert_array_equal(tab["laser.right"], np.median(np.minimum(ranges[:, :6], 8), 1))
