@@ -8,7 +8,9 @@ simulated clock, the step protocol of :mod:`ima.lockstep`. It dies with its laun
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
+import gc
 import json
 import logging
 import math
@@ -28,6 +30,7 @@ from ima.errors import ImaError
 from ima.graph import Graph
 from ima.lockstep import Lockstep
 from ima.messages import Message, decode, encode, pack
+from ima.security import Curve, load_curve, this_key
 from ima.transport import (
     ACKS,
     CONTROL,
@@ -37,6 +40,7 @@ from ima.transport import (
     MARK,
     ZERO_COPY,
     InputSocket,
+    bind,
     connect_options,
     marker,
     read,
@@ -55,6 +59,8 @@ _CLOCK_OFFSET = len(topic_prefix("clock"))
 _RCVTIMEO = zmq.RCVTIMEO
 _CONTROL_CHECK = 0.1  # s: how often a worker blocked on its one input looks at its control socket
 _pack_head = HEAD.pack
+# the socket's own send, without pyzmq's Python wrapper (routing ids and groups, unused here)
+_send = zmq.backend.Socket.send
 
 
 class _ProcessPort:
@@ -79,7 +85,14 @@ class _ProcessPort:
 class AgentProcess:
     """The sockets and the loop around one agent in its own process."""
 
-    def __init__(self, graph: Graph, name: str, ends: dict[str, str], restarted: bool) -> None:
+    def __init__(
+        self,
+        graph: Graph,
+        name: str,
+        ends: dict[str, str],
+        restarted: bool,
+        curve: Curve | None = None,
+    ) -> None:
         self.graph = graph
         self.name = name
         self.spec = graph.agents[name]
@@ -97,22 +110,36 @@ class AgentProcess:
         self.index = index[name]
         ctx = self.ctx = zmq.Context()
         ctx.setsockopt(zmq.LINGER, 0)
+        self.curve = curve
+        if curve is not None:
+            curve.start(ctx)  # before the first bind: the ZAP handler must be there
+        here = self.spec.host
+        hosts = graph.hosts
+
+        def server_of(agent: str) -> str:
+            """Whose public key a connection to ``agent``'s endpoints expects."""
+            if hosts:
+                return graph.agents[agent].host or ""
+            return this_key(graph, None)
 
         self.pubs: dict[str, tuple[zmq.Socket, bytes]] = {}
         self.expected: dict[str, int] = {}
         for output in self.spec.cls.outputs:
             sock = ctx.socket(zmq.XPUB)
             sock.setsockopt(zmq.XPUB_VERBOSE, 1)
+            if curve is not None:
+                curve.serve(sock)
             fed = graph.subscribers(f"{name}/{output}")
             # A queue input is promised every message up to its depth: the publisher's pipe
             # must hold as many, or PUB drops them at its high-water mark before they leave.
             depth = max([c.depth for _, c in fed if c.policy == "queue"], default=0)
             sock.setsockopt(zmq.SNDHWM, max(HWM, depth))
-            sock.bind(ends[f"{name}/{output}"])
+            bind(sock, ends[f"{name}/{output}"])
             self.pubs[output] = (sock, topic_prefix(output))
-            subs = len(fed)
+            # the start waits for this host's subscribers; another host's join when they come
+            subs = len([a for a, _ in fed if graph.agents[a].host == here])
             if self.sim and self.is_owner and output == "clock":
-                subs += len(graph.order) - 1
+                subs += sum(1 for a in graph.order if a != name and graph.agents[a].host == here)
             self.expected[output] = subs
 
         self.inputs: list[InputSocket] = []
@@ -121,7 +148,10 @@ class AgentProcess:
             connect_options(sock)
             sock.setsockopt(zmq.RCVHWM, HWM if conn.policy == "latest" else max(conn.depth, 1))
             sock.setsockopt(zmq.SUBSCRIBE, b"")
-            sock.connect(ends[conn.address])
+            if curve is not None:
+                curve.connect(sock, server_of(conn.agent), ends[conn.address])
+            else:
+                sock.connect(ends[conn.address])
             inp = InputSocket(conn, sock, index[conn.agent], True, slot)
             self.inputs.append(inp)
 
@@ -130,13 +160,20 @@ class AgentProcess:
             self.clock_sub = ctx.socket(zmq.SUB)
             connect_options(self.clock_sub)
             self.clock_sub.setsockopt(zmq.SUBSCRIBE, b"")
-            self.clock_sub.connect(ends[f"{graph.clock_owner}/clock"])
+            clock_end = ends[f"{graph.clock_owner}/clock"]
+            if curve is not None:
+                curve.connect(self.clock_sub, server_of(graph.clock_owner or ""), clock_end)
+            else:
+                self.clock_sub.connect(clock_end)
 
         self.service_sock: zmq.Socket | None = None
         if self.spec.cls.services:
             self.service_sock = ctx.socket(zmq.ROUTER)
-            self.service_sock.bind(ends[service_key(name)])
+            if curve is not None:
+                curve.serve(self.service_sock)
+            bind(self.service_sock, ends[service_key(name)])
         self._requesters: dict[str, zmq.Socket] = {}
+        self._server_of = server_of
 
         self.control = ctx.socket(zmq.DEALER)
         self.control.setsockopt(zmq.IDENTITY, name.encode())
@@ -147,7 +184,7 @@ class AgentProcess:
         if graph.lockstep:
             if self.is_owner:
                 acks = ctx.socket(zmq.PULL)
-                acks.bind(ends[ACKS])
+                bind(acks, ends[ACKS])
             else:
                 acks = ctx.socket(zmq.PUSH)
                 connect_options(acks)
@@ -168,12 +205,12 @@ class AgentProcess:
         arrays = pack(msg, parts, INLINE)
         parts.append(_pack_head(self.step, self.ordinal, len(arrays)))
         if not arrays:
-            sock.send(b"".join(parts))
+            _send(sock, b"".join(parts))
             return
-        sock.send(b"".join(parts), _MORE)
+        _send(sock, b"".join(parts), _MORE)
         last = len(arrays) - 1
         for i, frame in enumerate(arrays):
-            sock.send(frame, _MORE if i < last else 0, copy=len(frame) < ZERO_COPY)
+            _send(sock, frame, _MORE if i < last else 0, copy=len(frame) < ZERO_COPY)  # type: ignore[call-overload]
 
     def send_markers(self, step: int) -> None:
         for sock, prefix in self.pubs.values():
@@ -196,7 +233,10 @@ class AgentProcess:
             sock.setsockopt(zmq.REQ_RELAXED, 1)
             sock.setsockopt(zmq.REQ_CORRELATE, 1)
             connect_options(sock)
-            sock.connect(end)
+            if self.curve is not None:
+                self.curve.connect(sock, self._server_of(agent), end)
+            else:
+                sock.connect(end)
             self._requesters[agent] = sock
         sock.send_multipart([service.encode(), *encode(msg)])
         if not sock.poll(int(timeout * 1000)):
@@ -216,6 +256,9 @@ class AgentProcess:
             poller.register(sock, zmq.POLLIN)
         lookup = {sock: out for out, (sock, _) in self.pubs.items()}
         while any(counts[o] < self.expected[o] for o in counts):
+            self.receive_control()  # a stop while the graph is still starting
+            if self.stopping:
+                return
             left = deadline - time.monotonic()
             if left <= 0:
                 missing = [o for o in counts if counts[o] < self.expected[o]]
@@ -240,8 +283,11 @@ class AgentProcess:
         return False
 
     def check_parent(self) -> None:
+        """Stop when the launcher is gone; reconnect inputs whose CURVE handshake failed."""
         if os.getppid() != PARENT:
             self.stopping = True
+        if self.curve is not None:
+            self.curve.heal()
 
     # --- the loop ---------------------------------------------------------------------------
     def run(self) -> None:
@@ -268,14 +314,14 @@ class AgentProcess:
             handlers[lock.acks] = lock.receive_acks
         items = [(sock, zmq.POLLIN) for sock in handlers]
 
-        next_check = time.monotonic() + 0.5
+        next_check = time.monotonic() + _CONTROL_CHECK
         poll = zmq.zmq_poll
         while not self.stopping:
             timeout = lock.advance() if lock is not None else self._tick(0.5)
             for sock, _ in poll(items, math.ceil(timeout * 1000)):
                 handlers[sock]()
             if time.monotonic() > next_check:
-                next_check = time.monotonic() + 0.5
+                next_check = time.monotonic() + _CONTROL_CHECK
                 self.check_parent()
 
     def _tick(self, longest: float) -> float:
@@ -300,12 +346,19 @@ class AgentProcess:
         deliver = self.agent._deliver
         monotonic = time.monotonic
         ticking = self.schedule is not None and (not self.sim or self.is_owner)
-        waiting = math.ceil(_CONTROL_CHECK * 1000)
+        waiting = waiting_max = math.ceil(_CONTROL_CHECK * 1000)
         sock.setsockopt(_RCVTIMEO, waiting)
         next_check = monotonic() + _CONTROL_CHECK
+        wall = time.time
+        schedule = self.schedule
+        due = -math.inf  # the next tick, in the clock _tick reads
         while not self.stopping:
             if ticking:
-                ms = math.ceil(self._tick(_CONTROL_CHECK) * 1000)
+                left = due - wall()
+                if left <= 0.0:
+                    left = self._tick(_CONTROL_CHECK)
+                    due = schedule.next if schedule is not None and schedule.next else due
+                ms = waiting_max if left >= _CONTROL_CHECK else math.ceil(max(left, 0.0) * 1000)
                 if ms != waiting:
                     sock.setsockopt(_RCVTIMEO, ms)
                     waiting = ms
@@ -383,8 +436,12 @@ class AgentProcess:
                 return
             if frames[0] == b"stop":
                 self.stopping = True
+            elif frames[0] == b"down" and self.lockstep is not None:
+                self.lockstep.agent_down(frames[1].decode())
 
     def close(self) -> None:
+        if self.curve is not None:
+            self.curve.stop()
         self.ctx.destroy(linger=0)
 
 
@@ -424,7 +481,8 @@ def main(argv: list[str] | None = None) -> int:
     runtime: AgentProcess | None = None
     try:
         graph = Graph.from_dict(spec["graph"])
-        runtime = AgentProcess(graph, name, spec["endpoints"], restarted)
+        curve = load_curve(graph, spec.get("as_host"), spec.get("keys"))
+        runtime = AgentProcess(graph, name, spec["endpoints"], restarted, curve)
 
         def on_term(signum: int, frame: Any) -> None:
             stop["flag"] = True
@@ -433,7 +491,8 @@ def main(argv: list[str] | None = None) -> int:
 
         signal.signal(signal.SIGTERM, on_term)
         runtime.agent.setup()
-        runtime.wait_subscribers(3.0 if restarted else 20.0)
+        gc.freeze()  # what the imports and setup made lives on: spare it every full collection
+        runtime.wait_subscribers(3.0 if restarted else 20.0 + 0.5 * len(graph.order))
         if runtime.wait_start():
             profile_dir = os.environ.get("IMA_PROFILE")
             if profile_dir:  # a cProfile of the loop per agent, for finding where time goes
@@ -445,6 +504,9 @@ def main(argv: list[str] | None = None) -> int:
                 runtime.run()
         runtime.agent.teardown()
         runtime.agent._report_gaps()
+        with contextlib.suppress(zmq.ZMQError):  # the launcher need not wait for the exit
+            runtime.control.send(b"done", zmq.NOBLOCK)
+            runtime.control.close(linger=500)
         return 0
     except BaseException as exc:  # report every failure to the launcher, then die non-zero
         text = traceback.format_exc()
