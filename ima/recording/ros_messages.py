@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from ima.errors import ImaError
+from ima.geometry import wrap_degrees
 from ima.messages import (
     DMU_COMPONENTS,
     Compass,
@@ -262,7 +263,7 @@ def _imu(obj: Any, log_time: float) -> Dmu:
 def _compass(obj: Any, log_time: float) -> Compass:
     mx = float(_get(obj, "magnetic_field", "x", default=0.0))
     my = float(_get(obj, "magnetic_field", "y", default=0.0))
-    heading = math.degrees(math.atan2(my, mx)) % 360.0
+    heading = float(wrap_degrees(math.degrees(math.atan2(my, mx))))  # [0, 360), never 360
     return Compass(header=_header(obj, log_time), heading_deg=heading)
 
 

@@ -322,3 +322,45 @@ def test_a_third_party_mcap_is_not_an_ima_trial_rather_than_incomplete(tmp_path)
 
     s = summarize(path)
     assert s.status == "not an ima trial" and "ima import" in (s.note or "")
+
+
+def test_a_scooter_bag_of_range_sonars_and_a_magnetometer_imports(tmp_path):
+    """17 transducers as one Range each per sweep (frames sonar_0 .. sonar_16), the compass as
+    the magnetic field whose heading it reads, the command stamped (TwistStamped)."""
+    scooter = load_robot("scooter")
+    sonar = scooter.sensors.sonar
+    msgs = []
+    for k in range(N):
+        t = T0 + 0.1 * k
+        twist = T["geometry_msgs/msg/TwistStamped"](
+            header=header(t, "base_link"),
+            twist=T["geometry_msgs/msg/Twist"](linear=vec(0.3), angular=vec(z=0.1 * k)),
+        )
+        msgs.append(("/cmd", "geometry_msgs/msg/TwistStamped", t, twist))
+        for i in range(17):
+            r = T["sensor_msgs/msg/Range"](
+                header=header(t + 1e-3 * i, sonar.frame_of(i)), radiation_type=0,
+                field_of_view=0.4, min_range=0.5, max_range=10.0, range=1.0 + i + 0.01 * k,
+            )  # fmt: skip
+            msgs.append(("/sonar", "sensor_msgs/msg/Range", t + 1e-3 * i, r))
+        h = math.radians(350.0 + 2.0 * k)  # passes north at k = 5
+        field = T["sensor_msgs/msg/MagneticField"](
+            header=header(t, "compass"),
+            magnetic_field=vec(5e-5 * math.cos(h), 5e-5 * math.sin(h), -3e-5),
+            magnetic_field_covariance=np.zeros(9),
+        )
+        msgs.append(("/compass", "sensor_msgs/msg/MagneticField", t, field))
+    bag = write_bag(tmp_path / "bag", msgs)
+    drop = {n: "none" for n in ("laser", "odom", "dmu", "camera")}
+    result = import_recording(bag, scooter, tmp_path / "trial_000.mcap", overrides=drop)
+    assert not result.warnings
+    rec = read_recording(tmp_path / "trial_000.mcap")
+    sweeps = rec.messages["/sonar"]
+    assert len(sweeps) == N and sweeps[0].ranges.shape == (17,)
+    np.testing.assert_allclose(sweeps[4].ranges, 1.0 + np.arange(17) + 0.04, rtol=1e-6)
+    assert sweeps[4].header.stamp == pytest.approx(T0 + 0.4)
+    headings = [m.heading_deg for m in rec.messages["/compass"]]
+    np.testing.assert_allclose(headings, (350.0 + 2.0 * np.arange(N)) % 360.0, atol=1e-9)
+    assert rec.messages["/cmd"][7].omega == pytest.approx(0.7)
+    layout = load_trial(tmp_path / "trial_000.mcap", frames=False).metadata["sensor_layout"]
+    assert layout.sonar == 17 and layout.compass and layout.laser_bearings is None
