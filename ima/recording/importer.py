@@ -31,6 +31,7 @@ import contextlib
 import dataclasses
 import json
 import math
+import struct
 import time
 from collections import defaultdict
 from collections.abc import Mapping
@@ -43,7 +44,17 @@ import numpy as np
 
 from ima.config import to_plain
 from ima.errors import ImaError
-from ima.messages import DMU_COMPONENTS, CompressedImage, Dmu, Image, LaserScan, Message, RangeArray
+from ima.messages import (
+    DMU_COMPONENTS,
+    CompressedImage,
+    Dmu,
+    Header,
+    Image,
+    LaserScan,
+    Message,
+    RangeArray,
+    Twist,
+)
 from ima.recording.images import encode_jpeg, image_rgb
 from ima.recording.ros_messages import RangeReading, as_object, reader_for
 from ima.recording.sources import Source, open_source
@@ -129,13 +140,25 @@ def import_recording(
     failed: dict[str, list[float]] = defaultdict(list)
     reports = {s: StreamReport(t, src.channels[t].msgtype) for s, t in chosen.items()}
     count = 0
-    for topic, log_ns, obj in src.messages(by_topic):
+    fast = {  # plain CDR Twists, the commonest message, parsed without the generic decoder
+        t
+        for s, t in chosen.items()
+        if s in ("cmd", "teleop")
+        and src.channels[t].encoding == "cdr"
+        and src.channels[t].msgtype == "geometry_msgs/msg/Twist"
+    }
+    for topic, log_ns, obj in src.messages(by_topic, raw=fast):
         stream = by_topic[topic]
         log_time = log_ns * 1e-9
         count += 1
         try:
-            msg = obj if isinstance(obj, Message) else readers[stream](_wrap(obj), log_time)
-        except (AttributeError, TypeError, ValueError, ImaError):
+            if topic in fast:
+                msg = cdr_twist(obj, log_time)
+            elif isinstance(obj, Message):
+                msg = obj
+            else:
+                msg = readers[stream](_wrap(obj), log_time)
+        except (AttributeError, TypeError, ValueError, ImaError, struct.error):
             failed[stream].append(log_time)
             continue
         collected[stream].append((msg.header.stamp, msg))
@@ -185,6 +208,17 @@ def import_recording(
         streams=reports,
         warnings=said,
     )
+
+
+_LE, _BE = struct.Struct("<6d"), struct.Struct(">6d")
+
+
+def cdr_twist(raw: bytes | memoryview, log_time: float) -> Twist:
+    """A CDR ``geometry_msgs/msg/Twist`` (linear x y z, angular x y z after the 4-byte
+    encapsulation header) as a Twist stamped with its log time."""
+    little = raw[1] & 1  # representation identifier: CDR_LE is 0x0001
+    values = (_LE if little else _BE).unpack_from(raw, 4)
+    return Twist(header=Header(stamp=log_time), v=values[0], omega=values[5])
 
 
 def _wrap(obj: Any) -> Any:

@@ -50,13 +50,16 @@ class Source:
     kind: str
     channels: dict[str, Channel]
     metadata: dict[str, Any] = field(default_factory=dict)
-    _iterate: Callable[[set[str]], Iterator[tuple[str, int, Any]]] | None = None
+    _iterate: Callable[[set[str], set[str]], Iterator[tuple[str, int, Any]]] | None = None
 
-    def messages(self, topics: Iterable[str]) -> Iterator[tuple[str, int, Any]]:
+    def messages(
+        self, topics: Iterable[str], raw: Iterable[str] = ()
+    ) -> Iterator[tuple[str, int, Any]]:
         """(topic, log time ns, decoded message) of ``topics``, in file order (an ima trial's
-        own channels come decoded as ima messages)."""
+        own channels come decoded as ima messages); the CDR bytes as they are for the topics
+        in ``raw``."""
         assert self._iterate is not None
-        return self._iterate(set(topics))
+        return self._iterate(set(topics), set(raw))
 
 
 def open_source(path: str | Path) -> Source:
@@ -163,12 +166,13 @@ def _rosbag2(path: Path) -> Source:
         if ch.msgtype not in store.types:
             ch.readable, ch.why = False, f"no definition of {ch.msgtype}"
 
-    def iterate(topics: set[str]) -> Iterator[tuple[str, int, Any]]:
+    def iterate(topics: set[str], keep: set[str]) -> Iterator[tuple[str, int, Any]]:
         with Reader(path) as r:
             conns = [c for c in r.connections if c.topic in topics and channels[c.topic].readable]
             deserialize = store.deserialize_cdr
             for conn, timestamp, raw in r.messages(connections=conns):
-                yield conn.topic, timestamp, deserialize(raw, conn.msgtype)
+                topic = conn.topic
+                yield topic, timestamp, raw if topic in keep else deserialize(raw, conn.msgtype)
 
     metadata = {"custom_data": custom} if isinstance(custom, dict) else {}
     return Source(path, f"rosbag2 ({storage})", channels, metadata, iterate)
@@ -230,7 +234,7 @@ def _mcap(path: Path) -> Source:
         else:
             entry.count += counts.get(cid, 0)
 
-    def iterate(topics: set[str]) -> Iterator[tuple[str, int, Any]]:
+    def iterate(topics: set[str], keep: set[str]) -> Iterator[tuple[str, int, Any]]:
         with path.open("rb") as f:
             reader = make_reader(f) if summary is not None else NonSeekingReader(f)
             try:
@@ -238,7 +242,9 @@ def _mcap(path: Path) -> Source:
                     topics=list(topics), log_time_order=False
                 ):
                     decode = decoders.get(channel.id)
-                    if decode is not None:
+                    if channel.topic in keep and channel.message_encoding == "cdr":
+                        yield channel.topic, message.log_time, message.data
+                    elif decode is not None:
                         t = message.log_time
                         yield channel.topic, t, decode(message.data, t * 1e-9)
             except McapError as exc:
