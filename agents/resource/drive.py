@@ -27,6 +27,22 @@ person who has walked on would otherwise refuse a turn into the space they left.
 cover a robot crawling at a walker's pace (0.25 m/s) past a 0.6 m box, its corner level with
 the rear the whole while; much longer, and the ghosts people leave behind the laser wall the
 robot in.
+
+The emergency stop is only as good as what it sees, so the drive keeps a deadman on its range
+sensors too (``sensors``, by default every range sensor the robot's description has: the laser
+and the sonar ring). A sensor that has said nothing for longer than ``sensor_timeout`` (0.3 s of
+graph time, three scans at 10 Hz, or two periods of a slower sensor; never heard counts as
+silent) or whose newest message has no valid reading at all (every range NaN, negative or
+below the minimum, or none) stops the base exactly as a silent command layer does, and the
+status says which sensor and why (``blind``, values of :class:`Blind`; ``halt``, a
+:class:`Halt`). With the drive's 20 Hz tick and the base's next step that is a stop at most
+0.4 s after the last good scan; the sensor's next good scan lets the winner drive again.
+``estop: false`` (a test without the emergency stop) drives blind: nothing is watched then.
+
+This agent is the robot's *one* way to its base. A base resource agent (the simulator here, a
+link to a real base controller on the robot) keeps its own contract beneath it: it stops the
+wheels within the robot's ``cmd_timeout`` of the last command it received, whoever died, the
+drive included (see ``docs/safety.md``).
 """
 
 from __future__ import annotations
@@ -54,6 +70,7 @@ from ima.robot import Robot, load_robot
 LAYER_INPUTS = ("reflex", "teleop", "sequencer", "auto", "avoid", "wander", "layer0", "layer1")
 RANGE_SENSORS = ("laser", "sonar")  # what the emergency stop sees by; the drive watches them
 SENSOR_TIMEOUT = 0.3  # s of graph time without a scan before the base stops
+FIRST_WORD = 2.0  # s of graph time a watched sensor may take to be heard before it is logged
 
 
 class Blind(enum.StrEnum):
@@ -124,7 +141,7 @@ class DriveAgent(Agent):
         turn_margin: Distance = 0.05
         echo_memory: Seconds = 6.0
         sensors: list[str] | None = None
-        sensor_timeout: Seconds = SENSOR_TIMEOUT
+        sensor_timeout: Seconds | None = None  # default: see :func:`sensor_timeout`
 
         def __post_init__(self) -> None:
             if not self.layers:
@@ -143,9 +160,10 @@ class DriveAgent(Agent):
                     have = [s for s in RANGE_SENSORS if s in robot.present]
                     what = f"'{name}' is not a range sensor of robot '{robot.name}' ({have})"
                     raise ParamError(what, f"sensors[{i}]")
-            for name in watched_sensors(robot, self.sensors) if self.sensor_timeout else []:
+            given = self.sensor_timeout
+            for name in watched_sensors(robot, self.sensors) if given else []:
                 period = 1.0 / getattr(robot.sensors, name).rate
-                if self.sensor_timeout <= period:
+                if given is not None and given <= period:
                     what = (
                         f"sensor_timeout {self.sensor_timeout:g} s is not longer than the "
                         f"{name}'s period ({period:g} s at its described rate)"
@@ -167,10 +185,12 @@ class DriveAgent(Agent):
         self.state = DriveState(Command(), None, False, 0)
         self._ignored: set[str] = set()
         self._echoes: list[tuple[float, np.ndarray]] = []  # (stamp, laser echoes, odom frame)
-        watched = watched_sensors(robot, p.sensors) if p.estop and p.sensor_timeout else []
-        self.watched: tuple[str, ...] = tuple(watched)
+        off = not p.estop or p.sensor_timeout == 0.0
+        self.watched: tuple[str, ...] = () if off else tuple(watched_sensors(robot, p.sensors))
+        self.sensor_timeout = sensor_timeout(robot, self.watched, p.sensor_timeout)
         self._valid: dict[str, bool] = {}  # watched sensor -> its newest message had a reading
         self._blind_said: dict[str, Blind] = {}
+        self._first_tick: float | None = None
 
     def on_input(self, name: str, msg: Message) -> None:
         if name == "laser":
@@ -249,7 +269,7 @@ class DriveAgent(Agent):
         out: dict[str, Blind] = {}
         for name in self.watched:
             msg = self.latest.get(name)
-            if msg is None or abs(now - msg.header.stamp) > self.params.sensor_timeout:
+            if msg is None or abs(now - msg.header.stamp) > self.sensor_timeout:
                 out[name] = Blind.SILENT
             elif not self._valid.get(name, False):
                 out[name] = Blind.INVALID
@@ -319,9 +339,15 @@ class DriveAgent(Agent):
         self.publish("status", Status(level=level, text=text, data=data))
 
     def _say_blind(self, blind: dict[str, Blind]) -> None:
-        """Log each change of a watched sensor's health once, not every tick."""
+        """Log each change of a watched sensor's health once, not every tick (a sensor not
+        heard yet only after :data:`FIRST_WORD` s: graphs start with nothing heard)."""
+        now = self.now()
+        if self._first_tick is None:
+            self._first_tick = now
         for name in self.watched:
             why = blind.get(name)
+            if name not in self.latest and now - self._first_tick < FIRST_WORD:
+                continue
             if why is not None and self._blind_said.get(name) is not why:
                 self.log.warning("%s %s: base stopped", name, why.value)
             elif why is None and name in self._blind_said:
@@ -330,6 +356,15 @@ class DriveAgent(Agent):
                 self._blind_said.pop(name, None)
             else:
                 self._blind_said[name] = why
+
+
+def sensor_timeout(robot: Robot, watched: tuple[str, ...], given: float | None) -> float:
+    """``given``, or :data:`SENSOR_TIMEOUT`, or two periods of the slowest watched sensor if
+    that is longer (one lost scan of a 5 Hz lidar does not stop the base)."""
+    if given is not None:
+        return given
+    periods = [1.0 / getattr(robot.sensors, n).rate for n in watched]
+    return max([SENSOR_TIMEOUT, *(2.0 * t for t in periods)])
 
 
 def watched_sensors(robot: Robot, sensors: list[str] | None) -> list[str]:

@@ -61,7 +61,8 @@ agents:
     params:
       robot: scooter               # the body and where the range sensors sit
       layers: [teleop, auto]       # highest priority first; the FSM drives 'auto'
-      timeout: 0.5                 # deadman: the base stops when the sequencer goes quiet
+      timeout: 0.35                # deadman: the base stops within 0.5 s of the sequencer's
+                                   # last command (its 10 Hz ticks, the drive's, the base's step)
       stop_distance: 0.5
     inputs:
       auto: sequencer/cmd

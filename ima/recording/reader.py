@@ -126,7 +126,9 @@ class RecordingReader:
         footer = False
         damage: str | None = None
         with self.path.open("rb") as f:
-            records = StreamReader(f, validate_crcs=True, record_size_limit=1 << 30).records
+            # no record is longer than the file: a damaged length must not allocate gigabytes
+            limit = min(1 << 30, max(self.path.stat().st_size, 1))
+            records = StreamReader(f, validate_crcs=True, record_size_limit=limit).records
             try:
                 for record in _guarded(records):
                     if isinstance(record, McapMessage):

@@ -16,6 +16,7 @@ reads right), else with those of the release the bag names, else Humble's.
 from __future__ import annotations
 
 import json
+import struct
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -189,10 +190,13 @@ def _mcap(path: Path) -> Source:
     chans: dict[int, Any] = {}
     counts: dict[int, int] = {}
     metadata: dict[str, Any] = {}
+    # what a cut, flipped or foreign file makes the mcap library raise
+    damage = (McapError, OSError, EOFError, ValueError, struct.error)
+    limit = min(1 << 30, max(path.stat().st_size, 1))  # a damaged length allocates no more
     with path.open("rb") as f:
         try:
             summary = make_reader(f).get_summary()
-        except McapError:
+        except damage:
             summary = None
         if summary is not None and summary.statistics is not None:
             schemas, chans = dict(summary.schemas), dict(summary.channels)
@@ -200,18 +204,18 @@ def _mcap(path: Path) -> Source:
             f.seek(0)
             try:
                 metadata = {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
-            except McapError:
+            except damage:
                 metadata = {}
         else:  # no summary (a cut file): one pass to learn the channels
             f.seek(0)
-            reader = NonSeekingReader(f, record_size_limit=1 << 30)
+            reader = NonSeekingReader(f, record_size_limit=limit)
             try:
                 for schema, channel, _ in reader.iter_messages():
                     if schema is not None:
                         schemas[schema.id] = schema
                     chans[channel.id] = channel
                     counts[channel.id] = counts.get(channel.id, 0) + 1
-            except McapError:
+            except damage:
                 pass
     decoders: dict[int, Decode | None] = {}
     channels: dict[str, Channel] = {}

@@ -10,6 +10,7 @@ the compass in [0, 360)), so a yaw that wraps never jumps by a turn between two 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -53,6 +54,8 @@ class SignalStream:
         values = np.array(self._extract(msg), dtype=np.float64)  # 0-d for a scalar stream
         if self._yaw is not None:
             yaw = float(values[self._yaw])
+            if not math.isfinite(yaw):  # a broken reading: kept as it is, the turns kept too
+                return values
             if self._last is not None:
                 yaw = unwrap_next(self._last, yaw)
             values[self._yaw] = self._last = yaw

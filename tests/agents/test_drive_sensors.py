@@ -192,3 +192,11 @@ def test_a_blind_sensor_stops_the_simulated_base_within_half_a_second(
     assert during and all(s.data["blind"] == blind for s in during)
     assert run.cmd_at(FAULT_END + 0.3).v == 0.4  # the sensor is back: it drives on
     assert run.speed_after(FAULT_END + 0.3) > 0.35
+
+
+def test_a_slow_lidar_gets_two_periods_and_a_robot_without_sonar_watches_its_laser() -> None:
+    agent, _ = drive_alone(robot="turtlebot3", layers=["auto"])
+    assert agent.watched == ("laser",)
+    assert agent.sensor_timeout == pytest.approx(0.4)  # LDS-01 at 5 Hz
+    scooter, _ = drive_alone(layers=["auto"])
+    assert scooter.sensor_timeout == pytest.approx(0.3)
