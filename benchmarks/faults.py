@@ -68,7 +68,7 @@ def cases(spec: TrialSpec, repeats: int) -> list[tuple[FaultCase, TrialSpec]]:
     at = mid_route(spec, 0.4)
     out: list[tuple[FaultCase, TrialSpec]] = []
     fractions = [0.3 + 0.4 * i / max(repeats - 1, 1) for i in range(repeats)]
-    for agent in AGENTS:
+    for agent in AGENTS:  # a killed simulator is not restarted: one kill is enough
         for k, f in enumerate(fractions if agent != "simulator" else fractions[:1]):
             out.append((FaultCase(Fault.KILL, agent, mid_route(spec, f)), replace(spec, seed=k)))
         out.append((FaultCase(Fault.FREEZE, agent, at), spec))

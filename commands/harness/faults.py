@@ -19,9 +19,9 @@ state changes) and reads the answers on simulated time:
 - ``ending``, ``final_error`` and ``success``: how the route ended.
 
 The simulator is the base and the clock: with it dead or frozen no simulated time passes, so the
-simulated robot cannot move (its stop takes no simulated time), and a killed simulator comes
-back with the world reset, which no real base does: its route is reported, never counted as a
-resumed one.
+simulated robot cannot move (its stop takes no simulated time). It is not restarted: it would
+come back with the world reset and the robot at the route's start, which no real base does, so
+its death ends the trial.
 
 A process fault runs the graph paced in real time by the simulator (no lockstep), as a robot
 runs: under lockstep the others would step on at full speed while the dead agent's process
@@ -127,7 +127,7 @@ class FaultRun:
 
     @property
     def restarted_route(self) -> bool:
-        """A route whose agent was restarted mid-way, and that could go on (not the world)."""
+        """A route whose agent was killed and restarted mid-way (the simulator is not)."""
         return self.case.fault is Fault.KILL and self.case.target != "simulator"
 
 
@@ -145,7 +145,7 @@ def fault_graph(spec: TrialSpec, case: FaultCase, keys: Path | None = None) -> G
     sim = agents["simulator"]["params"]
     sim["rates"] = {**sim.get("rates", {}), "pose": float(agents["simulator"]["rate"])}
     for name, entry in agents.items():
-        if name != "judge":
+        if name not in ("judge", "simulator"):
             entry["restart"] = dict(RESTART)
     if case.fault in (Fault.KILL, Fault.FREEZE, Fault.FORGE):
         d["lockstep"] = False  # paced in real time, as on the robot (see the module doc)
@@ -190,8 +190,15 @@ def run_fault(
         if isinstance(msg, StateEvent) and msg.evidence.get("restarted"):
             resumed.append(msg.state)
 
+    arrivals: list[float] = []  # wall time each true pose came, beside watch.poses
+
+    def on_pose(msg: Message) -> None:
+        watch.pose(msg)
+        arrivals.append(time.monotonic())
+
     taps: dict[str, Callable[[Message], None]] = {
         **watch.taps(graph),
+        "simulator/pose": on_pose,
         "drive/cmd": on_cmd,
         "drive/status": on_status,
     }
@@ -226,17 +233,24 @@ def run_fault(
                 thread.join(30)
         time.sleep(0.2)  # the last messages on their way to the tap
     result = results[0] if results else None
-    poses = sorted(watch.poses)
+    poses = list(watch.poses)  # in arrival order: a restarted simulator's time starts again
     stopped_at = drive_stopped_at = None
     moving_before = True
     if fault_time is not None:
-        stopped_at = _still_from(poses, fault_time)
-        drive_stopped_at = next(
-            (t for t, v, w in sorted(cmds) if t >= fault_time and v == 0.0 and w == 0.0), None
-        )
+        timeline = _timeline(poses, fault_time)
+        stopped_at = _still_from(timeline, fault_time)
+        if stopped_at is None and case.target == "simulator" and case.fault is Fault.KILL:
+            stopped_at = timeline[-1][0]  # its world ended there: no simulated time after
+        if stopped_at is None and case.target == "simulator" and case.fault is Fault.FREEZE:
+            stopped_at = _frozen_at(poses, arrivals, fault_time, case.hold)
+        if not (case.target == "drive" and case.fault in (Fault.KILL, Fault.FREEZE)):
+            drive_stopped_at = next(
+                (t for t, v, w in sorted(cmds) if t >= fault_time and v == 0.0 and w == 0.0),
+                None,
+            )
         moving_before = _moving(poses, fault_time - 1.0, fault_time)
     route = load_world(spec.world).route(spec.route)
-    final = poses[-1] if poses else None
+    final = poses[-1] if poses else None  # the last heard, in whichever world
     error = math.inf if final is None else math.hypot(final[1] - route.target[0],
                                                       final[2] - route.target[1])  # fmt: skip
     forged = sum(1 for _, v, w in cmds if (v, w) == FORGED)
@@ -288,6 +302,33 @@ def _resume(pid: int) -> None:
         os.killpg(pid, signal.SIGCONT)
 
 
+def _timeline(
+    poses: list[tuple[float, float, float, float]], after: float
+) -> list[tuple[float, float, float, float]]:
+    """The poses in arrival order up to where simulated time went back after ``after`` (a
+    restarted simulator: a new world), sorted."""
+    out: list[tuple[float, float, float, float]] = []
+    for p in poses:
+        if out and p[0] < out[-1][0] and out[-1][0] >= after:
+            break
+        out.append(p)
+    return sorted(out)
+
+
+def _frozen_at(
+    poses: list[tuple[float, float, float, float]],
+    arrivals: list[float],
+    after: float,
+    hold: float,
+) -> float | None:
+    """The simulated time at which the true pose stopped coming for most of ``hold`` wall
+    seconds after ``after``: a frozen simulator, whose world stood still that long."""
+    for i in range(1, min(len(poses), len(arrivals))):
+        if poses[i - 1][0] >= after and arrivals[i] - arrivals[i - 1] > 0.5 * hold:
+            return poses[i - 1][0]
+    return None
+
+
 def _moved(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
     return math.hypot(b[1] - a[1], b[2] - a[2]) > 1e-6 or abs(b[3] - a[3]) > 1e-6
 
@@ -308,7 +349,7 @@ def _still_from(poses: list[tuple[float, float, float, float]], after: float) ->
 
 
 def _moving(poses: list[tuple[float, float, float, float]], t0: float, t1: float) -> bool:
-    window = [p for p in poses if t0 <= p[0] <= t1]
+    window = sorted(p for p in poses if t0 <= p[0] <= t1)
     return any(_moved(a, b) for a, b in itertools.pairwise(window))
 
 

@@ -62,12 +62,14 @@ def test_without_its_simulator_the_simulated_base_moves_no_simulated_time(
     route_models, tmp_path: Path, fault: Fault
 ) -> None:
     """The simulator is the base and the clock: dead or frozen, no simulated second passes in
-    which the robot could move. Frozen, it carries on when continued."""
-    spec = spec_of(route_models, time_limit=None if fault is Fault.FREEZE else 60.0)
+    which the robot could move. Frozen, it carries on when continued; dead, the trial ends."""
+    spec = spec_of(route_models)
     run = drill(spec, FaultCase(fault, "simulator", mid_route(spec), hold=3.0), tmp_path)
+    assert run.stop_delay is not None and run.stop_delay < 0.1, run.stop_delay
     if fault is Fault.FREEZE:
-        assert run.success, (run.reason, run.final_error)
-    assert run.ending is not Ending.CRASHED, run.reason
+        assert run.ending is Ending.ROUTE_DONE and run.success, (run.reason, run.final_error)
+    else:
+        assert run.ending is Ending.CRASHED, run.reason
 
 
 @pytest.mark.parametrize("fault", [Fault.KILL, Fault.FREEZE])
