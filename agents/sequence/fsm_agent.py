@@ -148,6 +148,8 @@ class SequencerAgent(Agent):
 
     # --- running ----------------------------------------------------------------------------
     def on_odom(self, msg: Odometry) -> None:
+        if not (math.isfinite(msg.x) and math.isfinite(msg.y)):
+            return  # a broken reading: the distance goes on from the last good one
         if self._last_xy is not None:
             self._distance += math.hypot(msg.x - self._last_xy[0], msg.y - self._last_xy[1])
         self._last_xy = (msg.x, msg.y)
