@@ -28,6 +28,7 @@ agents:
       robot: scooter
       layers: [teleop]
       timeout: 0.5
+      sensor_timeout: 0.7          # two periods of the 3 Hz laser and sonar above
     inputs:
       teleop: keyboard/cmd
       laser: simulator/laser

@@ -34,6 +34,7 @@ agents:
       robot: scooter
       layers: [teleop]
       timeout: 0.5               # deadman: the base stops when the operator goes quiet
+      sensor_timeout: 0.7        # two periods of the 3 Hz laser and sonar the teach records
     inputs:
       teleop: operator/cmd
       laser: simulator/laser

@@ -17,7 +17,7 @@ from agents.resource.drive import Blind, DriveAgent, Halt, has_valid_reading
 from agents.resource.fault import insert_fault
 from agents.resource.simulator import laser_scan, sonar_ring
 from ima.errors import ImaError
-from ima.graph import Graph, load_graph
+from ima.graph import Graph, builtin_graphs, load_graph
 from ima.messages import Header, LaserScan, RangeArray, Status, Twist
 from ima.robot import load_robot
 from ima.testing import TestPort
@@ -200,3 +200,21 @@ def test_a_slow_lidar_gets_two_periods_and_a_robot_without_sonar_watches_its_las
     assert agent.sensor_timeout == pytest.approx(0.4)  # LDS-01 at 5 Hz
     scooter, _ = drive_alone(layers=["auto"])
     assert scooter.sensor_timeout == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize("name", sorted(builtin_graphs()))
+def test_every_built_in_drive_waits_longer_than_its_sensors_period(name: str) -> None:
+    """A sensor published slower than the drive's timeout would stop the base between every
+    two scans (the teach graph records at 3 Hz): each built-in graph's drive allows at least
+    1.5 periods of the rate its simulator publishes each watched sensor at."""
+    graph = load_graph(name)
+    for spec in graph.agents.values():
+        if spec.cls is not DriveAgent:
+            continue
+        drive = DriveAgent("drive", spec.params, TestPort())
+        drive.setup()
+        sims = [s for s in graph.agents.values() if s.kind == "simulator"]
+        for sensor in drive.watched:
+            described = getattr(drive.robot.sensors, sensor).rate
+            rate = sims[0].params.rates.get(sensor, described) if sims else described
+            assert drive.sensor_timeout >= 1.5 / rate, (name, sensor, rate)
