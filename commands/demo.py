@@ -18,6 +18,7 @@ from typing import Any, TextIO
 
 from commands.evaluate import side_by_side
 from commands.harness.evaluation import POLICIES
+from commands.progress import Progress, fraction_callback, step_callback
 
 
 def learn_model(data: Path, model: Path, say: TextIO) -> Any:
@@ -26,14 +27,10 @@ def learn_model(data: Path, model: Path, say: TextIO) -> Any:
     from sequencer.learn.model import write_model
     from sequencer.learn.pipeline import learn
 
-    def progress(step: str, frac: float) -> None:
-        say.write(f"[learn] {frac * 100:3.0f}% {step}\n")
-        say.flush()
-
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), Progress(100.0, "learn", say, unit="%") as bar:
         warnings.simplefilter("ignore")
         trials = load_trials(data)
-        result = learn(trials, progress=progress)
+        result = learn(trials, progress=fraction_callback(bar))
     write_model(result, model)
     return result
 
@@ -81,12 +78,9 @@ def run_demo(out: Path, trials: int = 10, seed: int = 0, stream: TextIO | None =
     say.write(f"== 3/3 evaluate: {trials} trials from perturbed starts, learned vs baselines\n")
     results = []
     for policy in POLICIES:
-
-        def progress(text: str) -> None:
-            say.write(f"[evaluate] {text}\n")
-            say.flush()
-
-        r = evaluate("fgh3", "route1", model / "fsm.yaml", trials, seed, policy, progress=progress)
+        with Progress(trials, f"evaluate {policy}", say, unit="trial") as bar:
+            fsm = model / "fsm.yaml"
+            r = evaluate("fgh3", "route1", fsm, trials, seed, policy, progress=step_callback(bar))
         say.write(r.table() + "\n\n")
         results.append(r)
     summaries = [r.summary() for r in results]

@@ -28,6 +28,7 @@ def side_by_side(summaries: list[dict[str, Any]]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from commands.harness.evaluation import StartNoise, evaluate, plot_trajectories
+    from commands.progress import Progress, step_callback
 
     policies = list(POLICIES) if args.policy == "all" else [args.policy]
     noise = StartNoise(args.start_fraction, args.heading_error, args.lateral)
@@ -35,24 +36,22 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else fsm.parent
     results = []
     for policy in policies:
-
-        def say(text: str) -> None:
-            print(f"[evaluate] {text}", file=sys.stderr, flush=True)
-
-        result = evaluate(
-            args.world,
-            args.route,
-            fsm,
-            trials=args.trials,
-            seed=args.seed,
-            policy=policy,
-            lighting=args.lighting,
-            people=not args.no_people,
-            slip=args.slip,
-            start_noise=noise,
-            progress=say,
-            robot=args.robot,
-        )
+        bar = Progress(args.trials, f"evaluate {policy}", sys.stderr, quiet=args.json, unit="trial")
+        with bar:
+            result = evaluate(
+                args.world,
+                args.route,
+                fsm,
+                trials=args.trials,
+                seed=args.seed,
+                policy=policy,
+                lighting=args.lighting,
+                people=not args.no_people,
+                slip=args.slip,
+                start_noise=noise,
+                progress=step_callback(bar),
+                robot=args.robot,
+            )
         print(result.table())
         print()
         results.append(result)

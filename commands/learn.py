@@ -27,11 +27,8 @@ def register(subparsers: Any) -> None:
     p.set_defaults(func=run)
 
 
-def _progress(step: str, frac: float) -> None:
-    print(f"[learn] {frac * 100:3.0f}% {step}", file=sys.stderr, flush=True)
-
-
 def run(args: argparse.Namespace) -> int:
+    from commands.progress import Progress, fraction_callback
     from sequencer.learn.dataset import load_trials
     from sequencer.learn.model import write_model
     from sequencer.learn.pipeline import LearnConfig, learn
@@ -54,7 +51,8 @@ def run(args: argparse.Namespace) -> int:
         warnings.simplefilter("always")
         warnings.showwarning = lambda m, *a, **k: print(f"warning: {m}", file=sys.stderr)
         trials = load_trials(args.data)
-        result = learn(trials, config, _progress)
+        with Progress(100.0, "learn", sys.stderr, unit="%") as bar:
+            result = learn(trials, config, fraction_callback(bar))
     out = Path(args.out)
     if not args.no_report:
         print("[learn] writing the model and its report", file=sys.stderr, flush=True)

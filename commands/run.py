@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from commands.harness.trial import SUCCESS_RADIUS, Ending, TrialSpec, run_trial
+from commands.live_flags import add_live_flags
 from ima.errors import ImaError
 from sequencer.fsm.events import StateChange, describe
 from sequencer.fsm.spec import read_fsm
@@ -40,8 +41,14 @@ def _run(args: argparse.Namespace) -> int:
         start_state=args.start_state,
         seed=args.seed,
         time_limit=args.time_limit,
+        link=args.link,
+        connect=tuple(args.connect),
+        truth=args.truth,
+        foxglove=args.foxglove,
     )
     where = "inline" if args.inline else "as processes"
+    if trial.link is not None:
+        where += f", over {trial.link} to {', '.join(trial.connect) or 'the graph default'}"
     print(
         f"repeating {trial.world}/{trial.route} with {fsm} ({len(spec.states)} states) on "
         f"{trial.robot}, seed {trial.seed}, {where}",
@@ -80,4 +87,10 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--inline", action="store_true", help="all agents in one process")
     p.add_argument("--time-limit", type=float, default=None, help="simulated seconds at most")
+    add_live_flags(p)
+    p.add_argument(
+        "--truth",
+        action="store_true",
+        help="with --link: the robot publishes a ground-truth pose on /pose (else odometry)",
+    )
     p.set_defaults(func=_run)

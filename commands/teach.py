@@ -25,8 +25,12 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from agents.environment.foxglove import attach_foxglove
 from agents.sequence.operator import route_time_limit
 from commands.harness.trial import SUCCESS_RADIUS, set_robot, world_ref
+from commands.live_flags import add_live_flags
+from commands.progress import Progress
+from commands.teach_link import record_link_trial
 from ima.errors import ImaError
 from ima.graph import Graph, builtin_graph, load_graph
 from ima.inline import InlineRunner
@@ -62,6 +66,10 @@ class TeachPlan:
     time_limit: float | None = None
     camera: bool = True
     overwrite: bool = False
+    link: str | None = None  # "zenoh": a real robot over its ROS 2 link, in real time
+    connect: tuple[str, ...] = ()
+    truth: bool = False  # the robot publishes a ground-truth pose on /pose
+    foxglove: int | None = None  # serve the trial live on this port
 
 
 @dataclass
@@ -170,27 +178,6 @@ def trial_graph(
     return Graph.from_dict(data), meta
 
 
-class _Progress:
-    """A single updating line on a terminal; nothing when the output is a file."""
-
-    def __init__(self, stream: TextIO) -> None:
-        self.stream = stream
-        self.live = stream.isatty()
-        self._next = 0.0
-
-    def update(self, text: str) -> None:
-        now = time.monotonic()
-        if self.live and now >= self._next:
-            self._next = now + 0.25
-            self.stream.write("\r" + text + "\x1b[K")
-            self.stream.flush()
-
-    def clear(self) -> None:
-        if self.live:
-            self.stream.write("\r\x1b[K")
-            self.stream.flush()
-
-
 def record_trial(
     plan: TeachPlan,
     world: World,
@@ -198,7 +185,13 @@ def record_trial(
     index: int,
     progress: Callable[[str], None] | None = None,
 ) -> TrialResult:
+    if plan.link is not None:
+        return _record_over_link(plan, world, route, index, progress)
     graph, meta = trial_graph(plan, world, route, index)
+    if plan.foxglove is not None:
+        data = graph.to_dict()
+        attach_foxglove(data, plan.foxglove)
+        graph = Graph.from_dict(data)
     seed = plan.seed + index
     poses: list[tuple[float, float]] = []
 
@@ -258,12 +251,46 @@ def record_trial(
     )
 
 
+def _record_over_link(
+    plan: TeachPlan,
+    world: World,
+    route: Route,
+    index: int,
+    progress: Callable[[str], None] | None,
+) -> TrialResult:
+    meta, poses, writer, ended, wall = record_link_trial(plan, world, route, index, progress)
+    distance = math.inf
+    if poses:
+        distance = math.hypot(poses[-1][0] - route.target[0], poses[-1][1] - route.target[1])
+    xy = np.array(poses).reshape(-1, 2)
+    length = float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
+    close = distance <= SUCCESS_RADIUS
+    stopped = ended == "the operator stopped"
+    outcome = ("reached" if close else "stopped short") if stopped else ended
+    return TrialResult(
+        index=index,
+        path=str(writer.path),
+        seed=plan.seed + index,
+        outcome=outcome,
+        reached=outcome == "reached",
+        duration=wall,
+        distance_to_target=distance,
+        start=meta["start"],
+        messages=writer.message_count,
+        megabytes=writer.bytes_written / 1e6,
+        gaps=len(writer.gaps),
+        reason=ended,
+        path_length=length,
+        wall_seconds=wall,
+    )
+
+
 def teach(plan: TeachPlan, stream: TextIO | None = None) -> list[TrialResult]:
     """Record every trial of ``plan``; a summary line per trial goes to ``stream``."""
     out = stream if stream is not None else sys.stdout
     if plan.trials < 1:
         raise ImaError(f"--trials {plan.trials}: record at least one trial", key="--trials")
-    if not plan.keyboard and plan.operator not in OPERATOR_STYLES:
+    if plan.link is None and not plan.keyboard and plan.operator not in OPERATOR_STYLES:
         raise ImaError(
             f"unknown operator style '{plan.operator}'",
             key="--operator",
@@ -279,6 +306,9 @@ def teach(plan: TeachPlan, stream: TextIO | None = None) -> list[TrialResult]:
             hint="choose another --out, or pass --overwrite to replace them",
         )
     who = "keyboard (you)" if plan.keyboard else f"scripted operator '{plan.operator}'"
+    if plan.link is not None:
+        teleop = "the Foxglove app" if plan.foxglove is not None else "the robot's teleop topic"
+        who = f"{plan.link} link, teleop from {'the keyboard (you)' if plan.keyboard else teleop}"
     out.write(
         f"teaching {world.name}/{route.name} ({route.length:.1f} m, {route.description}): "
         f"{plan.trials} trial(s), {who}, into {plan.out}\n"
@@ -286,14 +316,13 @@ def teach(plan: TeachPlan, stream: TextIO | None = None) -> list[TrialResult]:
     if plan.keyboard:
         out.write("drive with the arrow keys or WASD, space stops, q ends the trial\n")
     out.flush()
-    progress = _Progress(out)
     results = []
-    for i in range(plan.trials):
-        result = record_trial(plan, world, route, i, None if plan.keyboard else progress.update)
-        progress.clear()
-        out.write(result.line() + "\n")
-        out.flush()
-        results.append(result)
+    with Progress(plan.trials, "teach", out, quiet=plan.keyboard, unit="trial") as progress:
+        for i in range(plan.trials):
+            result = record_trial(plan, world, route, i, None if plan.keyboard else progress.note)
+            progress.advance()
+            progress.write(result.line())
+            results.append(result)
     reached = sum(r.reached for r in results)
     out.write(f"{reached}/{len(results)} trial(s) reached the target\n")
     plan_values = {k: str(v) if isinstance(v, Path) else v for k, v in asdict(plan).items()}
@@ -318,6 +347,10 @@ def _run(args: argparse.Namespace) -> int:
         time_limit=args.time_limit,
         camera=not args.no_camera,
         overwrite=args.overwrite,
+        link=args.link,
+        connect=tuple(args.connect),
+        truth=args.truth,
+        foxglove=args.foxglove,
     )
     results = teach(plan)
     return 0 if all(r.reached for r in results) or plan.keyboard else 1
@@ -346,4 +379,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("--time-limit", type=float, default=None, help="seconds per trial at most")
     p.add_argument("--no-camera", action="store_true", help="record without camera frames")
     p.add_argument("--overwrite", action="store_true", help="replace recordings in --out")
+    add_live_flags(p, teach=True)
+    p.add_argument(
+        "--truth",
+        action="store_true",
+        help="with --link: the robot publishes a ground-truth pose on /pose (else odometry)",
+    )
     p.set_defaults(func=_run)

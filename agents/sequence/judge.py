@@ -44,6 +44,7 @@ class JudgeAgent(Agent):
     def setup(self) -> None:
         self._recent: deque[tuple[float, float, float]] = deque()
         self._ended = False
+        self._start: float | None = None  # the first tick: a wall clock does not start at 0
 
     def on_pose(self, msg: Pose2D) -> None:
         self._recent.append((msg.header.stamp, msg.x, msg.y))
@@ -55,8 +56,10 @@ class JudgeAgent(Agent):
         if self._ended:
             return
         now = self.now()
+        if self._start is None:
+            self._start = now
         p = self.params
-        if now >= p.time_limit:
+        if now - self._start >= p.time_limit:
             self._end(f"no end after {p.time_limit:.0f} s", Verdict.TIMED_OUT)
         elif self._stalled():
             _, x, y = self._recent[-1]

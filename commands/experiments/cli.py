@@ -63,20 +63,26 @@ def run_thesis(out: Path, only: str | None = None, quick: bool = False) -> dict[
     """Run the chosen experiments into ``out``; returns their result dicts by name."""
     from commands.experiments.report import write
     from commands.experiments.workspace import Workspace
+    from commands.progress import Progress
 
     table = experiments()
     names = parse_only(only, list(table))
     ws = Workspace(Path(out), quick=quick)
     results: dict[str, Any] = _previous(Path(out), list(table))
     t0 = time.monotonic()
-    for i, name in enumerate(names, start=1):
-        ws.say(f"== {i}/{len(names)} {name}")
-        t = time.monotonic()
-        result = table[name](ws)
-        result["seconds"] = round(time.monotonic() - t, 1)
-        results[name] = result
-        _keep(Path(out), results)
-        write(out, results, _header(quick, time.monotonic() - t0))  # a partial report on the way
+    with Progress(len(names), "experiments", ws.stream, unit="experiment") as bar:
+        ws.on_line = bar.write
+        for i, name in enumerate(names, start=1):
+            bar.note(name)
+            ws.say(f"== {i}/{len(names)} {name}")
+            t = time.monotonic()
+            result = table[name](ws)
+            result["seconds"] = round(time.monotonic() - t, 1)
+            results[name] = result
+            _keep(Path(out), results)
+            write(out, results, _header(quick, time.monotonic() - t0))  # a partial report
+            bar.advance()
+        ws.on_line = None
     report = write(out, results, _header(quick, time.monotonic() - t0))
     ws.say(f"report: {report}")
     return results

@@ -57,6 +57,7 @@ class Workspace:
     _trials: dict[Path, list[Trial]] = field(default_factory=dict)
     _models: dict[str, Model] = field(default_factory=dict)
     _t0: float = field(default_factory=time.monotonic)
+    on_line: Callable[[str], None] | None = None  # a progress bar's writer, while one is up
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
@@ -64,7 +65,11 @@ class Workspace:
 
     def say(self, text: str) -> None:
         """One progress line on the stream, stamped with the run's elapsed wall time."""
-        self.stream.write(f"[{time.monotonic() - self._t0:6.0f} s] {text}\n")
+        line = f"[{time.monotonic() - self._t0:6.0f} s] {text}"
+        if self.on_line is not None:
+            self.on_line(line)
+            return
+        self.stream.write(line + "\n")
         self.stream.flush()
 
     def n(self, full: int, quick: int) -> int:

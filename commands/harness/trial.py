@@ -26,6 +26,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from agents.sequence.judge import Verdict
+from ima.errors import ImaError
 from ima.graph import Graph, load_graph
 from ima.inline import InlineRunner
 from ima.launcher import Launcher
@@ -42,6 +43,7 @@ STALL_DISTANCE = 0.05  # m
 POSE_RATE = 10.0  # Hz of the ground-truth pose a trial is watched at
 PHYSICS_RATE = 30.0  # Hz: one physics step per simulator tick
 REPEAT_GRAPH = "sim-repeat"
+LINK_GRAPHS = {"zenoh": "zenoh-repeat"}  # a real robot's repeat graph, by link
 Pose = tuple[float, float, float]
 
 
@@ -107,6 +109,10 @@ class TrialSpec:
     slip: float = 0.0
     time_limit: float | None = None  # simulated s; default: :func:`time_limit` of the model
     sim: dict[str, Any] = field(default_factory=dict)
+    link: str | None = None  # "zenoh": a real robot over its link in the simulator's place
+    connect: tuple[str, ...] = ()  # the link's endpoints (default: the graph's, loopback)
+    truth: bool = False  # the robot publishes a ground-truth pose (else: odometry from start)
+    foxglove: int | None = None  # serve the trial's topics to Foxglove on this port
 
     @property
     def model(self) -> Path:
@@ -121,6 +127,8 @@ def time_limit(ex: ExemplarPath) -> float:
 def trial_graph(spec: TrialSpec) -> Graph:
     """The graph of one trial: the repeat graph (or a baseline in the sequencer's place) with the
     trial's settings, and its judge."""
+    if spec.link is not None:
+        return _link_graph(spec)
     base = load_graph(REPEAT_GRAPH).to_dict()
     agents: dict[str, Any] = base["agents"]
     sim = agents["simulator"]["params"]
@@ -151,6 +159,50 @@ def trial_graph(spec: TrialSpec) -> Graph:
         "inputs": {"pose": "simulator/pose"},
     }
     base["graph"] = f"trial-{spec.policy}"
+    return _with_foxglove(base, spec)
+
+
+def _link_graph(spec: TrialSpec) -> Graph:
+    """The repeat graph of a real robot: its link in the simulator's place, on the wall clock
+    (the time limit is then the robot's seconds); the pose watched is the link's."""
+    from sims.world_file import load_world
+
+    if spec.link not in LINK_GRAPHS:
+        raise ImaError(
+            f"unknown link '{spec.link}'", key="--link", hint=f"links: {', '.join(LINK_GRAPHS)}"
+        )
+    if spec.policy is not Policy.LEARNED:
+        raise ImaError("over a link only the learned FSM drives", key="--policy")
+    base = load_graph(LINK_GRAPHS[spec.link]).to_dict()
+    agents: dict[str, Any] = base["agents"]
+    link = agents["link"]["params"]
+    if spec.connect:
+        link["connect"] = list(spec.connect)
+    start = spec.start or load_world(spec.world).route(spec.route).start
+    link.update(truth=spec.truth, start=[float(v) for v in start])
+    agents["features"]["rate"] = 1.0 / read_fsm(spec.fsm).tau
+    agents["features"]["params"].pop("rate", None)
+    path = str(Path(spec.fsm).resolve())
+    agents["sequencer"]["params"].update(fsm=path, start=spec.start_state)
+    set_robot(agents, spec.robot)
+    limit = spec.time_limit
+    if limit is None:
+        limit = time_limit(read_exemplar(spec.model))
+    agents["judge"] = {
+        "kind": "judge",
+        "rate": 2.0,
+        "params": {"time_limit": limit, "stall_time": STALL_TIME, "stall_distance": STALL_DISTANCE},
+        "inputs": {"pose": "link/pose"},
+    }
+    base["graph"] = f"trial-{spec.link}"
+    return _with_foxglove(base, spec)
+
+
+def _with_foxglove(base: dict[str, Any], spec: TrialSpec) -> Graph:
+    if spec.foxglove is not None:
+        from agents.environment.foxglove import attach_foxglove
+
+        attach_foxglove(base, spec.foxglove)
     return Graph.from_dict(base)
 
 
@@ -201,10 +253,10 @@ class Watch:
     changes: list[StateChange] = field(default_factory=list)
 
     def taps(self, graph: Graph) -> dict[str, Callable[[Message], None]]:
-        out: dict[str, Callable[[Message], None]] = {
-            "simulator/pose": self.pose,
-            "simulator/contact": self.contact,
-        }
+        robot = "simulator" if "simulator" in graph.agents else "link"
+        out: dict[str, Callable[[Message], None]] = {f"{robot}/pose": self.pose}
+        if "contact" in graph.agents[robot].cls.outputs:
+            out[f"{robot}/contact"] = self.contact
         if "sequencer" in graph.agents:
             out["sequencer/state"] = self.state
         return out
@@ -296,6 +348,9 @@ def run_trial(
                 runner.subscribe(address, callback)
             stop = runner.run(max_time=limit + 5.0)  # the judge ends it first
             duration = runner.time
+    if graph.clock == "wall":  # a robot's run: its seconds from the first pose to the last
+        stamps = [p[0] for p in watch.poses]
+        duration = max(stamps) - min(stamps) if stamps else 0.0
     return TrialRun(
         spec=spec,
         ending=ending_of(stop),

@@ -31,7 +31,7 @@ def test_ima_learn_writes_fsm_scores_and_report(tmp_path, monkeypatch, capsys):
     assert "figures/paths.png" in report and (out / "figures" / "paths.png").exists()
     assert "laser.longest_segment" in report
     err = capsys.readouterr().err
-    assert "100% done" in err
+    assert "\r" not in err  # no progress bar when stderr is not a terminal
 
 
 def test_ima_learn_reports_a_user_error(tmp_path, monkeypatch, capsys):

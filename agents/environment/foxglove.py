@@ -1,0 +1,408 @@
+"""The graph live in the Foxglove app: a Foxglove WebSocket server as an agent of the graph.
+
+People watch a run as it happens: the agent serves the laser, the camera, the true or estimated
+pose, the transforms (``world`` -> ``base_link`` from the pose, ``base_link`` -> each sensor
+from its mount), odometry, the drive's command and the sequencer's state with the guards'
+evidence, each on a channel with the schema a recording of it carries (:mod:`ima.recording.
+schemas`: Foxglove's own LaserScan, CompressedImage and PoseInFrame where they exist), JSON
+encoded. The server binds to loopback unless told otherwise.
+
+Clients may publish on one topic only, the robot's teleop topic (``/teleop``): what the app's
+Teleop panel sends there (a ``geometry_msgs/Twist``, as JSON or CDR) comes out on ``teleop``,
+which :func:`attach_foxglove` wires to the drive's teleop layer, so a person drives through the
+arbiter, its deadman and the emergency stop, and nothing else. A client channel on another
+topic, a payload that is not a finite Twist, or an encoding we do not read is counted, logged
+and dropped. Client messages come in on the server's thread; they are published at the next
+tick, so the graph's own thread (and a lockstep run's step protocol) is the only one sending.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+import time
+from collections import Counter, deque
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ima.agent import Agent, AgentKind, Input
+from ima.config.types import Hz
+from ima.errors import ImaError
+from ima.messages import (
+    CompressedImage,
+    Features,
+    Image,
+    LaserScan,
+    Message,
+    Odometry,
+    Pose2D,
+    StateEvent,
+    Twist,
+)
+from ima.recording.images import encode_jpeg
+from ima.recording.schemas import codec_for
+from ima.registry import resolve_kind
+from ima.robot import Robot, load_robot
+from sequencer.fsm.events import state_change
+
+DEFAULT_PORT = 8765
+MAX_PENDING = 64  # client twists kept between two ticks (the newest win)
+LOG_INTERVAL = 5.0
+
+_VEC = {"type": "object", "properties": {k: {"type": "number"} for k in "xyz"}}
+_QUAT = {"type": "object", "properties": {k: {"type": "number"} for k in "xyzw"}}
+_TIME = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
+FRAME_TRANSFORMS_SCHEMA = {
+    "title": "foxglove.FrameTransforms",
+    "type": "object",
+    "properties": {
+        "transforms": {
+            "type": "array",
+            "items": {
+                "title": "foxglove.FrameTransform",
+                "type": "object",
+                "properties": {
+                    "timestamp": _TIME,
+                    "parent_frame_id": {"type": "string"},
+                    "child_frame_id": {"type": "string"},
+                    "translation": _VEC,
+                    "rotation": _QUAT,
+                },
+            },
+        }
+    },
+}
+STATE_SCHEMA = {
+    "title": "ima.StateChange",
+    "type": "object",
+    "properties": {
+        "time": {"type": "number"},
+        "state": {"type": "string"},
+        "previous": {"type": "string"},
+        "trigger": {"type": "string"},
+        "boundary": {"type": ["integer", "null"]},
+        "fired": {"type": "array", "items": {"type": "string"}},
+        "evidence": {"type": "object"},
+    },
+}
+
+
+@dataclass
+class ServerCounts:
+    """What the server has sent and refused, for the tests and the benchmark."""
+
+    logged: Counter[str] = field(default_factory=Counter)
+    teleop: int = 0
+    refused: Counter[str] = field(default_factory=Counter)  # why, e.g. "topic", "payload"
+
+
+class FoxgloveAgent(Agent):
+    """The graph's topics on a Foxglove WebSocket server; a client's teleop twist out."""
+
+    kind = AgentKind.ENVIRONMENT
+    inputs: ClassVar[dict[str, Input]] = {
+        "laser": Input(LaserScan),
+        "camera": Input(Message),  # Image (sent as JPEG) or CompressedImage
+        "pose": Input(Pose2D),
+        "odom": Input(Odometry),
+        "cmd": Input(Twist),
+        "features": Input(Features),
+        "state": Input(StateEvent, policy="queue", depth=64),
+    }
+    outputs: ClassVar[dict[str, type[Message]]] = {"teleop": Twist}
+
+    @dataclass
+    class Params:
+        """``port`` 0 takes a free one; ``host`` loopback unless the robot's network should see
+        it; ``rate`` how often client twists are published (and the mounts' transforms sent)."""
+
+        robot: str = "scooter"
+        port: int = DEFAULT_PORT
+        host: str = "127.0.0.1"
+        rate: Hz = 20.0
+        jpeg_quality: int = 80
+        name: str = "ima"
+
+    def setup(self) -> None:
+        import foxglove
+        from foxglove.websocket import Capability
+
+        p = self.params
+        self.robot: Robot = load_robot(p.robot)
+        self.teleop_topic = self.robot.teleop_topic
+        self.counts = ServerCounts()
+        self._pending: deque[Twist] = deque(maxlen=MAX_PENDING)
+        self._client_channels: dict[tuple[int, int], tuple[str, str]] = {}
+        self._lock = threading.Lock()
+        self._last_warning: dict[str, float] = {}
+        self.context = foxglove.Context()
+        topics = self.robot.topics
+        self.channels: dict[str, Any] = {}
+        for name, cls, topic in (
+            ("laser", LaserScan, topics.get("laser", "/laser")),
+            ("camera", CompressedImage, topics.get("camera", "/camera")),
+            ("pose", Pose2D, "/pose"),
+            ("odom", Odometry, topics.get("odom", "/odom")),
+            ("cmd", Twist, topics["cmd"]),
+            ("features", Features, "/ima/features"),
+        ):
+            c = codec_for(cls)
+            schema = foxglove.Schema(name=c.schema_name, encoding="jsonschema", data=c.schema_bytes)
+            self.channels[name] = foxglove.Channel(topic, schema=schema, context=self.context)
+        self.channels["tf"] = foxglove.Channel(
+            "/tf", schema=_schema(foxglove, FRAME_TRANSFORMS_SCHEMA), context=self.context
+        )
+        self.channels["state"] = foxglove.Channel(
+            "/ima/state", schema=_schema(foxglove, STATE_SCHEMA), context=self.context
+        )
+        try:
+            self.server = foxglove.start_server(
+                name=p.name,
+                host=p.host,
+                port=p.port,
+                capabilities=[Capability.ClientPublish],
+                supported_encodings=["json", "cdr"],
+                server_listener=_Listener(self),
+                context=self.context,
+            )
+        except Exception as exc:  # the SDK raises its own error types for a taken port
+            raise ImaError(
+                f"cannot serve Foxglove on {p.host}:{p.port}: {exc}",
+                key="--foxglove",
+                hint="choose another port",
+            ) from None
+        self.port = self.server.port()
+        self.log.info("Foxglove: open ws://%s:%d in the app", p.host, self.port)
+        self._mounts_at = -math.inf
+
+    def teardown(self) -> None:
+        self.server.stop()
+
+    # --- the graph's topics out ------------------------------------------------------------------
+    def _log(self, name: str, obj: Any) -> None:
+        self.channels[name].log(obj, log_time=time.time_ns())
+        self.counts.logged[name] += 1
+
+    def on_laser(self, msg: LaserScan) -> None:
+        self._log("laser", codec_for(LaserScan).encode(msg))
+
+    def on_camera(self, msg: Message) -> None:
+        if isinstance(msg, Image):
+            if msg.data.ndim != 3 or not msg.data.size:
+                return
+            msg = encode_jpeg(msg.data, msg.header, self.params.jpeg_quality)
+        if isinstance(msg, CompressedImage):
+            self._log("camera", codec_for(CompressedImage).encode(msg))
+
+    def on_pose(self, msg: Pose2D) -> None:
+        self._log("pose", codec_for(Pose2D).encode(msg))
+        parent = msg.header.frame_id or "world"
+        self._log(
+            "tf",
+            {
+                "transforms": [
+                    _transform(
+                        msg.header.stamp, parent, self.robot.base.frame_id, msg.x, msg.y, msg.theta
+                    )
+                ]
+            },
+        )
+
+    def on_odom(self, msg: Odometry) -> None:
+        self._log("odom", codec_for(Odometry).encode(msg))
+
+    def on_cmd(self, msg: Twist) -> None:
+        self._log("cmd", codec_for(Twist).encode(msg))
+
+    def on_features(self, msg: Features) -> None:
+        self._log("features", codec_for(Features).encode(msg))
+
+    def on_state(self, msg: StateEvent) -> None:
+        change = state_change(msg)
+        if change is None:
+            return
+        self._log(
+            "state",
+            {
+                "time": change.time,
+                "state": change.state,
+                "previous": change.previous,
+                "trigger": str(change.trigger),
+                "boundary": change.boundary,
+                "fired": list(change.fired),
+                "evidence": json.loads(json.dumps(change.evidence, default=_plain)),
+            },
+        )
+
+    def _mounts(self) -> None:
+        """``base_link`` -> each sensor's frame, from the description (static, sent each s)."""
+        base = self.robot.base.frame_id
+        now = time.time()
+        tfs = [
+            _transform(now, base, s.frame_id, s.mount.x, s.mount.y, s.mount.yaw, s.mount.z)
+            for s in self.robot.present.values()
+        ]
+        self._log("tf", {"transforms": tfs})
+
+    # --- clients' teleop in ----------------------------------------------------------------------
+    def client_advertised(self, client: int, channel: Any) -> None:
+        with self._lock:
+            self._client_channels[(client, channel.id)] = (channel.topic, channel.encoding)
+        if channel.topic != self.teleop_topic:
+            self._refuse(
+                "topic",
+                f"client {client} advertised '{channel.topic}': only {self.teleop_topic} is taken",
+            )
+
+    def client_unadvertised(self, client: int, channel_id: int) -> None:
+        with self._lock:
+            self._client_channels.pop((client, channel_id), None)
+
+    def client_message(self, client: int, channel_id: int, data: bytes) -> None:
+        with self._lock:
+            topic, encoding = self._client_channels.get((client, channel_id), ("", ""))
+        if topic != self.teleop_topic:
+            self._refuse("topic", f"client {client} published on '{topic or channel_id}': dropped")
+            return
+        try:
+            twist = parse_twist(data, encoding)
+        except ImaError as exc:
+            self._refuse("payload", f"client {client}: {exc}")
+            return
+        with self._lock:
+            self._pending.append(twist)
+
+    def _refuse(self, why: str, text: str) -> None:
+        self.counts.refused[why] += 1
+        now = time.monotonic()
+        if now - self._last_warning.get(why, -math.inf) >= LOG_INTERVAL:
+            self._last_warning[why] = now
+            self.log.warning("%s (%d refused so far)", text, self.counts.refused[why])
+
+    def tick(self) -> None:
+        with self._lock:
+            pending = list(self._pending)
+            self._pending.clear()
+        for twist in pending:
+            self.publish("teleop", twist)
+            self.counts.teleop += 1
+        now = time.monotonic()
+        if now - self._mounts_at >= 1.0:
+            self._mounts_at = now
+            self._mounts()
+
+
+def parse_twist(data: bytes, encoding: str) -> Twist:
+    """A finite ``geometry_msgs/Twist`` from a client, JSON or CDR; ImaError otherwise."""
+    if encoding == "json":
+        try:
+            obj = json.loads(bytes(data))
+            v = float(obj["linear"]["x"])
+            omega = float(obj["angular"]["z"])
+        except (ValueError, TypeError, KeyError, UnicodeDecodeError) as exc:
+            raise ImaError(f"not a geometry_msgs/Twist in JSON ({exc!r})") from None
+    elif encoding == "cdr":
+        from agents.resource.ros2_messages import BadPayload, typestore
+
+        try:
+            ros = typestore().deserialize_cdr(bytes(data), "geometry_msgs/msg/Twist")
+        except Exception as exc:
+            raise BadPayload(f"not a geometry_msgs/Twist in CDR ({exc})") from None
+        v, omega = float(ros.linear.x), float(ros.angular.z)
+    else:
+        raise ImaError(f"encoding '{encoding}' is not read (json or cdr)")
+    if not (math.isfinite(v) and math.isfinite(omega)):
+        raise ImaError("a non-finite twist")
+    return Twist(v=v, omega=omega)
+
+
+class _Listener:
+    """The SDK's server callbacks, handed to the agent."""
+
+    def __init__(self, agent: FoxgloveAgent) -> None:
+        self.agent = agent
+
+    def on_client_advertise(self, client: Any, channel: Any) -> None:
+        self.agent.client_advertised(client.id, channel)
+
+    def on_client_unadvertise(self, client: Any, client_channel_id: int) -> None:
+        self.agent.client_unadvertised(client.id, client_channel_id)
+
+    def on_message_data(self, client: Any, client_channel_id: int, data: bytes) -> None:
+        self.agent.client_message(client.id, client_channel_id, data)
+
+
+def _schema(foxglove: Any, schema: dict[str, Any]) -> Any:
+    return foxglove.Schema(
+        name=schema["title"], encoding="jsonschema", data=json.dumps(schema).encode()
+    )
+
+
+def _transform(
+    stamp: float, parent: str, child: str, x: float, y: float, yaw: float, z: float = 0.0
+) -> dict[str, Any]:
+    ns = int(stamp * 1e9)
+    return {
+        "timestamp": {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000},
+        "parent_frame_id": parent,
+        "child_frame_id": child,
+        "translation": {"x": x, "y": y, "z": z},
+        "rotation": {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)},
+    }
+
+
+def _plain(obj: Any) -> Any:
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return str(obj)
+
+
+# --- putting the server in a graph --------------------------------------------------------------
+
+_SENSORS = ("laser", "camera", "pose", "odom")
+
+
+def attach_foxglove(
+    graph: dict[str, Any], port: int = DEFAULT_PORT, host: str = "127.0.0.1", name: str = "foxglove"
+) -> dict[str, Any]:
+    """Add the server to a graph (plain mapping, as :meth:`ima.graph.Graph.to_dict` gives):
+    each of its inputs fed by the first agent with an output of that name and type (the robot's
+    own agents first, the drive's ``cmd``, the sequencer's ``state``, the features), and its
+    ``teleop`` wired to the drive's teleop layer when that layer is free. Returns ``graph``."""
+    agents: dict[str, Any] = graph["agents"]
+    if name in agents:
+        raise ImaError(f"the graph already has an agent '{name}'", key="--foxglove")
+    classes = {n: resolve_kind(e["kind"]) for n, e in agents.items()}
+    robot = next(
+        (e["params"]["robot"] for e in agents.values() if "robot" in (e.get("params") or {})),
+        "scooter",
+    )
+    ordered = sorted(agents, key=lambda n: classes[n].kind is not AgentKind.RESOURCE)
+    inputs: dict[str, str] = {}
+    for input_name, declared in FoxgloveAgent.inputs.items():
+        for agent in ordered:
+            out = classes[agent].outputs.get(input_name)
+            if out is None:
+                continue
+            if declared.type is Message or out is declared.type:
+                inputs[input_name] = f"{agent}/{input_name}"
+                break
+    agents[name] = {
+        "kind": "foxglove",
+        "rate": 20.0,
+        "params": {"robot": robot, "port": int(port), "host": host},
+        "inputs": inputs,
+    }
+    for agent, entry in agents.items():
+        if classes.get(agent) is None or entry["kind"] != "drive":
+            continue
+        layers = (entry.get("params") or {}).get("layers", ["teleop", "auto", "wander"])
+        wired = entry.setdefault("inputs", {})
+        if "teleop" in layers and "teleop" not in wired:
+            wired["teleop"] = f"{name}/teleop"
+    return graph

@@ -1,0 +1,559 @@
+"""The robot's streams as ROS 2 messages, CDR-serialised: what ``zenoh-bridge-ros2dds`` carries.
+
+Each stream of a robot description travels as a standard ROS 2 message, serialised with the
+``rosbags`` typestore (the CDR bytes a DDS writer sends, with their 4-byte encapsulation header),
+and each comes back as the framework's own message. The ROS type of a stream follows the kind of
+sensor (a description may later name its own): a laser is ``sensor_msgs/LaserScan``, odometry
+``nav_msgs/Odometry``, the inertial unit ``sensor_msgs/Imu``, the compass
+``sensor_msgs/MagneticField`` (or a bare heading in degrees, ``std_msgs/Float64``), the camera
+``sensor_msgs/Image`` (``CompressedImage`` when the description says ``jpeg`` or ``png``), the
+sonar ring one ``sensor_msgs/PointCloud`` per sweep (ROSARIA's convention: one echo point per
+transducer, with the ranges themselves in the ``range`` channel), the base's command and the
+operator's ``geometry_msgs/Twist``, a ground-truth pose ``geometry_msgs/PoseStamped``.
+
+The thesis's DMU measures 15 components; ``sensor_msgs/Imu`` has room for nine (attitude, rates,
+acceleration). A DMU whose description lists displacement or velocity components also publishes
+a ``nav_msgs/Odometry`` on ``<dmu topic>/odometry`` (position = displacement, twist.linear =
+velocity, in the DMU's reset frame); the link joins the two.
+
+Decoding is where a hostile or broken peer is met: anything that does not deserialise as the
+expected type, or that disagrees with the description (a scan of another width, a frame of
+another size, a non-finite pose or command), raises :class:`BadPayload` and never reaches the
+graph.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cache
+from typing import Any
+
+import numpy as np
+from rosbags.typesys import Stores, get_typestore
+
+from ima.errors import ImaError
+from ima.geometry import wrap_degrees
+from ima.messages import (
+    DMU_COMPONENTS,
+    Compass,
+    CompressedImage,
+    Dmu,
+    Image,
+    LaserScan,
+    Message,
+    Odometry,
+    Pose2D,
+    RangeArray,
+    Twist,
+)
+from ima.robot import Robot
+
+TWIST = "geometry_msgs/msg/Twist"
+POSE = "geometry_msgs/msg/PoseStamped"
+DMU_ODOMETRY = "nav_msgs/msg/Odometry"
+DMU_ODOMETRY_SUFFIX = "/odometry"
+INERTIAL = ("roll", "pitch", "yaw", "roll_rate", "pitch_rate", "yaw_rate", "ax", "ay", "az")
+TRANSLATIONAL = ("x", "y", "z", "vx", "vy", "vz")
+
+#: stream kind -> the ROS 2 types the link reads and writes for it (the first is the default)
+KIND_TYPES: dict[str, tuple[str, ...]] = {
+    "laser": ("sensor_msgs/msg/LaserScan",),
+    "sonar": ("sensor_msgs/msg/PointCloud",),
+    "odom": ("nav_msgs/msg/Odometry",),
+    "dmu": ("sensor_msgs/msg/Imu",),
+    "compass": ("sensor_msgs/msg/MagneticField", "std_msgs/msg/Float64"),
+    "camera": ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage"),
+    "cmd": (TWIST,),
+    "teleop": (TWIST,),
+    "pose": (POSE,),
+}
+
+
+class BadPayload(ImaError):
+    """A payload that is not the message its topic promises."""
+
+
+@cache
+def typestore() -> Any:
+    """The ROS 2 Humble message definitions (those of every later distribution for these
+    types)."""
+    return get_typestore(Stores.ROS2_HUMBLE)
+
+
+def default_type(robot: Robot, stream: str) -> str:
+    """The ROS type of ``stream`` on ``robot``: by sensor kind, the camera by its encoding."""
+    if stream == "camera" and robot.sensors.camera is not None:
+        rgb = robot.sensors.camera.encoding == "rgb8"
+        return KIND_TYPES["camera"][0 if rgb else 1]
+    return KIND_TYPES[stream][0]
+
+
+def key_of(topic: str, prefix: str = "") -> str:
+    """The Zenoh key of a ROS topic as ``zenoh-bridge-ros2dds`` writes it: the name without its
+    leading slash, under the bridge's ``namespace`` if one is set."""
+    name = topic.strip("/")
+    return f"{prefix.strip('/')}/{name}" if prefix.strip("/") else name
+
+
+# --- time and rotations -------------------------------------------------------------------------
+
+
+def _stamp(t: float) -> Any:
+    T = typestore().types
+    sec = math.floor(t) if math.isfinite(t) else 0
+    nanosec = min(round((t - sec) * 1e9), 999_999_999) if math.isfinite(t) else 0
+    return T["builtin_interfaces/msg/Time"](sec=int(sec), nanosec=nanosec)
+
+
+def _header(t: float, frame_id: str) -> Any:
+    return typestore().types["std_msgs/msg/Header"](stamp=_stamp(t), frame_id=frame_id)
+
+
+def _quaternion(roll: float, pitch: float, yaw: float) -> Any:
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return typestore().types["geometry_msgs/msg/Quaternion"](
+        x=sr * cp * cy - cr * sp * sy,
+        y=cr * sp * cy + sr * cp * sy,
+        z=cr * cp * sy - sr * sp * cy,
+        w=cr * cp * cy + sr * sp * sy,
+    )
+
+
+def _euler(q: Any) -> tuple[float, float, float]:
+    """Roll, pitch, yaw (rad) of a quaternion; yaw in (-pi, pi]."""
+    x, y, z, w = q.x, q.y, q.z, q.w
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def _vector(x: float, y: float, z: float) -> Any:
+    return typestore().types["geometry_msgs/msg/Vector3"](x=float(x), y=float(y), z=float(z))
+
+
+def _finite(what: str, *values: float) -> None:
+    if not all(math.isfinite(v) for v in values):
+        raise BadPayload(f"{what}: non-finite values")
+
+
+# --- the codec ----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class StreamCodec:
+    """One stream of one robot: its ROS type and both directions of its mapping."""
+
+    stream: str
+    ros_type: str
+    robot: Robot
+
+    def encode(self, msg: Message, stamp: float | None = None) -> bytes:
+        """CDR bytes of ``msg`` (stamped ``stamp``, else its header's stamp)."""
+        t = msg.header.stamp if stamp is None else stamp
+        ros = _ENCODERS[(self.stream_kind, self.ros_type)](self, msg, t)
+        return bytes(typestore().serialize_cdr(ros, self.ros_type))
+
+    def decode(self, payload: bytes | bytearray | memoryview) -> Message:
+        """The framework's message of a payload; :class:`BadPayload` if it is not one."""
+        try:
+            ros = typestore().deserialize_cdr(bytes(payload), self.ros_type)
+        except Exception as exc:  # rosbags raises SerdeError, struct.error, ValueError, ...
+            raise BadPayload(f"{self.stream}: not a {self.ros_type} ({exc})") from None
+        try:
+            return _DECODERS[(self.stream_kind, self.ros_type)](self, ros)
+        except BadPayload:
+            raise
+        except (ValueError, TypeError, AttributeError, IndexError) as exc:
+            raise BadPayload(f"{self.stream}: malformed {self.ros_type} ({exc})") from None
+
+    def warm(self) -> None:
+        """Build the typestore's serialisers for this type now: rosbags compiles them on first
+        use, and a first use in several Zenoh threads at once would race."""
+        store = typestore()
+        store.deserialize_cdr(store.serialize_cdr(_sample(self), self.ros_type), self.ros_type)
+
+    @property
+    def stream_kind(self) -> str:
+        return "twist" if self.stream in ("cmd", "teleop") else self.stream
+
+    @property
+    def sensor(self) -> Any:
+        return getattr(self.robot.sensors, self.stream, None)
+
+    @property
+    def frame_id(self) -> str:
+        s = self.sensor
+        return s.frame_id if s is not None else self.robot.base.frame_id
+
+
+def _sample(c: StreamCodec) -> Any:
+    """A ROS message of the codec's type, its fields at their defaults."""
+    zero = Dmu(values=np.zeros(len(DMU_COMPONENTS)))
+    sample: Message = {
+        "sonar": RangeArray(ranges=np.zeros(len(getattr(c.sensor, "transducers", [])), np.float32)),
+        "dmu": zero,
+        "camera": Image(data=np.zeros((1, 1, 3), np.uint8))
+        if c.ros_type.endswith("/Image")
+        else CompressedImage(),
+    }.get(c.stream) or {
+        "laser": LaserScan(),
+        "odom": Odometry(),
+        "compass": Compass(),
+        "pose": Pose2D(),
+    }.get(c.stream, Twist())
+    return _ENCODERS[(c.stream_kind, c.ros_type)](c, sample, 0.0)
+
+
+def codec(robot: Robot, stream: str, ros_type: str | None = None) -> StreamCodec:
+    """The codec of ``stream`` on ``robot``; ``ros_type`` one of the kind's known types."""
+    if stream not in KIND_TYPES:
+        raise ImaError(
+            f"no ROS 2 mapping for stream '{stream}'", hint=f"streams: {', '.join(KIND_TYPES)}"
+        )
+    chosen = ros_type or default_type(robot, stream)
+    if chosen not in KIND_TYPES[stream]:
+        raise ImaError(
+            f"stream '{stream}' cannot travel as {chosen}",
+            key=f"types.{stream}",
+            hint=f"types for it: {', '.join(KIND_TYPES[stream])}",
+        )
+    out = StreamCodec(stream, chosen, robot)
+    out.warm()
+    return out
+
+
+def warm_dmu_odometry(robot: Robot) -> None:
+    """The DMU's companion type compiled before any Zenoh thread needs it (see ``warm``)."""
+    store = typestore()
+    zero = Dmu(values=np.zeros(len(DMU_COMPONENTS)))
+    payload = encode_dmu_odometry(StreamCodec("dmu", "sensor_msgs/msg/Imu", robot), zero, 0.0)
+    store.deserialize_cdr(payload, DMU_ODOMETRY)
+
+
+# --- encoders (framework -> ROS) ----------------------------------------------------------------
+
+
+def _enc_laser(c: StreamCodec, m: Any, t: float) -> Any:
+    assert isinstance(m, LaserScan)
+    rate = c.sensor.rate if c.sensor is not None else 10.0
+    return typestore().types["sensor_msgs/msg/LaserScan"](
+        header=_header(t, m.header.frame_id or c.frame_id),
+        angle_min=float(m.angle_min),
+        angle_max=float(m.angle_max),
+        angle_increment=float(m.angle_increment),
+        time_increment=0.0,
+        scan_time=1.0 / rate,
+        range_min=float(m.range_min),
+        range_max=float(m.range_max),
+        ranges=np.asarray(m.ranges, dtype=np.float32),
+        intensities=np.zeros(0, dtype=np.float32),
+    )
+
+
+def _enc_sonar(c: StreamCodec, m: Any, t: float) -> Any:
+    assert isinstance(m, RangeArray)
+    T = typestore().types
+    spec = c.sensor
+    ranges = np.asarray(m.ranges, dtype=np.float32)
+    origins = spec.origins if spec is not None else np.zeros((len(ranges), 2))
+    angles = spec.angles if spec is not None else np.asarray(m.angles, dtype=float)
+    points = [
+        T["geometry_msgs/msg/Point32"](
+            x=float(ox + r * math.cos(a)), y=float(oy + r * math.sin(a)), z=0.0
+        )
+        for (ox, oy), a, r in zip(origins, angles, ranges, strict=True)
+    ]
+    channel = T["sensor_msgs/msg/ChannelFloat32"](name="range", values=ranges)
+    return T["sensor_msgs/msg/PointCloud"](
+        header=_header(t, c.robot.base.frame_id), points=points, channels=[channel]
+    )
+
+
+def _covariance() -> np.ndarray:
+    return np.zeros(36, dtype=np.float64)
+
+
+def _enc_odom(c: StreamCodec, m: Any, t: float) -> Any:
+    assert isinstance(m, Odometry)
+    T = typestore().types
+    spec = c.sensor
+    pose = T["geometry_msgs/msg/Pose"](
+        position=T["geometry_msgs/msg/Point"](x=float(m.x), y=float(m.y), z=0.0),
+        orientation=_quaternion(0.0, 0.0, float(m.theta)),
+    )
+    twist = T["geometry_msgs/msg/Twist"](linear=_vector(m.v, 0, 0), angular=_vector(0, 0, m.omega))
+    return T["nav_msgs/msg/Odometry"](
+        header=_header(t, m.header.frame_id or c.frame_id),
+        child_frame_id=spec.child_frame_id if spec is not None else c.robot.base.frame_id,
+        pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=_covariance()),
+        twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=_covariance()),
+    )
+
+
+def _dmu_values(m: Dmu) -> dict[str, float]:
+    values = np.asarray(m.values, dtype=float).reshape(-1)
+    if values.shape != (len(DMU_COMPONENTS),):
+        raise ImaError(f"a DMU message has {len(DMU_COMPONENTS)} values, not {values.shape}")
+    return dict(zip(DMU_COMPONENTS, (float(v) for v in values), strict=True))
+
+
+def _enc_imu(c: StreamCodec, m: Any, t: float) -> Any:
+    assert isinstance(m, Dmu)
+    T = typestore().types
+    d = _dmu_values(m)
+    cov = np.zeros(9, dtype=np.float64)
+    return T["sensor_msgs/msg/Imu"](
+        header=_header(t, m.header.frame_id or c.frame_id),
+        orientation=_quaternion(d["roll"], d["pitch"], d["yaw"]),
+        orientation_covariance=cov,
+        angular_velocity=_vector(d["roll_rate"], d["pitch_rate"], d["yaw_rate"]),
+        angular_velocity_covariance=cov,
+        linear_acceleration=_vector(d["ax"], d["ay"], d["az"]),
+        linear_acceleration_covariance=cov,
+    )
+
+
+def encode_dmu_odometry(c: StreamCodec, m: Dmu, t: float) -> bytes:
+    """The DMU's displacement and velocity as ``nav_msgs/Odometry`` (see the module's note)."""
+    T = typestore().types
+    d = _dmu_values(m)
+    pose = T["geometry_msgs/msg/Pose"](
+        position=T["geometry_msgs/msg/Point"](x=d["x"], y=d["y"], z=d["z"]),
+        orientation=_quaternion(d["roll"], d["pitch"], d["yaw"]),
+    )
+    twist = T["geometry_msgs/msg/Twist"](
+        linear=_vector(d["vx"], d["vy"], d["vz"]),
+        angular=_vector(d["roll_rate"], d["pitch_rate"], d["yaw_rate"]),
+    )
+    ros = T["nav_msgs/msg/Odometry"](
+        header=_header(t, m.header.frame_id or c.frame_id),
+        child_frame_id=c.frame_id,
+        pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=_covariance()),
+        twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=_covariance()),
+    )
+    return bytes(typestore().serialize_cdr(ros, DMU_ODOMETRY))
+
+
+def decode_dmu_odometry(payload: bytes | memoryview) -> dict[str, float]:
+    """Displacement and velocity from the DMU's ``nav_msgs/Odometry``."""
+    try:
+        ros = typestore().deserialize_cdr(bytes(payload), DMU_ODOMETRY)
+    except Exception as exc:
+        raise BadPayload(f"dmu odometry: not a {DMU_ODOMETRY} ({exc})") from None
+    p, v = ros.pose.pose.position, ros.twist.twist.linear
+    out = {"x": p.x, "y": p.y, "z": p.z, "vx": v.x, "vy": v.y, "vz": v.z}
+    _finite("dmu odometry", *out.values())
+    return out
+
+
+def _enc_magnetic(c: StreamCodec, m: Any, t: float) -> Any:
+    assert isinstance(m, Compass)
+    # North in the sensor frame (x forward, y left): heading h clockwise from north puts north
+    # h counter-clockwise from x. 20 uT, a typical horizontal field strength.
+    h = math.radians(float(m.heading_deg))
+    field = _vector(20e-6 * math.cos(h), 20e-6 * math.sin(h), 0.0)
+    return typestore().types["sensor_msgs/msg/MagneticField"](
+        header=_header(t, m.header.frame_id or c.frame_id),
+        magnetic_field=field,
+        magnetic_field_covariance=np.zeros(9, dtype=np.float64),
+    )
+
+
+def _enc_heading(c: StreamCodec, m: Any, t: float) -> Any:
+    assert isinstance(m, Compass)
+    return typestore().types["std_msgs/msg/Float64"](data=float(m.heading_deg))
+
+
+def _enc_image(c: StreamCodec, m: Any, t: float) -> Any:
+    assert isinstance(m, Image)
+    data = np.ascontiguousarray(m.data, dtype=np.uint8)
+    if data.ndim != 3 or data.shape[2] != 3:
+        raise ImaError(f"an rgb8 frame is (H, W, 3), not {data.shape}")
+    h, w, _ = data.shape
+    return typestore().types["sensor_msgs/msg/Image"](
+        header=_header(t, m.header.frame_id or c.frame_id),
+        height=h,
+        width=w,
+        encoding="rgb8",
+        is_bigendian=0,
+        step=w * 3,
+        data=data.reshape(-1),
+    )
+
+
+def _enc_compressed(c: StreamCodec, m: Any, t: float) -> Any:
+    assert isinstance(m, CompressedImage)
+    return typestore().types["sensor_msgs/msg/CompressedImage"](
+        header=_header(t, m.header.frame_id or c.frame_id),
+        format=m.format,
+        data=np.ascontiguousarray(m.data, dtype=np.uint8).reshape(-1),
+    )
+
+
+def _enc_twist(c: StreamCodec, m: Any, t: float) -> Any:
+    assert isinstance(m, Twist)
+    return typestore().types[TWIST](linear=_vector(m.v, 0, 0), angular=_vector(0, 0, m.omega))
+
+
+def _enc_pose(c: StreamCodec, m: Any, t: float) -> Any:
+    assert isinstance(m, Pose2D)
+    T = typestore().types
+    pose = T["geometry_msgs/msg/Pose"](
+        position=T["geometry_msgs/msg/Point"](x=float(m.x), y=float(m.y), z=0.0),
+        orientation=_quaternion(0.0, 0.0, float(m.theta)),
+    )
+    return T[POSE](header=_header(t, m.header.frame_id or "world"), pose=pose)
+
+
+# --- decoders (ROS -> framework) ----------------------------------------------------------------
+
+
+def _dec_laser(c: StreamCodec, r: Any) -> Message:
+    ranges = np.asarray(r.ranges, dtype=np.float32)
+    spec = c.sensor
+    if spec is not None and len(ranges) != spec.beams:
+        raise BadPayload(f"laser: {len(ranges)} ranges, the description has {spec.beams} beams")
+    _finite("laser", r.angle_min, r.angle_max, r.angle_increment, r.range_min, r.range_max)
+    msg = LaserScan(
+        angle_min=float(r.angle_min),
+        angle_max=float(r.angle_max),
+        angle_increment=float(r.angle_increment),
+        range_min=float(r.range_min),
+        range_max=float(r.range_max),
+        ranges=ranges,
+    )
+    msg.header.frame_id = r.header.frame_id
+    return msg
+
+
+def _dec_sonar(c: StreamCodec, r: Any) -> Message:
+    spec = c.sensor
+    n = len(spec.transducers) if spec is not None else len(r.points)
+    channel = next((ch for ch in r.channels if ch.name == "range"), None)
+    if channel is not None:
+        ranges = np.asarray(channel.values, dtype=np.float32)
+    elif spec is not None and len(r.points) == n:  # only the echo points: measured from each
+        pts = np.array([(p.x, p.y) for p in r.points], dtype=float).reshape(-1, 2)
+        ranges = np.hypot(*(pts - spec.origins).T).astype(np.float32)
+    else:
+        raise BadPayload("sonar: a point cloud with neither a 'range' channel nor one point each")
+    if len(ranges) != n:
+        raise BadPayload(f"sonar: {len(ranges)} ranges, the description has {n} transducers")
+    angles = spec.angles if spec is not None else np.zeros(n)
+    msg = RangeArray(
+        range_min=spec.range_min if spec is not None else 0.0,
+        range_max=spec.range_max if spec is not None else float(np.nanmax(ranges, initial=0)),
+        field_of_view=math.radians(spec.cone_deg) if spec is not None else 0.0,
+        ranges=ranges,
+        angles=np.asarray(angles, dtype=np.float32),
+    )
+    msg.header.frame_id = spec.frame_id if spec is not None else r.header.frame_id
+    return msg
+
+
+def _dec_odom(c: StreamCodec, r: Any) -> Message:
+    p = r.pose.pose.position
+    _, _, yaw = _euler(r.pose.pose.orientation)
+    v, w = r.twist.twist.linear.x, r.twist.twist.angular.z
+    _finite("odom", p.x, p.y, yaw, v, w)
+    msg = Odometry(x=float(p.x), y=float(p.y), theta=yaw, v=float(v), omega=float(w))
+    msg.header.frame_id = r.header.frame_id
+    return msg
+
+
+def _dec_imu(c: StreamCodec, r: Any) -> Message:
+    """A Dmu with the Imu's nine components; the other six NaN (the link fills them)."""
+    roll, pitch, yaw = _euler(r.orientation)
+    g, a = r.angular_velocity, r.linear_acceleration
+    d = dict.fromkeys(DMU_COMPONENTS, math.nan)
+    d.update(roll=roll, pitch=pitch, yaw=yaw, roll_rate=g.x, pitch_rate=g.y, yaw_rate=g.z)
+    d.update(ax=a.x, ay=a.y, az=a.z)
+    _finite("dmu", *(d[k] for k in INERTIAL))
+    msg = Dmu(values=np.array([d[k] for k in DMU_COMPONENTS], dtype=np.float64))
+    msg.header.frame_id = r.header.frame_id
+    return msg
+
+
+def _dec_magnetic(c: StreamCodec, r: Any) -> Message:
+    f = r.magnetic_field
+    _finite("compass", f.x, f.y)
+    if f.x == 0.0 and f.y == 0.0:
+        raise BadPayload("compass: a magnetic field with no horizontal component")
+    heading = float(wrap_degrees(math.degrees(math.atan2(f.y, f.x))))
+    msg = Compass(heading_deg=heading)
+    msg.header.frame_id = r.header.frame_id
+    return msg
+
+
+def _dec_heading(c: StreamCodec, r: Any) -> Message:
+    _finite("compass", r.data)
+    return Compass(heading_deg=float(wrap_degrees(float(r.data))))
+
+
+def _dec_image(c: StreamCodec, r: Any) -> Message:
+    spec = c.sensor
+    if r.encoding != "rgb8":
+        raise BadPayload(f"camera: encoding '{r.encoding}', the link reads rgb8")
+    h, w = int(r.height), int(r.width)
+    if spec is not None and (h, w) != (spec.height, spec.width):
+        raise BadPayload(f"camera: a {w}x{h} frame, the description has {spec.width}x{spec.height}")
+    data = np.asarray(r.data, dtype=np.uint8)
+    if r.step != w * 3 or data.size != h * w * 3:
+        raise BadPayload(f"camera: {data.size} bytes for a {w}x{h} rgb8 frame")
+    msg = Image(encoding="rgb8", data=data.reshape(h, w, 3))
+    msg.header.frame_id = r.header.frame_id
+    return msg
+
+
+def _dec_compressed(c: StreamCodec, r: Any) -> Message:
+    fmt = str(r.format).split(";")[0].strip().lower()
+    if fmt not in ("jpeg", "png"):
+        raise BadPayload(f"camera: compressed format '{r.format}', the link reads jpeg or png")
+    msg = CompressedImage(format=fmt, data=np.asarray(r.data, dtype=np.uint8))
+    msg.header.frame_id = r.header.frame_id
+    return msg
+
+
+def _dec_twist(c: StreamCodec, r: Any) -> Message:
+    v, w = r.linear.x, r.angular.z
+    _finite("twist", v, w)
+    return Twist(v=float(v), omega=float(w))
+
+
+def _dec_pose(c: StreamCodec, r: Any) -> Message:
+    p = r.pose.position
+    _, _, yaw = _euler(r.pose.orientation)
+    _finite("pose", p.x, p.y, yaw)
+    msg = Pose2D(x=float(p.x), y=float(p.y), theta=yaw)
+    msg.header.frame_id = r.header.frame_id or "world"
+    return msg
+
+
+_ENCODERS: dict[tuple[str, str], Any] = {
+    ("laser", "sensor_msgs/msg/LaserScan"): _enc_laser,
+    ("sonar", "sensor_msgs/msg/PointCloud"): _enc_sonar,
+    ("odom", "nav_msgs/msg/Odometry"): _enc_odom,
+    ("dmu", "sensor_msgs/msg/Imu"): _enc_imu,
+    ("compass", "sensor_msgs/msg/MagneticField"): _enc_magnetic,
+    ("compass", "std_msgs/msg/Float64"): _enc_heading,
+    ("camera", "sensor_msgs/msg/Image"): _enc_image,
+    ("camera", "sensor_msgs/msg/CompressedImage"): _enc_compressed,
+    ("twist", TWIST): _enc_twist,
+    ("pose", POSE): _enc_pose,
+}
+_DECODERS: dict[tuple[str, str], Any] = {
+    ("laser", "sensor_msgs/msg/LaserScan"): _dec_laser,
+    ("sonar", "sensor_msgs/msg/PointCloud"): _dec_sonar,
+    ("odom", "nav_msgs/msg/Odometry"): _dec_odom,
+    ("dmu", "sensor_msgs/msg/Imu"): _dec_imu,
+    ("compass", "sensor_msgs/msg/MagneticField"): _dec_magnetic,
+    ("compass", "std_msgs/msg/Float64"): _dec_heading,
+    ("camera", "sensor_msgs/msg/Image"): _dec_image,
+    ("camera", "sensor_msgs/msg/CompressedImage"): _dec_compressed,
+    ("twist", TWIST): _dec_twist,
+    ("pose", POSE): _dec_pose,
+}

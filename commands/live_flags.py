@@ -1,0 +1,42 @@
+"""The flags that put a command on a real robot and in front of people: ``--link``,
+``--connect`` and ``--foxglove``, the same on ``ima run`` and ``ima teach``."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from agents.environment.foxglove import DEFAULT_PORT
+
+LINKS = ("zenoh",)
+
+
+def add_live_flags(p: argparse.ArgumentParser, teach: bool = False) -> None:
+    what = "record its teleop trials" if teach else "drive it"
+    p.add_argument(
+        "--link",
+        choices=LINKS,
+        default=None,
+        help=f"a real robot over ROS 2 on Zenoh (zenoh-bridge-ros2dds): {what} there",
+    )
+    p.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="with --link: the robot's Zenoh endpoint (default tcp/127.0.0.1:7447); repeatable",
+    )
+    p.add_argument(
+        "--foxglove",
+        nargs="?",
+        type=int,
+        const=DEFAULT_PORT,
+        default=None,
+        metavar="PORT",
+        help=f"serve the graph's topics to the Foxglove app on ws://127.0.0.1:PORT "
+        f"(default {DEFAULT_PORT}); its Teleop panel drives through the drive's teleop layer",
+    )
+
+
+def foxglove_port(args: Any) -> int | None:
+    return getattr(args, "foxglove", None)
