@@ -151,12 +151,20 @@ class FoxgloveAgent(Agent):
         ):
             c = codec_for(cls)
             schema = foxglove.Schema(name=c.schema_name, encoding="jsonschema", data=c.schema_bytes)
-            self.channels[name] = foxglove.Channel(topic, schema=schema, context=self.context)
+            self.channels[name] = foxglove.Channel(
+                topic, schema=schema, message_encoding="json", context=self.context
+            )
         self.channels["tf"] = foxglove.Channel(
-            "/tf", schema=_schema(foxglove, FRAME_TRANSFORMS_SCHEMA), context=self.context
+            "/tf",
+            schema=_schema(foxglove, FRAME_TRANSFORMS_SCHEMA),
+            message_encoding="json",
+            context=self.context,
         )
         self.channels["state"] = foxglove.Channel(
-            "/ima/state", schema=_schema(foxglove, STATE_SCHEMA), context=self.context
+            "/ima/state",
+            schema=_schema(foxglove, STATE_SCHEMA),
+            message_encoding="json",
+            context=self.context,
         )
         try:
             self.server = foxglove.start_server(
@@ -174,7 +182,7 @@ class FoxgloveAgent(Agent):
                 key="--foxglove",
                 hint="choose another port",
             ) from None
-        self.port = self.server.port()
+        self.port = int(self.server.port)
         self.log.info("Foxglove: open ws://%s:%d in the app", p.host, self.port)
         self._mounts_at = -math.inf
 

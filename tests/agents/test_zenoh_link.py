@@ -1,0 +1,200 @@
+"""The Zenoh link against a bare Zenoh peer playing the robot's bridge, on loopback."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+from zenoh_endpoints import free_endpoint
+
+from agents.resource.ros2_messages import codec
+from agents.resource.simulator import laser_scan
+from agents.resource.zenoh_link import ZenohLinkAgent
+from agents.resource.zenoh_session import open_session, session_config
+from ima.errors import ImaError
+from ima.graph import Graph
+from ima.inline import InlineRunner
+from ima.messages import LaserScan, Message, Pose2D, Twist
+from ima.robot import load_robot
+
+ROBOT = load_robot("scooter")
+
+
+class Bridge:
+    """What zenoh-bridge-ros2dds shows of a robot: CDR on the topics' keys."""
+
+    def __init__(self) -> None:
+        self.endpoint = free_endpoint()
+        self.session = open_session(listen=[self.endpoint])
+        self.commands: list[Twist] = []
+        self._cmd = codec(ROBOT, "cmd")
+        self._sub = self.session.declare_subscriber("cmd", self._on_cmd)
+        self.scan = codec(ROBOT, "laser")
+
+    def _on_cmd(self, sample) -> None:
+        msg = self._cmd.decode(sample.payload.to_bytes())
+        assert isinstance(msg, Twist)
+        self.commands.append(msg)
+
+    def put(self, key: str, payload: bytes) -> None:
+        self.session.put(key, payload)
+
+    def good_scan(self, value: float = 2.0) -> bytes:
+        return self.scan.encode(laser_scan(ROBOT.sensors.laser, np.full(181, value)))
+
+    def close(self) -> None:
+        self._sub.undeclare()
+        self.session.close()
+
+
+@pytest.fixture
+def bridge():
+    b = Bridge()
+    yield b
+    b.close()
+
+
+def link_graph(endpoint: str, **params) -> Graph:
+    return Graph.from_dict(
+        {
+            "graph": "link-test",
+            "agents": {
+                "link": {
+                    "kind": "zenoh-link",
+                    "rate": 20,
+                    "params": {"connect": [endpoint], "streams": ["laser"], **params},
+                }
+            },
+        }
+    )
+
+
+def run_while(runner: InlineRunner, seconds: float, action) -> None:
+    """Run the graph for ``seconds`` while ``action()`` runs in a thread (the robot's side)."""
+    thread = threading.Thread(target=action, daemon=True)
+    started = [False]
+
+    def until() -> bool:
+        if not started[0]:
+            started[0] = True
+            thread.start()
+        return False
+
+    runner.run(until=until, max_time=seconds)
+    thread.join(5.0)
+
+
+def wait_connected(bridge: Bridge, runner: InlineRunner) -> None:
+    """Until the link's subscriber is matched (Zenoh needs a moment after connecting)."""
+    link = runner.agents["link"]
+    deadline = time.monotonic() + 5.0
+    while link.counts.received["laser"] == 0 and time.monotonic() < deadline:
+        bridge.put("laser", bridge.good_scan())
+        time.sleep(0.05)
+
+
+def test_endpoints_default_to_loopback_and_scouting_is_off():
+    conf = session_config(["tcp/127.0.0.1:7447"])
+    assert '"enabled":false' in conf.get_json("scouting/multicast").replace(" ", "")
+    assert ZenohLinkAgent.Params().connect == ["tcp/127.0.0.1:7447"]
+    with pytest.raises(ImaError, match="not a Zenoh endpoint"):
+        session_config(["localhost"])
+
+
+def test_scans_from_the_bridge_reach_the_graph(bridge):
+    got: list[Message] = []
+    with InlineRunner(link_graph(bridge.endpoint)) as runner:
+        runner.subscribe("link/laser", got.append)
+        wait_connected(bridge, runner)
+
+        def robot() -> None:
+            for i in range(10):
+                bridge.put("laser", bridge.good_scan(1.0 + i * 0.5))
+                time.sleep(0.03)
+
+        run_while(runner, 1.5, robot)
+        counts = runner.agents["link"].counts
+    assert len(got) == 10 and counts.published["laser"] == 10
+    assert all(isinstance(m, LaserScan) for m in got)
+    assert [float(m.ranges[0]) for m in got] == [1.0 + i * 0.5 for i in range(10)]
+    assert got[0].header.source == "link" and got[0].header.frame_id == "laser"
+
+
+def test_malformed_and_mistyped_payloads_are_dropped_and_counted(bridge, caplog):
+    got: list[Message] = []
+    with InlineRunner(link_graph(bridge.endpoint)) as runner:
+        runner.subscribe("link/laser", got.append)
+        wait_connected(bridge, runner)
+        twist = codec(ROBOT, "cmd").encode(Twist(v=0.3))
+
+        def robot() -> None:
+            bridge.put("laser", b"\x00\x01\x00\x00garbage")
+            bridge.put("laser", twist)  # the wrong type on the topic
+            bridge.put("laser", bridge.good_scan()[:100])  # cut short
+            bridge.put("laser", bridge.good_scan(3.0))
+            time.sleep(0.3)
+
+        run_while(runner, 1.0, robot)
+        counts = runner.agents["link"].counts
+    assert counts.dropped["laser"] == 3
+    assert [float(m.ranges[0]) for m in got] == [3.0]
+    assert any("dropped a message on 'laser'" in r.getMessage() for r in caplog.records)
+
+
+def test_commands_go_out_as_twists_and_stop_when_the_scans_stop(bridge):
+    with InlineRunner(link_graph(bridge.endpoint, stale_after=0.3)) as runner:
+        link = runner.agents["link"]
+        wait_connected(bridge, runner)
+        runner.run(max_time=0.1)  # live
+
+        def robot() -> None:
+            for _ in range(4):
+                bridge.put("laser", bridge.good_scan())
+                link.on_cmd(Twist(v=0.2, omega=0.1))
+                time.sleep(0.05)
+            time.sleep(0.5)  # the scans stop: the link no longer trusts what the drive sees
+            link.on_cmd(Twist(v=0.2, omega=0.1))
+            link.on_cmd(Twist(v=math.nan, omega=0.0))
+            time.sleep(0.3)
+
+        run_while(runner, 1.5, robot)
+        counts = link.counts
+    time.sleep(0.2)
+    sent = [(c.v, c.omega) for c in bridge.commands]
+    assert sent[:4] == [(0.2, 0.1)] * 4
+    assert sent[4:6] == [(0.0, 0.0), (0.0, 0.0)]  # stale, then non-finite: stops
+    assert sent[-1] == (0.0, 0.0)  # the link's teardown stops the base
+    assert counts.commands_stopped == 1 and counts.commands_refused == 1
+
+
+def test_the_pose_is_odometry_placed_at_the_start_without_truth(bridge):
+    graph = Graph.from_dict(
+        {
+            "agents": {
+                "link": {
+                    "kind": "zenoh-link",
+                    "rate": 20,
+                    "params": {"connect": [bridge.endpoint], "streams": ["odom"],
+                               "start": [10.0, 5.0, math.pi / 2]},
+                }
+            }
+        }
+    )  # fmt: skip
+    from ima.messages import Odometry
+
+    odom = codec(ROBOT, "odom")
+    got: list[Message] = []
+    with InlineRunner(graph) as runner:
+        runner.subscribe("link/pose", got.append)
+        runner.run(max_time=0.1)
+        deadline = time.monotonic() + 5.0
+        while not got and time.monotonic() < deadline:
+            bridge.put("odom", odom.encode(Odometry(x=1.0, y=0.0, theta=0.0)))
+            runner.run(max_time=0.1)
+    pose = got[-1]
+    assert isinstance(pose, Pose2D) and pose.header.frame_id == "world"
+    assert (pose.x, pose.y) == pytest.approx((10.0, 6.0))
+    assert pose.theta == pytest.approx(math.pi / 2)
