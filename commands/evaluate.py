@@ -29,6 +29,7 @@ def side_by_side(summaries: list[dict[str, Any]]) -> str:
 def run(args: argparse.Namespace) -> int:
     from commands.harness.evaluation import StartNoise, evaluate, plot_trajectories
     from commands.progress import Progress, step_callback
+    from commands.report_trials import write_trials
 
     policies = list(POLICIES) if args.policy == "all" else [args.policy]
     noise = StartNoise(args.start_fraction, args.heading_error, args.lateral)
@@ -60,6 +61,9 @@ def run(args: argparse.Namespace) -> int:
     summaries = [r.summary() for r in results]
     print(side_by_side(summaries))
     print(f"trajectory plot: {plot}")
+    page = write_trials(fsm.parent, results)
+    if page is not None:
+        print(f"report with the trials: {page}")
     if args.json:
         doc = summaries[0] if len(summaries) == 1 else {s["policy"]: s for s in summaries}
         print(json.dumps(doc, sort_keys=True))

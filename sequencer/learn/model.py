@@ -7,7 +7,9 @@ experiments all leave the same folder behind:
 * ``scores.csv``: every score of every candidate at every boundary;
 * ``exemplar.npz``: the mean demonstration (:mod:`sequencer.learn.demonstration`), the yardstick of
   evaluation and what the baselines follow;
-* ``report.md`` and ``figures/``: the thesis's figures, unless the report is skipped.
+* ``report.md`` and ``figures/``: the thesis's figures, unless the report is skipped;
+* ``report.html`` (with ``report.json``, what it draws): the FSM, its guards and the salient
+  features as one self-contained page (:mod:`sequencer.learn.report_html`), with the report.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from typing import TYPE_CHECKING
 
 from sequencer.learn.compile import write_fsm
 from sequencer.learn.demonstration import exemplar_path, write_exemplar
+from sequencer.learn.report_html import write_report_html
 from sequencer.learn.scores_table import to_csv
 
 if TYPE_CHECKING:
@@ -37,4 +40,5 @@ def write_model(result: LearnResult, out: str | Path, *, report: bool = True) ->
         from sequencer.learn.report import write_report  # matplotlib only when a report is wanted
 
         write_report(result, out)
+        write_report_html(out, result)
     return fsm
