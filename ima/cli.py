@@ -38,6 +38,8 @@ def _launch(args: argparse.Namespace) -> int:
     from ima.graph import load_graph
 
     graph = load_graph(args.graph, overrides=_parse_set(args.set))
+    if args.foxglove is not None:
+        graph = _with_foxglove(graph, args.foxglove)
     if args.inline:
         from ima.inline import InlineRunner
 
@@ -53,6 +55,16 @@ def _launch(args: argparse.Namespace) -> int:
     return result.exit_code
 
 
+def _with_foxglove(graph: Any, port: int) -> Any:
+    """The graph with a Foxglove server agent (kind ``foxglove``) watching it."""
+    from ima.graph import Graph
+    from ima.registry import resolve_kind
+
+    data = graph.to_dict()
+    resolve_kind("foxglove").attach(data, port)  # type: ignore[attr-defined]
+    return Graph.from_dict(data)
+
+
 def _register_launch(sub: Any) -> None:
     p = sub.add_parser("launch", help="run a graph: one process per agent, or --inline")
     p.add_argument("graph", help="graph file (YAML)")
@@ -65,6 +77,15 @@ def _register_launch(sub: Any) -> None:
         help="override a parameter (value read as YAML); repeatable",
     )
     p.add_argument("--timeout", type=float, default=None, help="stop after this many seconds")
+    p.add_argument(
+        "--foxglove",
+        nargs="?",
+        type=int,
+        const=8765,
+        default=None,
+        metavar="PORT",
+        help="serve the graph's topics on a Foxglove WebSocket server, ws://127.0.0.1:PORT",
+    )
     p.set_defaults(func=_launch)
 
 

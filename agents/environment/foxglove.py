@@ -126,6 +126,11 @@ class FoxgloveAgent(Agent):
         jpeg_quality: int = 80
         name: str = "ima"
 
+    @staticmethod
+    def attach(graph: dict[str, Any], port: int = DEFAULT_PORT) -> dict[str, Any]:
+        """:func:`attach_foxglove`, for callers that know the agent only by its kind."""
+        return attach_foxglove(graph, port)
+
     def setup(self) -> None:
         import foxglove
         from foxglove.websocket import Capability
@@ -328,10 +333,16 @@ def parse_twist(data: bytes, encoding: str) -> Twist:
 
 
 class _Listener:
-    """The SDK's server callbacks, handed to the agent."""
+    """The SDK's server callbacks, handed to the agent (those it has no use for do nothing)."""
 
     def __init__(self, agent: FoxgloveAgent) -> None:
         self.agent = agent
+
+    def on_subscribe(self, client: Any, channel: Any) -> None:
+        self.agent.log.debug("client %s subscribed to %s", client.id, channel.topic)
+
+    def on_unsubscribe(self, client: Any, channel: Any) -> None:
+        self.agent.log.debug("client %s unsubscribed from %s", client.id, channel.topic)
 
     def on_client_advertise(self, client: Any, channel: Any) -> None:
         self.agent.client_advertised(client.id, channel)

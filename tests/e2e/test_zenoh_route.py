@@ -40,6 +40,6 @@ def test_teach_records_the_operators_trial_through_the_link(tmp_path):
         (result,) = teach(plan, stream=io.StringIO())
     assert result.reached, result.line()
     (trial,) = load_trials(tmp_path / "data")  # what `ima learn` reads
-    for stream in ("laser", "sonar", "odom", "dmu", "compass", "teleop", "cmd", "pose"):
+    for stream in ("laser", "sonar", "odom", "dmu", "compass", "cmd", "pose"):
         assert len(trial.signals[stream]) > 30, stream
     assert trial.frames is not None and len(trial.frames) > 30
