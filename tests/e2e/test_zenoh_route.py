@@ -7,12 +7,12 @@ from __future__ import annotations
 import io
 
 import pytest
+from zenoh_endpoints import free_endpoint
 
 from agents.resource.standin_robot import StandinProcess
 from commands.harness.trial import Ending, TrialSpec, run_trial
 from commands.teach import TeachPlan, teach
 from sequencer.learn.dataset import load_trials
-from zenoh_endpoints import free_endpoint
 
 pytestmark = [pytest.mark.slow, pytest.mark.e2e]
 
