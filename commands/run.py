@@ -11,6 +11,7 @@ the route on a similar floor.
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -55,7 +56,12 @@ def _run(args: argparse.Namespace) -> int:
         flush=True,
     )
 
+    first: list[float] = []
+
     def say(change: StateChange) -> None:
+        if trial.link is not None:  # a robot's clock: seconds since the run's first change
+            first[:] = first or [change.time]
+            change = replace(change, time=change.time - first[0])
         print(describe(change), flush=True)
 
     run = run_trial(trial, processes=not args.inline, on_change=say)

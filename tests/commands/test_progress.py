@@ -1,0 +1,47 @@
+"""The commands' one progress bar: drawn on a terminal, silent anywhere else."""
+
+from __future__ import annotations
+
+import io
+
+from commands.progress import Progress, fraction_callback, is_live, step_callback
+
+
+class Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_silent_off_a_terminal_and_under_json():
+    out = io.StringIO()
+    with Progress(3, "teach", out) as bar:
+        bar.advance(note="t 1.0 s")
+        bar.write("trial_000.mcap reached")
+    assert out.getvalue() == "trial_000.mcap reached\n"
+    term = Terminal()
+    assert not is_live(term, quiet=True) and is_live(term)
+    with Progress(3, "evaluate", term, quiet=True) as bar:
+        bar.advance()
+    assert term.getvalue() == ""
+
+
+def test_a_terminal_gets_a_bar_with_a_time_estimate_and_the_lines_above_it():
+    term = Terminal()
+    with Progress(4, "evaluate learned", term, unit="trial") as bar:
+        on_start = step_callback(bar)
+        on_start("learned trial 1/4")
+        on_start("learned trial 2/4")
+        assert bar.done == 1  # the first trial is done once the second starts
+        bar.write("a result line")
+    text = term.getvalue()
+    assert "evaluate learned" in text and "1/4" in text and "<" in text  # elapsed<remaining
+    assert "a result line\n" in text
+
+
+def test_learning_fractions_fill_a_bar_of_a_hundred():
+    bar = Progress(100.0, "learn", Terminal())
+    fraction_callback(bar)("scoring", 0.5)
+    assert bar.done == 50.0
+    fraction_callback(bar)("done", 1.0)
+    assert bar.done == 100.0
+    bar.close()
