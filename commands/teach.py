@@ -32,6 +32,7 @@ from commands.live_flags import add_live_flags
 from commands.progress import Progress
 from commands.teach_link import record_link_trial
 from ima.errors import ImaError
+from ima.geometry import path_length
 from ima.graph import Graph, builtin_graph, load_graph
 from ima.inline import InlineRunner
 from ima.messages import Message, Pose2D
@@ -54,7 +55,6 @@ class TeachPlan:
 
     world: str = "fgh3"
     route: str = "route1"
-    robot: str = "scooter"
     trials: int = 5
     operator: str = "careful"
     out: Path = Path("data/route1")
@@ -66,6 +66,7 @@ class TeachPlan:
     time_limit: float | None = None
     camera: bool = True
     overwrite: bool = False
+    robot: str = "scooter"
     link: str | None = None  # "zenoh": a real robot over its ROS 2 link, in real time
     connect: tuple[str, ...] = ()
     truth: bool = False  # the robot publishes a ground-truth pose on /pose
@@ -226,7 +227,7 @@ def record_trial(
     if poses:
         distance = math.hypot(poses[-1][0] - route.target[0], poses[-1][1] - route.target[1])
     xy = np.array(poses).reshape(-1, 2)
-    length = float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
+    length = path_length(xy)
     close = distance <= SUCCESS_RADIUS
     if plan.keyboard:
         outcome = "reached" if close else "ended by the operator"

@@ -16,23 +16,24 @@ import shutil
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TextIO
 
 import zmq
 
+from ima import run_folder
 from ima.errors import ImaError
 from ima.graph import Graph
+from ima.security import check_exposure, load_curve
 from ima.stop import Stop, StopKind
 from ima.transport import CONTROL, endpoints
 
-STOP_GRACE = 1.5  # seconds a worker gets to tear down before it is killed
-START_TIMEOUT = 30.0
+START_TIMEOUT = 30.0  # s for a graph's agents to be ready, plus START_PER_AGENT for each
+START_PER_AGENT = 0.5
+EXIT_GRACE = 1.0  # s an agent whose teardown is done gets to leave before it is killed
 
 
 @dataclass
@@ -72,17 +73,29 @@ class _Worker:
 
 
 class Launcher:
-    def __init__(self, graph: Graph, output: TextIO | None = None) -> None:
+    """Runs the agents of ``graph`` on this machine: all of them, or with ``as_host`` those of
+    that host of a multi-host graph (``keys``: the key directory, overriding the graph's)."""
+
+    def __init__(
+        self,
+        graph: Graph,
+        output: TextIO | None = None,
+        as_host: str | None = None,
+        keys: str | None = None,
+    ) -> None:
         self.graph = graph
         self.output = output if output is not None else sys.stdout
         self._out_lock = threading.Lock()
-        self.run_dir = Path(tempfile.mkdtemp(prefix="ima-"))
+        local = _local_agents(graph, as_host)
+        check_exposure(graph)
+        load_curve(graph, as_host, keys)  # a missing or unreadable key fails here, not in a worker
+        run_folder.remove_stale()
+        self.run_dir = run_folder.make()
         self.ends = endpoints(graph, self.run_dir)
         self.spec_path = self.run_dir / "graph.json"
-        self.spec_path.write_text(
-            json.dumps({"graph": graph.to_dict(), "endpoints": self.ends}, indent=1)
-        )
-        self.workers = {n: _Worker(n) for n in graph.order}
+        spec = {"graph": graph.to_dict(), "endpoints": self.ends, "as_host": as_host, "keys": keys}
+        self.spec_path.write_text(json.dumps(spec, indent=1))
+        self.workers = {n: _Worker(n) for n in local}
         self.started = False
         self.signalled: str | None = None
         self.ctx = zmq.Context()
@@ -147,15 +160,16 @@ class Launcher:
 
     def _supervise(self, timeout: float | None) -> LaunchResult:
         t0 = time.monotonic()
+        start_timeout = START_TIMEOUT + START_PER_AGENT * len(self.workers)
         while True:
             if self.signalled is not None:
                 return self._result(0, Stop(StopKind.SIGNAL, None, f"stopped by {self.signalled}"))
             now = time.monotonic()
             if timeout is not None and now - t0 > timeout:
                 return self._result(0, Stop(StopKind.TIMEOUT, None, f"timeout after {timeout:g} s"))
-            if not self.started and now - t0 > START_TIMEOUT:
+            if not self.started and now - t0 > start_timeout:
                 late = [w.name for w in self.workers.values() if not w.ready]
-                what = f"agents not ready after {START_TIMEOUT:g} s: {late}"
+                what = f"agents not ready after {start_timeout:g} s: {late}"
                 return self._result(1, Stop(StopKind.NOT_READY, late[0] if late else None, what))
             if self.control.poll(20):
                 result = self._on_control()
@@ -200,6 +214,9 @@ class Launcher:
         assert w.proc is not None
         code = w.proc.returncode
         w.proc = None
+        for other in self.workers.values():  # under lockstep, no one waits for it from now on
+            if other is not w and other.proc is not None:
+                self.send(other.name, b"down", w.name.encode())
         if w.pump is not None:
             w.pump.join(1.0)  # the last lines carry the traceback
         pending = self._on_control()
@@ -243,21 +260,50 @@ class Launcher:
             self.output.flush()
 
     def _stop_all(self) -> None:
-        live = [w for w in self.workers.values() if w.proc is not None]
-        for w in live:
+        """Ask every agent to stop, then give each its own grace (``grace:`` in the graph) to
+        finish its teardown before it is killed; all graces run at the same time. An agent
+        that said its teardown is done gets :data:`EXIT_GRACE` more to leave, then goes
+        quietly (many interpreters exiting at once on few cores take a while)."""
+        live = {w.name: w for w in self.workers.values() if w.proc is not None}
+        for w in live.values():
             self.send(w.name, b"stop")
-        deadline = time.monotonic() + STOP_GRACE
-        for w in live:
-            assert w.proc is not None
+        t0 = time.monotonic()
+        done: dict[str, float] = {}
+        while live:
+            now = time.monotonic()
+            for name in self._torn_down():
+                done.setdefault(name, now)
+            for w in list(live.values()):
+                assert w.proc is not None
+                grace = self.graph.agents[w.name].grace
+                if w.proc.poll() is None:
+                    if w.name in done:
+                        if now < done[w.name] + EXIT_GRACE:
+                            continue
+                    elif now < t0 + grace:
+                        continue
+                    else:
+                        self._say(f"agent '{w.name}' did not stop within {grace:g} s; killed")
+                self._kill(w.proc)  # also whatever the agent started in its process group
+                w.proc.wait()
+                code = w.proc.returncode if w.name not in done else 0
+                if w.info.exit_code is None or code != 0:
+                    w.info.exit_code = code
+                w.proc = None
+                del live[w.name]
+            if live:
+                self.control.poll(20)
+
+    def _torn_down(self) -> list[str]:
+        """The agents whose 'done' (teardown finished) has come in on the control channel."""
+        names: list[str] = []
+        while True:
             try:
-                w.proc.wait(max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                self._say(f"agent '{w.name}' did not stop within {STOP_GRACE} s; killed")
-            self._kill(w.proc)  # also whatever the agent started in its process group
-            w.proc.wait()
-            if w.info.exit_code is None or w.proc.returncode != 0:
-                w.info.exit_code = w.proc.returncode
-            w.proc = None
+                ident, kind, *_ = self.control.recv_multipart(zmq.NOBLOCK)
+            except zmq.Again:
+                return names
+            if kind == b"done":
+                names.append(ident.decode())
 
     def _install_signals(self) -> dict[int, object] | None:
         if threading.current_thread() is not threading.main_thread():
@@ -277,6 +323,25 @@ class Launcher:
                 signal.signal(sig, handler)  # type: ignore[arg-type]
 
 
+def _local_agents(graph: Graph, as_host: str | None) -> list[str]:
+    """The agents this launcher runs, in graph order."""
+    if not graph.hosts:
+        if as_host is not None:
+            raise ImaError(f"--as {as_host}: graph '{graph.name}' declares no hosts")
+        return list(graph.order)
+    if as_host is None:
+        raise ImaError(
+            f"graph '{graph.name}' spans hosts {', '.join(graph.hosts)}",
+            hint="say which one this machine is: ima launch GRAPH --as HOST",
+        )
+    if as_host not in graph.hosts:
+        raise ImaError(f"--as {as_host}: no such host", hint=f"hosts: {', '.join(graph.hosts)}")
+    local = [n for n in graph.order if graph.agents[n].host == as_host]
+    if not local:
+        raise ImaError(f"no agent of graph '{graph.name}' runs on host '{as_host}'")
+    return local
+
+
 def _traceback_from(lines: deque[str]) -> str | None:
     text = list(lines)
     for i in range(len(text) - 1, -1, -1):
@@ -286,9 +351,14 @@ def _traceback_from(lines: deque[str]) -> str | None:
 
 
 def run_graph(
-    graph: Graph, timeout: float | None = None, output: TextIO | None = None
+    graph: Graph,
+    timeout: float | None = None,
+    output: TextIO | None = None,
+    as_host: str | None = None,
+    keys: str | None = None,
 ) -> LaunchResult:
-    """Run ``graph`` as one process per agent until it stops; never raises for agent failures."""
+    """Run ``graph`` as one process per agent until it stops; never raises for agent failures
+    (``as_host``, ``keys``: see :class:`Launcher`)."""
     if not graph.agents:
         raise ImaError("the graph has no agents")
-    return Launcher(graph, output).run(timeout)
+    return Launcher(graph, output, as_host, keys).run(timeout)
