@@ -132,8 +132,13 @@ class FoxgloveAgent(Agent):
         return attach_foxglove(graph, port)
 
     def setup(self) -> None:
-        import foxglove
-        from foxglove.websocket import Capability
+        try:
+            import foxglove
+            from foxglove.websocket import Capability
+        except ImportError:
+            raise ImaError(
+                "--foxglove needs the foxglove-sdk package", hint='pip install "ima-scooter[live]"'
+            ) from None
 
         p = self.params
         self.robot: Robot = load_robot(p.robot)

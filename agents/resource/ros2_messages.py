@@ -30,7 +30,6 @@ from functools import cache
 from typing import Any
 
 import numpy as np
-from rosbags.typesys import Stores, get_typestore
 
 from ima.errors import ImaError
 from ima.geometry import wrap_degrees
@@ -78,6 +77,12 @@ class BadPayload(ImaError):
 def typestore() -> Any:
     """The ROS 2 Humble message definitions (those of every later distribution for these
     types)."""
+    try:
+        from rosbags.typesys import Stores, get_typestore
+    except ImportError:
+        raise ImaError(
+            "the ROS 2 link needs the rosbags package", hint='pip install "ima-scooter[live]"'
+        ) from None
     return get_typestore(Stores.ROS2_HUMBLE)
 
 

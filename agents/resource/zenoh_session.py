@@ -23,7 +23,7 @@ def session_config(
     mode: str = "peer",
 ) -> Any:
     """A ``zenoh.Config`` for a peer that connects to ``connect`` and listens on ``listen``."""
-    import zenoh
+    zenoh = _zenoh()
 
     for end in [*connect, *listen]:
         if "/" not in end:
@@ -46,7 +46,7 @@ def open_session(
     mode: str = "peer",
 ) -> Any:
     """An open Zenoh session (close it with ``.close()``)."""
-    import zenoh
+    zenoh = _zenoh()
 
     try:
         return zenoh.open(session_config(connect, listen, scouting, mode))
@@ -55,3 +55,13 @@ def open_session(
             f"cannot open a Zenoh session (connect {list(connect)}, listen {list(listen)}): {exc}",
             hint="is the endpoint free, or the robot's bridge up?",
         ) from None
+
+
+def _zenoh() -> Any:
+    try:
+        import zenoh
+    except ImportError:
+        raise ImaError(
+            "the Zenoh link needs the eclipse-zenoh package", hint='pip install "ima-scooter[live]"'
+        ) from None
+    return zenoh

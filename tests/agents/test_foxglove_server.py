@@ -188,3 +188,20 @@ def test_a_cdr_twist_is_read():
     payload = codec(load_robot("scooter"), "cmd").encode(Twist(v=0.3, omega=-0.2))
     twist = parse_twist(payload, "cdr")
     assert (twist.v, twist.omega) == (0.3, -0.2)
+
+
+def test_run_teach_and_launch_attach_the_server():
+    from ima.cli import _with_foxglove
+    from ima.graph import load_graph
+
+    launched = _with_foxglove(load_graph("sim-repeat"), 0)
+    assert launched.agents["foxglove"].inputs["state"].address == "sequencer/state"
+    assert launched.agents["drive"].inputs["teleop"].address == "foxglove/teleop"
+    graph = load_graph("zenoh-repeat")
+    data = graph.to_dict()
+    from agents.environment.foxglove import attach_foxglove
+
+    attach_foxglove(data, 0)
+    wired = Graph.from_dict(data)
+    assert wired.agents["foxglove"].inputs["laser"].address == "link/laser"
+    assert wired.agents["drive"].inputs["teleop"].address == "foxglove/teleop"

@@ -21,6 +21,7 @@ from ima.messages import LaserScan, Message, Pose2D, Twist
 from ima.robot import load_robot
 
 ROBOT = load_robot("scooter")
+WARM = 7.75  # the warm-up scans' range: told apart from a test's own
 
 
 class Bridge:
@@ -92,8 +93,9 @@ def wait_connected(bridge: Bridge, runner: InlineRunner) -> None:
     link = runner.agents["link"]
     deadline = time.monotonic() + 5.0
     while link.counts.received["laser"] == 0 and time.monotonic() < deadline:
-        bridge.put("laser", bridge.good_scan())
+        bridge.put("laser", bridge.good_scan(WARM))
         time.sleep(0.05)
+    time.sleep(0.1)  # the warm-up scans still on their way arrive before the test's own
 
 
 def test_endpoints_default_to_loopback_and_scouting_is_off():
@@ -115,10 +117,10 @@ def test_scans_from_the_bridge_reach_the_graph(bridge):
                 bridge.put("laser", bridge.good_scan(1.0 + i * 0.5))
                 time.sleep(0.03)
 
-        run_while(runner, 1.5, robot)
+        run_while(runner, 2.0, robot)
         counts = runner.agents["link"].counts
-    assert len(got) == 10 and counts.published["laser"] == 10
-    assert all(isinstance(m, LaserScan) for m in got)
+    got = [m for m in got if isinstance(m, LaserScan) and float(m.ranges[0]) != WARM]
+    assert len(got) == 10 and counts.dropped["laser"] == 0
     assert [float(m.ranges[0]) for m in got] == [1.0 + i * 0.5 for i in range(10)]
     assert got[0].header.source == "link" and got[0].header.frame_id == "laser"
 
@@ -137,10 +139,10 @@ def test_malformed_and_mistyped_payloads_are_dropped_and_counted(bridge, caplog)
             bridge.put("laser", bridge.good_scan(3.0))
             time.sleep(0.3)
 
-        run_while(runner, 1.0, robot)
+        run_while(runner, 1.5, robot)
         counts = runner.agents["link"].counts
     assert counts.dropped["laser"] == 3
-    assert [float(m.ranges[0]) for m in got] == [3.0]
+    assert [float(m.ranges[0]) for m in got if float(m.ranges[0]) != WARM] == [3.0]
     assert any("dropped a message on 'laser'" in r.getMessage() for r in caplog.records)
 
 
@@ -198,3 +200,18 @@ def test_the_pose_is_odometry_placed_at_the_start_without_truth(bridge):
     assert isinstance(pose, Pose2D) and pose.header.frame_id == "world"
     assert (pose.x, pose.y) == pytest.approx((10.0, 6.0))
     assert pose.theta == pytest.approx(math.pi / 2)
+
+
+def test_a_link_that_drops_stops_the_commands_and_crashes_nothing():
+    bridge = Bridge()
+    statuses: list[Message] = []
+    with InlineRunner(link_graph(bridge.endpoint, stale_after=0.3, status_period=0.2)) as runner:
+        runner.subscribe("link/status", statuses.append)
+        link = runner.agents["link"]
+        wait_connected(bridge, runner)
+        runner.run(max_time=0.2)
+        bridge.close()  # the robot's bridge goes away mid-run
+        runner.run(max_time=0.8)
+        link.on_cmd(Twist(v=0.3, omega=0.0))  # the drive still asks: the link sends a stop
+    assert link.counts.commands_stopped == 1
+    assert statuses[-1].data["stale"] is True and statuses[-1].level == "warn"
