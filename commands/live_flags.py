@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
 
 from agents.environment.foxglove import DEFAULT_PORT
 
@@ -36,7 +35,3 @@ def add_live_flags(p: argparse.ArgumentParser, teach: bool = False) -> None:
         help=f"serve the graph's topics to the Foxglove app on ws://127.0.0.1:PORT "
         f"(default {DEFAULT_PORT}); its Teleop panel drives through the drive's teleop layer",
     )
-
-
-def foxglove_port(args: Any) -> int | None:
-    return getattr(args, "foxglove", None)

@@ -126,6 +126,11 @@ class ZenohLinkAgent(Agent):
         def __post_init__(self) -> None:
             if not self.connect and not self.listen and not self.scouting:
                 raise ParamError("the link needs an endpoint to connect to or listen on", "connect")
+            for key in ("connect", "listen"):
+                for i, end in enumerate(getattr(self, key)):
+                    if "/" not in end:
+                        what = f"'{end}' is not a Zenoh endpoint (e.g. tcp/192.0.2.7:7447)"
+                        raise ParamError(what, f"{key}[{i}]")
             for key, ros_type in self.types.items():
                 if key not in KIND_TYPES:
                     raise ParamError(f"unknown stream '{key}'", f"types.{key}")

@@ -341,16 +341,20 @@ def _map(evaluation: Json) -> str:
     paths = [np.asarray(t["trajectory"], dtype=float).reshape(-1, 2)
              for p in evaluation["policies"] for t in p["trials"]]  # fmt: skip
     exemplar = np.asarray(evaluation.get("exemplar_path", []), dtype=float).reshape(-1, 2)
-    pts = [walls[:, :2], walls[:, 2:], exemplar, *paths]
-    allpts = np.vstack([p for p in pts if len(p)] or [np.zeros((1, 2))])
-    lo, hi = allpts.min(axis=0) - 1.0, allpts.max(axis=0) + 1.0
+    target = np.asarray([evaluation["target"]], dtype=float)
+    pts = [exemplar, target, *paths]  # the route's surroundings; walls beyond are cut off
+    allpts = np.vstack([p for p in pts if len(p)])
+    lo, hi = allpts.min(axis=0) - 3.0, allpts.max(axis=0) + 3.0
     scale = 700.0 / max(hi[0] - lo[0], hi[1] - lo[1], 1.0)
     w, h = (hi - lo) * scale
 
     def xy(x: float, y: float) -> str:
         return f"{(x - lo[0]) * scale:.1f},{(hi[1] - y) * scale:.1f}"
 
-    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0f}" height="{h:.0f}">']
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0f}" height="{h:.0f}" '
+        f'viewBox="0 0 {w:.0f} {h:.0f}" overflow="hidden">'
+    ]
     for x0, y0, x1, y1 in walls:
         a, b = xy(x0, y0).split(","), xy(x1, y1).split(",")
         parts.append(f'<line x1="{a[0]}" y1="{a[1]}" x2="{b[0]}" y2="{b[1]}" stroke="#333" '

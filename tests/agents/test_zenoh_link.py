@@ -215,3 +215,8 @@ def test_a_link_that_drops_stops_the_commands_and_crashes_nothing():
         link.on_cmd(Twist(v=0.3, omega=0.0))  # the drive still asks: the link sends a stop
     assert link.counts.commands_stopped == 1
     assert statuses[-1].data["stale"] is True and statuses[-1].level == "warn"
+
+
+def test_a_bad_endpoint_in_the_graph_names_its_key():
+    with pytest.raises(ImaError, match=r"connect\[0\]"):
+        link_graph("localhost:7447")
