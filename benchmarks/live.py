@@ -18,7 +18,7 @@ In one run, on loopback:
   WebSocket clients (another process) subscribed to both; messages/s delivered to all clients,
   each client's rate against the robot's, and what was logged but never delivered.
 
-    python benchmarks/live.py [--pings 300] [--rounds 3] [--scans 3000] [--seconds 5]
+    python benchmarks/live.py [--pings 300] [--rounds 5] [--scans 3000] [--seconds 5]
 
 The last line is one JSON object: ``zenoh_link_rtt_us``, ``bare_zenoh_rtt_us``,
 ``zenoh_scans_per_s``, ``foxglove_4_clients_msgs_per_s``, ``dropped_unreported`` and the rest.
@@ -417,7 +417,7 @@ def fan_out(clients: int, seconds: float, laser_hz: float, camera_hz: float) -> 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--pings", type=int, default=300, help="per round")
-    p.add_argument("--rounds", type=int, default=3)
+    p.add_argument("--rounds", type=int, default=5)
     p.add_argument("--scans", type=int, default=3000)
     p.add_argument("--seconds", type=float, default=5.0)
     p.add_argument("--laser-hz", type=float, default=100.0, help="offered to Foxglove")
@@ -434,11 +434,14 @@ def main() -> int:
     bare: list[float] = []
     link: list[float] = []
     lost_pings = 0
+    ratios: list[float] = []
     for _ in range(args.rounds):  # interleaved: the machine's load falls on both alike
-        bare += bare_rtts(endpoint, args.pings)
+        b = bare_rtts(endpoint, args.pings)
         rtts, sent = link_rtts(endpoint, args.pings)
+        bare += b
         link += rtts
         lost_pings += (sent - 20) - len(rtts)
+        ratios.append(statistics.median(rtts) / statistics.median(b))
     stop.set()
     base.join(10)
     bare_us = statistics.median(bare) * 1e6
@@ -446,6 +449,7 @@ def main() -> int:
     print(f"round trip, Twist out and Odometry back (median of {len(bare)} and {len(link)}):")
     print(f"  bare eclipse-zenoh   {bare_us:8.0f} us")
     print(f"  through the link     {link_us:8.0f} us   ({link_us / bare_us:.2f}x bare; goal 1.5x)")
+    print(f"  per round: {', '.join(f'{r:.2f}x' for r in ratios)}")
 
     scans = scan_throughput(args.scans)
     print(f"scans through the link: {scans['received']}/{scans['sent']} at "
@@ -474,6 +478,7 @@ def main() -> int:
         "zenoh_link_rtt_us": round(link_us, 1),
         "bare_zenoh_rtt_us": round(bare_us, 1),
         "link_rtt_ratio": round(link_us / bare_us, 3),
+        "link_rtt_ratio_rounds": [round(r, 3) for r in ratios],
         "zenoh_scans_per_s": round(scans["scans_per_s"], 1),
         "foxglove_1_client_msgs_per_s": round(fans[0]["msgs_per_s"], 1),
         "foxglove_4_clients_msgs_per_s": round(four["msgs_per_s"], 1),

@@ -92,7 +92,9 @@ def register(subparsers: Any) -> None:
         help="initial | auto (where the live features best match the learned ones) | a state name",
     )
     p.add_argument("--inline", action="store_true", help="all agents in one process")
-    p.add_argument("--time-limit", type=float, default=None, help="simulated seconds at most")
+    p.add_argument(
+        "--time-limit", type=float, default=None, help="seconds at most (the robot's with --link)"
+    )
     add_live_flags(p)
     p.add_argument(
         "--truth",
