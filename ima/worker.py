@@ -19,6 +19,7 @@ import signal
 import sys
 import time
 import traceback
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -29,8 +30,8 @@ from ima.clock import TickSchedule
 from ima.errors import ImaError
 from ima.graph import Graph
 from ima.lockstep import Lockstep
-from ima.messages import Message, decode, encode, pack
-from ima.security import Curve, load_curve, this_key
+from ima.messages import Buffer, Message, decode, encode, pack
+from ima.security import Curve, load_curve, server_of
 from ima.transport import (
     ACKS,
     CONTROL,
@@ -92,6 +93,7 @@ class AgentProcess:
         ends: dict[str, str],
         restarted: bool,
         curve: Curve | None = None,
+        watched: Sequence[str] = (),
     ) -> None:
         self.graph = graph
         self.name = name
@@ -114,13 +116,6 @@ class AgentProcess:
         if curve is not None:
             curve.start(ctx)  # before the first bind: the ZAP handler must be there
         here = self.spec.host
-        hosts = graph.hosts
-
-        def server_of(agent: str) -> str:
-            """Whose public key a connection to ``agent``'s endpoints expects."""
-            if hosts:
-                return graph.agents[agent].host or ""
-            return this_key(graph, None)
 
         self.pubs: dict[str, tuple[zmq.Socket, bytes]] = {}
         self.expected: dict[str, int] = {}
@@ -140,6 +135,8 @@ class AgentProcess:
             subs = len([a for a, _ in fed if graph.agents[a].host == here])
             if self.sim and self.is_owner and output == "clock":
                 subs += sum(1 for a in graph.order if a != name and graph.agents[a].host == here)
+            if f"{name}/{output}" in watched:
+                subs += 1  # a tap of the launcher's that must not miss the first messages
             self.expected[output] = subs
 
         self.inputs: list[InputSocket] = []
@@ -149,7 +146,7 @@ class AgentProcess:
             sock.setsockopt(zmq.RCVHWM, HWM if conn.policy == "latest" else max(conn.depth, 1))
             sock.setsockopt(zmq.SUBSCRIBE, b"")
             if curve is not None:
-                curve.connect(sock, server_of(conn.agent), ends[conn.address])
+                curve.connect(sock, server_of(graph, conn.agent), ends[conn.address])
             else:
                 sock.connect(ends[conn.address])
             inp = InputSocket(conn, sock, index[conn.agent], True, slot)
@@ -162,7 +159,7 @@ class AgentProcess:
             self.clock_sub.setsockopt(zmq.SUBSCRIBE, b"")
             clock_end = ends[f"{graph.clock_owner}/clock"]
             if curve is not None:
-                curve.connect(self.clock_sub, server_of(graph.clock_owner or ""), clock_end)
+                curve.connect(self.clock_sub, server_of(graph, graph.clock_owner or ""), clock_end)
             else:
                 self.clock_sub.connect(clock_end)
 
@@ -173,7 +170,6 @@ class AgentProcess:
                 curve.serve(self.service_sock)
             bind(self.service_sock, ends[service_key(name)])
         self._requesters: dict[str, zmq.Socket] = {}
-        self._server_of = server_of
 
         self.control = ctx.socket(zmq.DEALER)
         self.control.setsockopt(zmq.IDENTITY, name.encode())
@@ -193,6 +189,7 @@ class AgentProcess:
 
         self.schedule = TickSchedule(self.spec.rate) if self.spec.rate else None
         self.agent: Agent = self.spec.cls(name, self.spec.params, _ProcessPort(self))
+        self._gaps_told: dict[str, int] = {}
 
     # --- what the agent's port calls --------------------------------------------------------
     def now(self) -> float:
@@ -201,7 +198,7 @@ class AgentProcess:
     def send(self, output: str, msg: Message) -> None:
         sock, prefix = self.pubs[output]
         self.ordinal += 1
-        parts = [prefix]
+        parts: list[Buffer] = [prefix]
         arrays = pack(msg, parts, INLINE)
         parts.append(_pack_head(self.step, self.ordinal, len(arrays)))
         if not arrays:
@@ -234,7 +231,7 @@ class AgentProcess:
             sock.setsockopt(zmq.REQ_CORRELATE, 1)
             connect_options(sock)
             if self.curve is not None:
-                self.curve.connect(sock, self._server_of(agent), end)
+                self.curve.connect(sock, server_of(self.graph, agent), end)
             else:
                 sock.connect(end)
             self._requesters[agent] = sock
@@ -265,7 +262,7 @@ class AgentProcess:
                 if self.restarted:
                     return
                 raise ImaError(f"agent '{self.name}': no subscribers on {missing} in {timeout} s")
-            for sock, _ in poller.poll(min(left, 0.1) * 1000):
+            for sock, _ in poller.poll(int(min(left, 0.1) * 1000)):
                 while True:
                     try:
                         frame = sock.recv(zmq.NOBLOCK)
@@ -283,9 +280,15 @@ class AgentProcess:
         return False
 
     def check_parent(self) -> None:
-        """Stop when the launcher is gone; reconnect inputs whose CURVE handshake failed."""
+        """Stop when the launcher is gone; reconnect inputs whose CURVE handshake failed; tell
+        the launcher the inputs' missed messages when they have grown."""
         if os.getppid() != PARENT:
             self.stopping = True
+        gaps = self.agent.gaps
+        if gaps != self._gaps_told and any(gaps.values()):
+            self._gaps_told = dict(gaps)
+            with contextlib.suppress(zmq.ZMQError):
+                self.control.send_multipart([b"gaps", json.dumps(gaps).encode()], zmq.NOBLOCK)
         if self.curve is not None:
             self.curve.heal()
 
@@ -381,7 +384,7 @@ class AgentProcess:
     def _drain(self, inp: InputSocket) -> Any:
         """Read what is waiting on a ``latest`` input; the newest message's payload, if any."""
         sock, last = inp.sock, None
-        while sock.get(_EVENTS) & _POLLIN:
+        while int(sock.get(_EVENTS)) & _POLLIN:
             _, ordinal, payload = read(sock, inp.offset, inp.copy)
             if ordinal != MARK:
                 last = payload
@@ -406,7 +409,7 @@ class AgentProcess:
 
     def receive_clock(self) -> None:
         assert self.clock_sub is not None
-        while self.clock_sub.get(_EVENTS) & _POLLIN:
+        while int(self.clock_sub.get(_EVENTS)) & _POLLIN:
             step, ordinal, value = read(self.clock_sub, _CLOCK_OFFSET, True)
             if ordinal == MARK:
                 self.step, self.time = step, value
@@ -420,7 +423,7 @@ class AgentProcess:
         envelope, (service, *frames) = parts[:cut], parts[cut:]
         method_name = self.agent.services.get(service.decode())
         if method_name is None:
-            reply = [b"err", f"no service '{service.decode()}'".encode()]
+            reply: list[Buffer] = [b"err", f"no service '{service.decode()}'".encode()]
         else:
             answer = getattr(self.agent, method_name)(decode(frames))
             answer.header.stamp = self.now()
@@ -482,7 +485,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         graph = Graph.from_dict(spec["graph"])
         curve = load_curve(graph, spec.get("as_host"), spec.get("keys"))
-        runtime = AgentProcess(graph, name, spec["endpoints"], restarted, curve)
+        watched = spec.get("watched", [])
+        runtime = AgentProcess(graph, name, spec["endpoints"], restarted, curve, watched)
 
         def on_term(signum: int, frame: Any) -> None:
             stop["flag"] = True
