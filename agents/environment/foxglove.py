@@ -183,7 +183,8 @@ class FoxgloveAgent(Agent):
                 port=p.port,
                 capabilities=[Capability.ClientPublish],
                 supported_encodings=["json", "cdr"],
-                server_listener=_Listener(self),
+                # the callbacks of the capabilities advertised; the protocol lists them all
+                server_listener=_Listener(self),  # type: ignore[arg-type]
                 context=self.context,
             )
         except Exception as exc:  # the SDK raises its own error types for a taken port

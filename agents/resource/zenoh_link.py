@@ -215,6 +215,7 @@ class ZenohLinkAgent(Agent):
     def _on_sample(self, stream: str, payload: bytes) -> None:
         """A Zenoh sample of ``stream``: decoded, checked and published (Zenoh's thread)."""
         self.counts.received[stream] += 1
+        msg: Message | None
         try:
             msg = self.codecs[stream].decode(payload)
             if stream == "dmu":
@@ -234,7 +235,7 @@ class ZenohLinkAgent(Agent):
                 return
             self.publish(stream, msg)
             self.counts.published[stream] += 1
-            if stream == "odom" and not self.params.truth:
+            if isinstance(msg, Odometry) and not self.params.truth:
                 self.publish("pose", self._odom_pose(msg))
 
     def _on_dmu_extra(self, sample: Any) -> None:
