@@ -11,10 +11,12 @@ the route on a similar floor.
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from commands.harness.trial import SUCCESS_RADIUS, Ending, TrialSpec, run_trial
+from commands.live_flags import add_live_flags
 from ima.errors import ImaError
 from sequencer.fsm.events import StateChange, describe
 from sequencer.fsm.spec import read_fsm
@@ -40,15 +42,26 @@ def _run(args: argparse.Namespace) -> int:
         start_state=args.start_state,
         seed=args.seed,
         time_limit=args.time_limit,
+        link=args.link,
+        connect=tuple(args.connect),
+        truth=args.truth,
+        foxglove=args.foxglove,
     )
     where = "inline" if args.inline else "as processes"
+    if trial.link is not None:
+        where += f", over {trial.link} to {', '.join(trial.connect) or 'the graph default'}"
     print(
         f"repeating {trial.world}/{trial.route} with {fsm} ({len(spec.states)} states) on "
         f"{trial.robot}, seed {trial.seed}, {where}",
         flush=True,
     )
 
+    first: list[float] = []
+
     def say(change: StateChange) -> None:
+        if trial.link is not None:  # a robot's clock: seconds since the run's first change
+            first[:] = first or [change.time]
+            change = replace(change, time=change.time - first[0])
         print(describe(change), flush=True)
 
     run = run_trial(trial, processes=not args.inline, on_change=say)
@@ -79,5 +92,13 @@ def register(subparsers: Any) -> None:
         help="initial | auto (where the live features best match the learned ones) | a state name",
     )
     p.add_argument("--inline", action="store_true", help="all agents in one process")
-    p.add_argument("--time-limit", type=float, default=None, help="simulated seconds at most")
+    p.add_argument(
+        "--time-limit", type=float, default=None, help="seconds at most (the robot's with --link)"
+    )
+    add_live_flags(p)
+    p.add_argument(
+        "--truth",
+        action="store_true",
+        help="with --link: the robot publishes a ground-truth pose on /pose (else odometry)",
+    )
     p.set_defaults(func=_run)
