@@ -113,7 +113,7 @@ class Follower(Agent):
         rate: Hz = 10.0
 
     def tick(self) -> None:
-        pose = self.latest.get("pose")
+        pose = self.last("pose", Pose2D)
         if pose is not None:
             self.publish("cmd", Twist(v=self.params.gain * (self.params.target - pose.x)))
 

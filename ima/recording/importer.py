@@ -37,7 +37,7 @@ from collections import defaultdict
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import cv2
 import numpy as np
@@ -152,6 +152,7 @@ def import_recording(
         log_time = log_ns * 1e-9
         count += 1
         try:
+            msg: Message
             if topic in fast:
                 msg = cdr_twist(obj, log_time)
             elif isinstance(obj, Message):
@@ -190,7 +191,7 @@ def import_recording(
                 hint="; ".join(said[-2:]) or "the topic holds no messages",
             )
     if "dmu" in streams:
-        _unwrap_yaw(streams["dmu"])
+        _unwrap_yaw(cast(list[Dmu], streams["dmu"]))
         robot = _imu_as_carried(robot, chosen["dmu"], said)
     trial_meta = _metadata(src, robot, metadata, streams)
     written = _write(Path(out), trial_meta, streams, robot)
@@ -279,7 +280,7 @@ def _check(stream: str, msgs: list[Any], robot: Robot, topic: str, said: list[st
     if stream == "laser" and robot.sensors.laser is not None:
         spec = robot.sensors.laser
         start, step = math.radians(spec.angle_min_deg), spec.increment
-        good = []
+        good: list[LaserScan] = []
         bad: list[LaserScan] = []
         for m in msgs:
             ok = (

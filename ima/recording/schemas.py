@@ -28,7 +28,6 @@ import math
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from functools import cache
 from typing import Any
 
 import numpy as np
@@ -527,7 +526,7 @@ _FOXGLOVE: dict[type[Message], Codec] = {
     ),
 }
 #: the class a Foxglove schema is read as when the channel does not say (``ima.type``)
-_FOXGLOVE_DEFAULT = {"foxglove.PoseInFrame": Pose2D}
+_FOXGLOVE_DEFAULT: dict[str, type[Message]] = {"foxglove.PoseInFrame": Pose2D}
 
 
 def _json_type(tp: Any) -> Json:
@@ -549,7 +548,7 @@ def _json_type(tp: Any) -> Json:
 def _generic(cls: type[Message]) -> Codec:
     """A codec for any registered ima message type: its fields, one JSON property each."""
     hints = typing.get_type_hints(cls)
-    fields = [f.name for f in dataclasses.fields(cls) if f.name != "header"]
+    fields = [f.name for f in dataclasses.fields(typing.cast(Any, cls)) if f.name != "header"]
     arrays = {n for n in fields if hints[n] is np.ndarray}
     schema_name = cls.type_name.replace("/", ".")
     schema = {
@@ -574,15 +573,20 @@ def _generic(cls: type[Message]) -> Codec:
             for n in fields
             if n in obj
         }
-        return cls(header=header, **kwargs)
+        return typing.cast(Any, cls)(header=header, **kwargs)  # a registered dataclass
 
     return Codec(schema_name, schema, encode, decode)
 
 
-@cache
+_CODEC_OF: dict[type[Message], Codec] = {}
+
+
 def codec_for(cls: type[Message]) -> Codec:
     """The codec a message class is recorded with (Foxglove's where one exists)."""
-    return _FOXGLOVE.get(cls) or _generic(cls)
+    codec = _CODEC_OF.get(cls)
+    if codec is None:
+        codec = _CODEC_OF[cls] = _FOXGLOVE.get(cls) or _generic(cls)
+    return codec
 
 
 def codec_for_schema(schema_name: str, ima_type: str | None = None) -> Codec:

@@ -19,7 +19,7 @@ from collections.abc import Mapping
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import Any, BinaryIO, cast
 
 import msgspec
 import numpy as np
@@ -133,7 +133,8 @@ class RecordingWriter:
             self._stream = _Unbuffered(self.path)
         except OSError as exc:
             raise ImaError(f"cannot create recording: {exc.strerror}", file=self.path) from None
-        self._mcap = Writer(self._stream, chunk_size=chunk_size, compression=CompressionType.NONE)
+        stream = cast(BinaryIO, self._stream)  # write, tell and flush are all the writer uses
+        self._mcap = Writer(stream, chunk_size=chunk_size, compression=CompressionType.NONE)
         self._guard(lambda: self._start(encoded))
 
     def _start(self, encoded: dict[str, str]) -> None:
