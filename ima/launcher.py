@@ -44,6 +44,7 @@ class AgentExit:
     name: str
     exit_code: int | None = None
     restarts: int = 0
+    backoffs: list[float] = field(default_factory=list)  # seconds waited before each restart
     traceback: str | None = None
     gaps: dict[str, int] = field(default_factory=dict)  # messages each input missed
 
@@ -250,8 +251,12 @@ class Launcher:
             elif kind == b"crash":
                 w.crash_text = rest[0].decode(errors="replace") if rest else None
             elif kind == b"gaps" and rest:
-                with contextlib.suppress(ValueError):
-                    w.info.gaps = {str(k): int(v) for k, v in json.loads(rest[0]).items()}
+                self._take_gaps(w, rest[0])
+
+    @staticmethod
+    def _take_gaps(w: _Worker, frame: bytes) -> None:
+        with contextlib.suppress(ValueError, AttributeError):
+            w.info.gaps = {str(k): int(v) for k, v in json.loads(frame).items()}
 
     def _on_exit(self, w: _Worker) -> LaunchResult | None:
         assert w.proc is not None
@@ -285,6 +290,7 @@ class Launcher:
         delay = policy.backoff * (2 ** len(w.restart_times))
         w.restart_times.append(now)
         w.info.restarts += 1
+        w.info.backoffs.append(min(delay, 30.0))
         w.restart_at = now + min(delay, 30.0)
         self._say(f"agent '{w.name}' exited with code {code}; restarting in {delay:.2f} s")
         return None
@@ -338,15 +344,18 @@ class Launcher:
                 self.control.poll(20)
 
     def _torn_down(self) -> list[str]:
-        """The agents whose 'done' (teardown finished) has come in on the control channel."""
+        """The agents whose 'done' (teardown finished) has come in on the control channel; the
+        final gap counts they send before it are kept."""
         names: list[str] = []
         while True:
             try:
-                ident, kind, *_ = self.control.recv_multipart(zmq.NOBLOCK)
+                ident, kind, *rest = self.control.recv_multipart(zmq.NOBLOCK)
             except zmq.Again:
                 return names
             if kind == b"done":
                 names.append(ident.decode())
+            elif kind == b"gaps" and rest and (w := self.workers.get(ident.decode())):
+                self._take_gaps(w, rest[0])
 
     def _install_signals(self) -> dict[int, Any] | None:
         if threading.current_thread() is not threading.main_thread():

@@ -284,13 +284,17 @@ class AgentProcess:
         the launcher the inputs' missed messages when they have grown."""
         if os.getppid() != PARENT:
             self.stopping = True
+        self.tell_gaps()
+        if self.curve is not None:
+            self.curve.heal()
+
+    def tell_gaps(self) -> None:
+        """Send the launcher the inputs' missed messages if they grew since it was last told."""
         gaps = self.agent.gaps
         if gaps != self._gaps_told and any(gaps.values()):
             self._gaps_told = dict(gaps)
             with contextlib.suppress(zmq.ZMQError):
                 self.control.send_multipart([b"gaps", json.dumps(gaps).encode()], zmq.NOBLOCK)
-        if self.curve is not None:
-            self.curve.heal()
 
     # --- the loop ---------------------------------------------------------------------------
     def run(self) -> None:
@@ -508,6 +512,7 @@ def main(argv: list[str] | None = None) -> int:
                 runtime.run()
         runtime.agent.teardown()
         runtime.agent._report_gaps()
+        runtime.tell_gaps()  # the final count, before "done"
         with contextlib.suppress(zmq.ZMQError):  # the launcher need not wait for the exit
             runtime.control.send(b"done", zmq.NOBLOCK)
             runtime.control.close(linger=500)

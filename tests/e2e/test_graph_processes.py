@@ -91,7 +91,7 @@ def test_a_crashed_agent_is_restarted_and_the_graph_goes_on(tmp_path: Path) -> N
     assert result.reason == "agent 'crasher' stopped the graph: recovered in run 2"
     assert result.agents["crasher"].restarts == 2
     assert "[crasher] RuntimeError: boom in run 1" in out.getvalue()
-    assert "restarting in 0.10 s" in out.getvalue()  # the back-off doubles
+    assert result.agents["crasher"].backoffs == [0.05, 0.10]  # the back-off doubles
 
 
 @pytest.mark.slow
@@ -144,7 +144,7 @@ def test_a_slow_subscriber_gets_the_newest_message_and_counts_what_it_missed() -
     steps = [b - a for a, b in itertools.pairwise(seqs)]
     assert min(steps) >= 5, report  # up to 50 published per nap at 1 kHz, all but one dropped
     assert report["gaps"] == sum(s - 1 for s in steps)
-    assert "[sloth] WARNING sloth: missed messages so far: now=" in out.getvalue()
+    assert result.agents["sloth"].gaps["now"] >= report["gaps"]  # the launcher's count too
 
 
 def test_a_service_answers_across_processes() -> None:
