@@ -38,6 +38,8 @@ def _launch(args: argparse.Namespace) -> int:
     from ima.graph import load_graph
 
     graph = load_graph(args.graph, overrides=_parse_set(args.set))
+    if args.foxglove is not None:
+        graph = _with_foxglove(graph, args.foxglove)
     if args.inline:
         from ima.inline import InlineRunner
 
@@ -51,6 +53,16 @@ def _launch(args: argparse.Namespace) -> int:
     result = run_graph(graph, timeout=args.timeout, as_host=args.as_host, keys=args.keys)
     print(f"[ima] {result.reason}", file=sys.stderr if result.exit_code else sys.stdout)
     return result.exit_code
+
+
+def _with_foxglove(graph: Any, port: int) -> Any:
+    """The graph with a Foxglove server agent (kind ``foxglove``) watching it."""
+    from ima.graph import Graph
+    from ima.registry import resolve_kind
+
+    data = graph.to_dict()
+    resolve_kind("foxglove").attach(data, port)  # type: ignore[attr-defined]
+    return Graph.from_dict(data)
 
 
 def _register_launch(sub: Any) -> None:
@@ -74,6 +86,15 @@ def _register_launch(sub: Any) -> None:
     )
     p.add_argument(
         "--keys", metavar="DIR", default=None, help="key directory (overrides security.keys)"
+    )
+    p.add_argument(
+        "--foxglove",
+        nargs="?",
+        type=int,
+        const=8765,
+        default=None,
+        metavar="PORT",
+        help="serve the graph's topics on a Foxglove WebSocket server, ws://127.0.0.1:PORT",
     )
     p.set_defaults(func=_launch)
 
