@@ -89,6 +89,9 @@ def row(r: FaultRun) -> str:
     def t(v: float | None) -> str:
         return "drove on" if v is None else f"{v:.3f}"
 
+    process = r.case.fault in (Fault.KILL, Fault.FREEZE)
+    gone = process and r.case.target in ("simulator", "drive")  # no drive output to read
+
     delay = r.stop_delay
     drive = None if r.drive_stopped_at is None or r.fault_time is None else max(
         0.0, r.drive_stopped_at - r.fault_time)  # fmt: skip
@@ -99,7 +102,8 @@ def row(r: FaultRun) -> str:
         resumed = f"forged {r.forged_sent} sent, {r.forged_obeyed} obeyed"
     blind = ",".join(f"{k} {v}" for k, v in r.blind.items())
     return (
-        f"{r.case.label:<26} {r.fault_time or math.nan:7.1f} {t(delay):>9} {t(drive):>9} "
+        f"{r.case.label:<26} {r.fault_time or math.nan:7.1f} {t(delay):>9} "
+        f"{'-' if gone else t(drive):>9} "
         f"{'yes' if must_stop(r.case) else 'no':>5} {r.ending.value:<12} {r.final_error:7.2f}  "
         f"{resumed or blind}"
     )

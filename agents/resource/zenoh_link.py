@@ -21,6 +21,10 @@ dropped; when the range sensors fall silent for ``stale_after`` seconds (the lin
 robot's drivers died) the commands going out are replaced by a stop, and when the graph stops
 sending commands the robot's own base controller stops (its ``cmd_timeout``). Every
 ``status_period`` a :class:`~ima.messages.Status` says what was received, dropped and why.
+
+The contract of every base agent (``docs/safety.md``): the base stops within the robot's
+``cmd_timeout`` of the last command, whoever died. A killed link stops nothing, so on the robot
+the base controller's own command watchdog must be set to the description's ``cmd_timeout``.
 """
 
 from __future__ import annotations

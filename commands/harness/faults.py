@@ -15,7 +15,7 @@ state changes) and reads the answers on simulated time:
   than the fault, so the delays below are never flattered);
 - ``stopped_at``: from when the true base stood still (no motion between consecutive physics
   steps for :data:`STILL_STEPS` steps), and ``drive_stopped_at``: the drive's first STOP after
-  the fault; ``None`` if it drove on;
+  the fault; ``None`` if it drove on (no stop within :data:`RESPONSE` s of the fault);
 - ``ending``, ``final_error`` and ``success``: how the route ended.
 
 The simulator is the base and the clock: with it dead or frozen no simulated time passes, so the
@@ -61,6 +61,7 @@ from sims.world_file import load_world
 
 STILL_STEPS = 3  # physics steps without motion that make "stood still"
 STOP_BOUND = 0.5  # s of simulated time a fault may take to stop the base
+RESPONSE = 5.0  # s of simulated time after the fault in which a stop is the fault's answer
 RESTART = {"policy": "on-failure", "max_restarts": 3, "window": 120.0, "backoff": 0.2}
 FORGED = (0.1234, 0.4321)  # v, omega of a forged command: nothing else commands them
 
@@ -239,13 +240,19 @@ def run_fault(
     if fault_time is not None:
         timeline = _timeline(poses, fault_time)
         stopped_at = _still_from(timeline, fault_time)
+        if stopped_at is not None and stopped_at > fault_time + RESPONSE:
+            stopped_at = None  # a stop of the route's own (its end), not the fault's
         if stopped_at is None and case.target == "simulator" and case.fault is Fault.KILL:
             stopped_at = timeline[-1][0]  # its world ended there: no simulated time after
         if stopped_at is None and case.target == "simulator" and case.fault is Fault.FREEZE:
             stopped_at = _frozen_at(poses, arrivals, fault_time, case.hold)
         if not (case.target == "drive" and case.fault in (Fault.KILL, Fault.FREEZE)):
             drive_stopped_at = next(
-                (t for t, v, w in sorted(cmds) if t >= fault_time and v == 0.0 and w == 0.0),
+                (
+                    t
+                    for t, v, w in sorted(cmds)
+                    if fault_time <= t <= fault_time + RESPONSE and v == 0.0 and w == 0.0
+                ),
                 None,
             )
         moving_before = _moving(poses, fault_time - 1.0, fault_time)
