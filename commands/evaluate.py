@@ -1,7 +1,12 @@
 """``ima evaluate``: trials of a learned route (or a baseline) from perturbed starts, scored.
 
-Prints a table per policy and a side-by-side summary; ``--json`` prints the summary as one JSON
-object on the last line. The trajectory plot goes to ``--out`` (default: the model folder).
+Every policy runs from the same seeded starts: ``learned`` (the FSM), ``replay`` (the mean
+commands, open loop), ``odometry`` (the mean path on odometry, laid where the FSM's start
+matching finds the robot; ``--oracle-start`` lays it at the true start) and ``distance-chain``
+(the FSM without its guards). ``--stretch`` changes the world's geometry for the evaluation;
+``--start-in``, ``--start-from`` and ``--lateral`` start anywhere. Prints a table per policy and
+a side-by-side summary; ``--json`` prints the summary as one JSON object on the last line. The
+trajectory plot goes to ``--out`` (default: the model folder).
 """
 
 from __future__ import annotations
@@ -17,24 +22,80 @@ from commands.harness.evaluation import POLICIES
 
 def side_by_side(summaries: list[dict[str, Any]]) -> str:
     """One line per policy: successes, collisions, final error and deviation."""
-    rows = [f"{'policy':<10} {'success':>8} {'collisions':>10} {'final m':>8} {'dev m':>6}"]
+    rows = [f"{'policy':<16} {'success':>8} {'collisions':>10} {'final m':>8} {'dev m':>6}"]
     for s in summaries:
         rows.append(
-            f"{s['policy']:<10} {s['successes']:>3}/{s['trials']:<4} {s['collisions']:>10} "
+            f"{s['policy']:<16} {s['successes']:>3}/{s['trials']:<4} {s['collisions']:>10} "
             f"{s['final_error_mean']:>8} {s['deviation_mean']:>6}"
         )
     return "\n".join(rows)
 
 
+def start_states(text: str, fsm: Path) -> tuple[int, ...] | None:
+    """``--start-in``: ``first``, ``all`` or states by name or 1-based number (``e2,3``)."""
+    from ima.errors import ImaError
+    from sequencer.fsm.spec import read_fsm
+
+    if text == "first":
+        return (0,)
+    if text == "all":
+        return None
+    names = [s.name for s in read_fsm(fsm).states]
+    out = []
+    for part in (p.strip() for p in text.split(",") if p.strip()):
+        if part in names:
+            out.append(names.index(part))
+        elif part.isdigit() and 1 <= int(part) <= len(names):
+            out.append(int(part) - 1)
+        else:
+            raise ImaError(
+                f"--start-in {part!r} is not a state of the FSM",
+                key="--start-in",
+                hint=f"first, all, or of {', '.join(names)} (or 1..{len(names)})",
+            )
+    return tuple(sorted(set(out)))
+
+
+def stretches(texts: list[str] | None, world: str, route: str) -> list[Any]:
+    """``--stretch``: a bare factor stretches every leg of the route, ``AXIS:FROM:TO:FACTOR``
+    one interval; several apply in order."""
+    from ima.errors import ImaError
+    from sims.stretch import parse_stretch, route_stretches
+
+    out: list[Any] = []
+    for text in texts or []:
+        if ":" in text:
+            out.append(parse_stretch(text))
+            continue
+        try:
+            factor = float(text)
+        except ValueError:
+            raise ImaError(f"--stretch {text!r} is not a factor or AXIS:FROM:TO:FACTOR") from None
+        out.extend(route_stretches(world, route, factor))
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     from commands.harness.evaluation import StartNoise, evaluate, plot_trajectories
 
-    policies = list(POLICIES) if args.policy == "all" else [args.policy]
-    noise = StartNoise(args.start_fraction, args.heading_error, args.lateral)
     fsm = Path(args.fsm)
+    runs = [(p, False) for p in POLICIES] if args.policy == "all" else [(args.policy, False)]
+    if args.oracle_start:
+        if args.policy == "all":
+            runs.append(("odometry", True))
+        else:
+            runs = [(args.policy, True)]
+    noise = StartNoise(
+        args.start_fraction,
+        args.heading_error,
+        args.lateral,
+        min_fraction=args.start_from,
+        states=start_states(args.start_in, fsm),
+    )
+    stretch = stretches(args.stretch, args.world, args.route)
     out = Path(args.out) if args.out else fsm.parent
     results = []
-    for policy in policies:
+    for policy, oracle in runs:
 
         def say(text: str) -> None:
             print(f"[evaluate] {text}", file=sys.stderr, flush=True)
@@ -52,11 +113,15 @@ def run(args: argparse.Namespace) -> int:
             start_noise=noise,
             progress=say,
             robot=args.robot,
+            stretch=stretch,
+            oracle_start=oracle,
+            start_state=args.start_state,
         )
         print(result.table())
         print()
         results.append(result)
-    tag = f"{args.world}_{args.route}" + (f"_slip{args.slip:g}" if args.slip else "")
+    tag = f"{Path(args.world).stem}_{args.route}" + (f"_slip{args.slip:g}" if args.slip else "")
+    tag += "_stretched" if stretch else ""
     plot = plot_trajectories(results, out / f"trajectories_{tag}_{args.policy}.png")
     summaries = [r.summary() for r in results]
     print(side_by_side(summaries))
@@ -83,7 +148,37 @@ def register(subparsers: Any) -> None:
     p.add_argument("--slip", type=float, default=0.0, help="wheel slip fraction, [0, 0.5)")
     p.add_argument("--lighting", default=None, help="lighting condition (the route's if unset)")
     p.add_argument("--no-people", action="store_true", help="no walkers in the world")
-    p.add_argument("--start-fraction", type=float, default=0.6, help="of the first episode")
+    p.add_argument(
+        "--oracle-start",
+        action="store_true",
+        help="the odometry baseline's path laid at the true start (with --policy all: as well)",
+    )
+    p.add_argument(
+        "--stretch",
+        action="append",
+        metavar="FACTOR|AXIS:FROM:TO:FACTOR",
+        help="change the world: every leg of the route by FACTOR, or one interval of an axis",
+    )
+    p.add_argument(
+        "--start-in",
+        default="first",
+        help="states a start is drawn in: first (the thesis), all, or names/numbers (e2,3)",
+    )
+    p.add_argument(
+        "--start-fraction", type=float, default=0.6, help="farthest start, fraction of its state"
+    )
+    p.add_argument(
+        "--start-from",
+        type=float,
+        default=0.0,
+        help="nearest start, fraction of its state (negative: behind its beginning)",
+    )
+    p.add_argument(
+        "--start-state",
+        choices=("initial", "auto"),
+        default=None,
+        help="where the FSM begins (default: initial when starts are on the first state)",
+    )
     p.add_argument("--heading-error", type=float, default=12.0, help="+/- degrees at the start")
     p.add_argument("--lateral", type=float, default=0.1, help="sd across the path at the start, m")
     p.add_argument("--json", action="store_true", help="the summary as JSON on the last line")

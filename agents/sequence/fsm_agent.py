@@ -9,8 +9,9 @@ transition with the evidence that fired it; a watchdog failure also goes out on 
 
 At the end of the route (or on a failure) the agent sends one stop and asks the graph to stop;
 it never drives on after either. ``start`` picks the first state: ``initial``, ``auto`` (the
-state, and the place along it, whose learned profile matches the first features best: see
-:meth:`FsmRuntime.locate`) or a state's name. Another FSM
+state whose learned profile matches the first features best: see :meth:`FsmRuntime.locate`)
+or a state's name; either way the profile of that state says how far along it the robot
+stands. Another FSM
 file is loaded into the running graph with the ``load_fsm`` service (``Status`` with
 ``data: {path, start}``), which restarts the route from that file.
 
@@ -55,7 +56,7 @@ from sequencer.fsm.events import (
     state_event,
 )
 from sequencer.fsm.runtime import WATCHDOG_FACTOR, Failure, FsmRuntime, Transition
-from sequencer.fsm.spec import read_fsm
+from sequencer.fsm.spec import distance_chain, read_fsm
 
 
 class SequencerAgent(Agent):
@@ -81,13 +82,16 @@ class SequencerAgent(Agent):
     class Params:
         """``fsm`` the FSM file; ``start`` ``initial`` | ``auto`` | a state name; ``watchdog``
         how many times its longest demonstration a state may last; ``stop_graph`` ends the
-        graph at the end of the route or on a failure."""
+        graph at the end of the route or on a failure; ``guards: false`` runs the distance
+        chain (:func:`~sequencer.fsm.spec.distance_chain`: the same states, every boundary
+        at its mean demonstrated distance), the ablation the learned guards are measured by."""
 
         fsm: str = ""
         start: str = "initial"
         rate: Hz = 10.0
         watchdog: Annotated[float, Field(gt=0, le=1000)] = WATCHDOG_FACTOR
         stop_graph: bool = True
+        guards: bool = True
 
         def __post_init__(self) -> None:
             if not self.fsm:
@@ -113,7 +117,12 @@ class SequencerAgent(Agent):
     def _load(self, path: str, start: str) -> None:
         self.fsm_path = str(Path(path))
         spec = read_fsm(path)
-        self.runtime = FsmRuntime(spec, watchdog=self.params.watchdog)
+        guarded = self.params.guards
+        self.runtime = FsmRuntime(
+            spec if guarded else distance_chain(spec),
+            watchdog=self.params.watchdog,
+            bound_started=not guarded,
+        )
         if start not in ("initial", "auto") and start not in {s.name for s in spec.states}:
             raise ImaError(
                 f"start state '{start}' is not in the FSM",
@@ -203,21 +212,19 @@ class SequencerAgent(Agent):
 
     def _begin(self, sample: dict[str, float]) -> None:
         rt = self.runtime
-        progress = 0.0
         if self.start == "auto":
             self.start_scores = rt.match_distances(sample)
             first, progress = rt.locate(sample)
-        elif self.start == "initial":
-            first = rt.spec.initial
         else:
-            first = self.start
+            first = rt.spec.initial if self.start == "initial" else self.start
+            first, progress = rt.locate(sample, among=(first,))
         rt.start(first, progress)
         self.started = True
         evidence: dict[str, Any] = {"start": self.start, "fsm": self.fsm_path}
         if self.start_scores:
             evidence["match_distance"] = {k: round(v, 4) for k, v in self.start_scores.items()}
-            if rt.spec.state(first).profile is not None:
-                evidence["progress"] = round(progress, 4)
+        if rt.spec.state(first).profile is not None:
+            evidence["progress"] = round(progress, 4)
         self._announce(StateChange(self.now(), first, "", Trigger.START, evidence=evidence))
 
     def _transition(self, event: Transition) -> None:

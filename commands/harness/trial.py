@@ -50,7 +50,8 @@ class Policy(enum.StrEnum):
 
     LEARNED = "learned"
     REPLAY = "replay"  # the mean demonstration's commands, open loop
-    ODOMETRY = "odometry"  # pure pursuit of the mean demonstrated path on odometry
+    ODOMETRY = "odometry"  # pure pursuit of the mean path, laid down where the robot is found
+    DISTANCE_CHAIN = "distance-chain"  # the learned FSM without its guards: distance alone
 
 
 BASELINE_KINDS = {Policy.REPLAY: "replay-baseline", Policy.ODOMETRY: "odometry-repeat"}
@@ -92,7 +93,14 @@ def ending_of(stop: Stop) -> Ending:
 class TrialSpec:
     """One trial: the model (its ``fsm.yaml``, with ``exemplar.npz`` beside it), the policy, the
     robot and world, where it starts and with which seed, and the world's conditions.
-    ``sim`` holds further simulator parameters (boxes, walkers, rates)."""
+    ``sim`` holds further simulator parameters (boxes, walkers, rates).
+
+    ``start_state`` is where the learned FSM (and the distance chain) begins: ``initial``
+    (placed along the first state by its profile), ``auto`` (the best-matching state and
+    place) or a state's name. The odometry baseline localises itself the same way, unless
+    ``oracle`` gives the truth: the exemplar row the start was drawn at and the start's pose
+    relative to the mean path's pose there (x along, y left, theta), which ``--oracle-start``
+    hands it."""
 
     fsm: Path
     world: str
@@ -107,6 +115,7 @@ class TrialSpec:
     slip: float = 0.0
     time_limit: float | None = None  # simulated s; default: :func:`time_limit` of the model
     sim: dict[str, Any] = field(default_factory=dict)
+    oracle: tuple[int, float, float, float] | None = None
 
     @property
     def model(self) -> Path:
@@ -132,13 +141,16 @@ def trial_graph(spec: TrialSpec) -> Graph:
     else:
         sim.pop("lighting", None)  # the route's own
     sim.update(spec.sim)
-    if spec.policy is Policy.LEARNED:
-        agents["features"]["rate"] = 1.0 / read_fsm(spec.fsm).tau
-        agents["features"]["params"].pop("rate", None)
+    if spec.policy in (Policy.LEARNED, Policy.DISTANCE_CHAIN):
         path = str(Path(spec.fsm).resolve())
-        agents["sequencer"]["params"].update(fsm=path, start=spec.start_state)
+        agents["sequencer"]["params"].update(
+            fsm=path, start=spec.start_state, guards=spec.policy is Policy.LEARNED
+        )
     else:
         _baseline(agents, spec)
+    if "features" in agents:
+        agents["features"]["rate"] = 1.0 / read_fsm(spec.fsm).tau
+        agents["features"]["params"].pop("rate", None)
     set_robot(agents, spec.robot)
     sim["rates"] = {**sim.get("rates", {}), "pose": POSE_RATE}
     limit = spec.time_limit
@@ -169,13 +181,27 @@ def world_ref(world: str) -> str:
 
 
 def _baseline(agents: dict[str, Any], spec: TrialSpec) -> None:
-    """The sequencer's place taken by a baseline policy; nothing watches the camera then."""
-    del agents["features"], agents["sequencer"]
-    inputs = {"odom": "simulator/odom"} if spec.policy is Policy.ODOMETRY else {}
+    """The sequencer's place taken by a baseline policy. The open-loop replay sees nothing; the
+    odometry baseline keeps the features, to find where on the route it was put down as the
+    learned FSM does (or is told by the ``oracle``)."""
+    del agents["sequencer"]
+    params: dict[str, Any] = {"exemplar": str(spec.model.resolve())}
+    inputs: dict[str, str] = {}
+    if spec.policy is Policy.ODOMETRY:
+        inputs = {"odom": "simulator/odom", "laser": "simulator/laser"}
+        if spec.oracle is not None:
+            row, *offset = spec.oracle
+            params.update(localise="oracle", row=int(row), offset=[float(v) for v in offset])
+        else:
+            inputs["features"] = "features/features"
+            params.update(localise="features", fsm=str(Path(spec.fsm).resolve()))
+            params["start"] = spec.start_state
+    if spec.policy is Policy.REPLAY or spec.oracle is not None:
+        del agents["features"]
     agents["policy"] = {
         "kind": BASELINE_KINDS[spec.policy],
         "rate": 10,
-        "params": {"exemplar": str(spec.model.resolve())},
+        "params": params,
         "inputs": inputs,
     }
     for entry in agents.values():
@@ -183,9 +209,10 @@ def _baseline(agents: dict[str, Any], spec: TrialSpec) -> None:
             address = source["from"] if isinstance(source, dict) else source
             if address == "sequencer/cmd":
                 entry["inputs"][name] = "policy/cmd"
-    sim = agents["simulator"]["params"]
-    sim["camera"] = False
-    sim["rates"] = {**sim.get("rates", {}), "camera": 0.0, "dmu": 0.0, "compass": 0.0}
+    if "features" not in agents:
+        sim = agents["simulator"]["params"]
+        sim["camera"] = False
+        sim["rates"] = {**sim.get("rates", {}), "camera": 0.0, "dmu": 0.0, "compass": 0.0}
 
 
 # --- watching a trial --------------------------------------------------------------------------

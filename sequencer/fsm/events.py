@@ -20,6 +20,7 @@ class Fired(enum.StrEnum):
 
     GUARDS = "guards"  # a boundary's vote
     DISTANCE = "distance"  # the guards stayed silent up to the longest demonstration
+    TIME = "time"  # a state ended on its demonstrated duration (standing, no distance accrues)
     END_GUARDS = "end-guards"  # the route's end announced by its guards
     END_DISTANCE = "end-distance"  # the end at the demonstrated distance
 
@@ -35,6 +36,7 @@ class Trigger(enum.StrEnum):
     START = "start"
     GUARDS = "guards"
     DISTANCE = "distance"
+    TIME = "time"
     END_GUARDS = "end-guards"
     END_DISTANCE = "end-distance"
     FAILURE = "failure"
@@ -131,8 +133,8 @@ def describe(change: StateChange) -> str:
             f"{float(ev.get('distance', 0.0)):.2f} m in the state)"
         )
     what = f"boundary {change.boundary}"
-    if change.trigger is Trigger.DISTANCE:
-        what += " (distance)"
+    if change.trigger in (Trigger.DISTANCE, Trigger.TIME):
+        what += f" ({change.trigger.value})"
     return (
         f"{t}  {change.previous} -> {change.state}  ({what}: {why}; "
         f"vote {float(ev.get('score', 0.0)):.2f} of {float(ev.get('vote', 0.0)):.2f})"

@@ -20,10 +20,12 @@ firing is a :class:`Failure`: which state, which guards, what they saw.
 Distance bounds a transition (``arm_distance``, ``max_distance`` in the file): in a state
 entered by a transition, its guards are fed only once the robot has travelled ``arm_distance``
 in it (fresh, so a level detector must still see the before side), and it fires on distance
-alone (:attr:`Fired.DISTANCE`) at ``max_distance`` if the guards have not. The state the run
-*started* in has neither: the robot was put down somewhere along it, so the distance since
-entry says nothing about where the boundary is. Started anywhere, a state with a profile is
-also credited with the distance and time the profile places the robot at
+alone (:attr:`Fired.DISTANCE`) at ``max_distance`` if the guards have not (a ``stop`` state on
+time, at ``max_duration``: :attr:`Fired.TIME`). The state the run *started* in has neither: the
+robot was put down somewhere along it, so the distance since entry says nothing certain about
+where the boundary is; unless ``bound_started`` (the distance chain, which has nothing else),
+where the distance counts from the place the profile found. Started anywhere, a state with a
+profile is also credited with the distance and time the profile places the robot at
 (:meth:`FsmRuntime.locate`), so the final state ends at the target, not a whole episode on.
 
 A state with a learned ``heading`` (a straight driven at a steady compass heading) is held at
@@ -35,7 +37,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
@@ -137,6 +139,7 @@ class FsmRuntime:
         watchdog: float = WATCHDOG_FACTOR,
         slack_time: float = WATCHDOG_SLACK_TIME,
         slack_distance: float = WATCHDOG_SLACK_DISTANCE,
+        bound_started: bool = False,
     ) -> None:
         if not watchdog > 0:
             raise ImaError(f"watchdog factor must be positive, got {watchdog}", key="watchdog")
@@ -144,6 +147,7 @@ class FsmRuntime:
         self.watchdog = watchdog
         self.slack_time = slack_time
         self.slack_distance = slack_distance
+        self.bound_started = bound_started
         self._behaviors: dict[str, tuple[BehaviorSpec, Any]] = {}
         names = [s.name for s in spec.states]
         for i, s in enumerate(spec.states):
@@ -209,7 +213,7 @@ class FsmRuntime:
         self._pending_entry = True
         self._entry_time = 0.0
         self._entry_distance = 0.0
-        self._bounded = False  # entered by a transition: distance bounds its links
+        self._bounded = bound_started  # entered by a transition: distance bounds its links
         self._credit = 0.0  # fraction of the started state already behind the robot
         self._forced: _Link | None = None
         self._scales = self._signature_scales()
@@ -256,7 +260,7 @@ class FsmRuntime:
         self.done = None
         self.failure = None
         self._pending_entry = True
-        self._bounded = False
+        self._bounded = self.bound_started
         self._credit = progress
 
     def heading_setpoint(self, yaw: float | None, compass_deg: float | None) -> float | None:
@@ -306,13 +310,19 @@ class FsmRuntime:
         profile, or from its signature when it has none."""
         return {name: d for name, (d, _) in self._placed(features).items()}
 
-    def locate(self, features: Mapping[str, float]) -> tuple[str, float]:
-        """Where on the route ``features`` were seen: the best-matching state and the fraction
-        of it behind the robot (the initial state at 0 when no learned feature is live)."""
+    def locate(
+        self, features: Mapping[str, float], among: Collection[str] | None = None
+    ) -> tuple[str, float]:
+        """Where on the route ``features`` were seen: the best-matching state (of ``among``,
+        every state by default) and the fraction of it behind the robot (the first candidate
+        at 0 when no learned feature is live)."""
         placed = self._placed(features)
-        best = min(placed, key=lambda n: placed[n][0])
+        names = [s.name for s in self.spec.states if among is None or s.name in among]
+        if not names:
+            raise ImaError(f"no such state among {sorted(among or ())}", key="start")
+        best = min(names, key=lambda n: placed[n][0])
         if not math.isfinite(placed[best][0]):
-            return self.spec.initial, 0.0
+            return (self.spec.initial if among is None else names[0]), 0.0
         return best, placed[best][1]
 
     def start_anywhere(self, features: Mapping[str, float]) -> str:
@@ -362,9 +372,11 @@ class FsmRuntime:
         for det in self._end if self.state == self.spec.end.state else ():
             det.update(self._value(det.spec.feature))
         source = self.state
+        spent, _ = self.elapsed
         for link in self._links[source]:
-            most = link.spec.max_distance
-            forced = self._bounded and most is not None and travelled >= most
+            most, longest = link.spec.max_distance, link.spec.max_duration
+            by_time = self._bounded and longest is not None and spent >= longest
+            forced = by_time or (self._bounded and most is not None and travelled >= most)
             ev = self._evidence(link.detectors, link.spec.vote, source)
             self._forced = link if forced else None
             try:
@@ -373,8 +385,12 @@ class FsmRuntime:
                 self._forced = None
             if fired:
                 if forced and ev["score"] < link.spec.vote - 1e-9:
-                    ev["max_distance"] = most
-                    kind = Fired.DISTANCE
+                    if by_time:
+                        ev["max_duration"] = longest
+                        kind = Fired.TIME
+                    else:
+                        ev["max_distance"] = most
+                        kind = Fired.DISTANCE
                 else:
                     kind = Fired.GUARDS
                 return Transition(source, link.spec.dest, link.spec.boundary, kind, self.time, ev)

@@ -19,7 +19,8 @@ Schema, version 1 (every key required unless marked optional; no other keys allo
                   features: {<candidate feature>: [<value at each fraction>, ...]}}
     transitions:                  # delta: one per boundary
       - {source: <state>, dest: <state>, boundary: <int >= 1>, vote: <(0, 1]>, guards: [<guard>],
-         arm_distance: <m >= 0, optional>, max_distance: <m > 0, optional>}
+         arm_distance: <m >= 0, optional>, max_distance: <m > 0, optional>,
+         max_duration: <s > 0, optional>}
     end: {state: <state>, guards: [<guard>], distance: {mean: <m>, tolerance: <m>}}
 
     guard: {feature: <candidate feature>, form: level|change, level: <float>,
@@ -28,9 +29,10 @@ Schema, version 1 (every key required unless marked optional; no other keys allo
 
 ``arm_distance``: the guards are fed only once the robot has travelled that far in the source
 state (when it was entered by a transition); ``max_distance``: the transition fires on distance
-alone if its guards have not fired by then. ``profile``: the features along the episode, with
-which starting anywhere finds both the state and how far along it the robot is (without it, the
-signature gives the state alone). See :mod:`sequencer.fsm.runtime`.
+alone if its guards have not fired by then; ``max_duration``: likewise on time (a ``stop``
+state, where the robot stands and no distance accrues). ``profile``: the features along the
+episode, with which starting anywhere finds both the state and how far along it the robot is
+(without it, the signature gives the state alone). See :mod:`sequencer.fsm.runtime`.
 
 Names are looked up in registries, never imported: a behaviour must be in
 ``behaviors.registry.BEHAVIORS`` (its params are checked by its parameter class), a feature in the
@@ -39,7 +41,7 @@ candidate registry. Errors name the file, the line and the dotted key.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import pairwise
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -106,6 +108,7 @@ class TransitionSpec:
     guards: tuple[DetectorSpec, ...]
     arm_distance: float = 0.0
     max_distance: float | None = None
+    max_duration: float | None = None
 
 
 @dataclass(frozen=True)
@@ -196,6 +199,7 @@ class _Transition:
     guards: list[_Guard]
     arm_distance: Distance = 0.0
     max_distance: PositiveDistance | None = None
+    max_duration: PositiveSeconds | None = None
 
 
 @dataclass
@@ -275,6 +279,7 @@ def _build(doc: Located) -> FsmSpec:
                 _guards(doc, tr.guards, (*path, "guards")),
                 tr.arm_distance,
                 tr.max_distance,
+                tr.max_duration,
             )
         )
     spec = FsmSpec(
@@ -294,6 +299,27 @@ def _build(doc: Located) -> FsmSpec:
     )
     _check_route_ends(doc, spec)
     return spec
+
+
+def distance_chain(spec: FsmSpec) -> FsmSpec:
+    """The same machine with every guard taken out: each transition fires once the robot has
+    travelled the mean distance demonstrated in its source state (a ``stop`` state: stood its
+    mean duration), and the route ends at the final state's mean distance. The ablation that
+    says what the learned features add to dead reckoning along the same chain of behaviours."""
+    transitions = []
+    for t in spec.transitions:
+        source = spec.state(t.source)
+        standing = source.behavior.name == "stop"
+        transitions.append(
+            replace(
+                t,
+                guards=(),
+                arm_distance=0.0,
+                max_distance=None if standing else max(source.distance["mean"], 1e-3),
+                max_duration=max(source.duration["mean"], 1e-3) if standing else None,
+            )
+        )
+    return replace(spec, transitions=tuple(transitions), end=replace(spec.end, guards=()))
 
 
 def _check_route_ends(doc: Located, spec: FsmSpec) -> None:
@@ -404,4 +430,4 @@ def _profile(doc: Located, p: _Profile, path: KeyPath) -> ProfileSpec:
     return ProfileSpec(at, out)
 
 
-__all__ = ["BEHAVIORS", "FsmFile", "FsmSpec", "parse_fsm", "read_fsm"]
+__all__ = ["BEHAVIORS", "FsmFile", "FsmSpec", "distance_chain", "parse_fsm", "read_fsm"]

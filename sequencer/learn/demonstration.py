@@ -53,6 +53,13 @@ class ExemplarPath:
         stop = self.offsets[k + 1] if k + 1 < len(self.offsets) else len(self.path)
         return slice(self.offsets[k], stop)
 
+    def row(self, k: int, fraction: float) -> int:
+        """The row ``fraction`` of the way along episode ``k`` (0-based): where a profile's
+        place (:meth:`~sequencer.fsm.runtime.FsmRuntime.locate`) lies on the mean path."""
+        rows = self.episode(k)
+        n = rows.stop - rows.start
+        return int(min(rows.stop - 1, rows.start + round(float(np.clip(fraction, 0, 1)) * n)))
+
     def in_world(self, start: tuple[float, float, float]) -> np.ndarray:
         """The mean path moved onto a route that starts at ``start`` (another floor's route 1):
         the same path relative to the route's start pose."""

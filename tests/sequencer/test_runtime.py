@@ -20,6 +20,7 @@ from sequencer.fsm.spec import (
     ProfileSpec,
     StateSpec,
     TransitionSpec,
+    distance_chain,
 )
 
 FRONT = DetectorSpec("laser.front", "level", 4.0, "falling", 8.0, 2.0, 0.2, 3, 2, 1.0)
@@ -259,3 +260,43 @@ def test_the_machine_holds_only_callables():
             for t in ts:
                 assert all(callable(c.func) for c in t.conditions)
     assert all(callable(c) for c in rt.machine.after_state_change)
+
+
+def test_the_distance_chain_switches_each_boundary_at_its_mean_distance():
+    spec = distance_chain(fsm(end_guards=(FRONT,)))
+    assert all(t.guards == () for t in spec.transitions) and spec.end.guards == ()
+    assert spec.transitions[0].max_distance == 4.0  # e1's mean distance
+    rt = FsmRuntime(spec, bound_started=True)
+    rt.start("e1", progress=0.5)  # put down half way along e1: 2 m of it behind
+    stream = [{"laser.front": 2.0}] * 60  # what the learned guard would fire on, ignored
+    fired = run(rt, stream, speed=0.3)  # 0.1 m per sample
+    assert [(i, t.kind) for i, t in fired] == [(20, "distance"), (50, "end-distance")]
+
+
+def test_a_stop_state_ends_on_its_demonstrated_duration():
+    stop = replace(state("e2", "stop", {}), duration={"mean": 2.0, "max": 2.5})
+    states = (state("e1", laser_front=8.0), stop, state("e3", laser_front=3.0))
+    spec = distance_chain(fsm(states=states))
+    assert spec.transitions[1].max_duration == 2.0 and spec.transitions[1].max_distance is None
+    rt = FsmRuntime(spec, bound_started=True)
+    fired = run(rt, [{}] * 90, speed=0.3)
+    kinds = [(t.source, t.kind) for _, t in fired]
+    assert kinds == [("e1", "distance"), ("e2", "time"), ("e3", "end-distance")]
+    (i1, _), (i2, _), _ = fired
+    assert (i2 - i1) / 3 == pytest.approx(2.0, abs=0.34)  # two seconds standing
+
+
+def test_locate_among_given_states():
+    straight = replace(
+        state("e1", laser_front=8.0),
+        profile=ProfileSpec((0.25, 0.75), {"laser.front": (7.0, 3.0)}),
+    )
+    other = replace(
+        state("e2", "turn", {"v": 0.1, "omega": 0.5}, laser_front=2.0),
+        profile=ProfileSpec((0.5,), {"laser.front": (2.0,)}),
+    )
+    rt = FsmRuntime(fsm(states=(straight, other)))
+    assert rt.locate({"laser.front": 2.1}) == ("e2", 0.5)
+    assert rt.locate({"laser.front": 2.1}, among=("e1",)) == ("e1", 0.75)
+    with pytest.raises(ImaError):
+        rt.locate({"laser.front": 2.1}, among=("e9",))

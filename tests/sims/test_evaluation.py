@@ -11,11 +11,14 @@ from exemplar_fixture import START, route1_exemplar
 from hypothesis import given
 from hypothesis import strategies as st
 
+from agents.sequence.odometry_repeat import laid_path
 from behaviors.baselines import pure_pursuit, replay_command
 from commands.harness.evaluation import (
     StartNoise,
     distance_to_path,
+    draw_starts,
     evaluate,
+    plan_evaluation,
     plot_trajectories,
     start_poses,
 )
@@ -165,7 +168,10 @@ def test_replay_from_the_taught_start_follows_the_path_and_fails_from_elsewhere(
 
 def test_odometry_repeat_reaches_the_target_from_the_taught_start(model, tmp_path):
     exact = StartNoise(0.0, 0.0, 0.0)
-    r = evaluate("fgh3", "route1", model, trials=1, policy="odometry", start_noise=exact)
+    r = evaluate(
+        "fgh3", "route1", model, trials=1, policy="odometry", start_noise=exact, oracle_start=True
+    )
+    assert r.policy == "odometry-oracle"
     t = r.trials[0]
     assert t.success and t.report == "path followed" and t.final_error < 1.0
     assert t.deviation_mean < 0.3
@@ -182,3 +188,62 @@ def test_bad_arguments_are_user_errors(model):
         evaluate("fgh3", "route1", model, policy="replay", slip=0.7)
     with pytest.raises(ImaError, match="lighting"):
         evaluate("fgh3", "route1", model, policy="replay", lighting="disco")
+    with pytest.raises(ImaError, match="oracle"):
+        evaluate("fgh3", "route1", model, policy="replay", oracle_start=True)
+
+
+def test_the_thesis_starts_are_drawn_as_before_and_anywhere_starts_cover_every_state():
+    ex = route1_exemplar()
+    noise = StartNoise()
+    old = start_poses(ex.path, ex.episode(0), 20, 7, noise)
+    drawn = draw_starts(ex.path, ex.offsets, 20, 7, noise)
+    assert [s.pose for s in drawn] == old
+    assert {s.episode for s in drawn} == {0}
+    anywhere = StartNoise(0.9, 12.0, 0.2, min_fraction=-0.3, states=None)
+    starts = draw_starts(ex.path, ex.offsets, 60, 7, anywhere)
+    assert {s.episode for s in starts} == {0, 1, 2}
+    behind = [s for s in starts if s.episode == 0 and s.fraction < 0]
+    assert behind and all(s.pose[0] > START[0] for s in behind)  # east of the taught start
+    assert all(abs(s.pose[1] - 25.0) < 0.7 for s in behind)  # on the line of the first leg
+    for s in starts:
+        # what the oracle is told puts it exactly where the start is
+        back = compose(ex.path[s.row], np.asarray([s.offset]))[0]
+        assert np.allclose(back[:2], s.pose[:2], atol=1e-9)
+        assert math.remainder(back[2] - s.pose[2], 2 * math.pi) == pytest.approx(0, abs=1e-9)
+        assert abs(s.offset[0]) < 0.5 or s.fraction < 0  # the nearest row, unless behind it
+
+
+def test_the_path_is_laid_where_the_robot_is_found():
+    ex = route1_exemplar()
+    row = ex.row(0, 0.5)
+    assert row == ex.offsets[0] + round(0.5 * (ex.offsets[1] - ex.offsets[0]))
+    odom = (3.0, -1.0, 0.4)
+    laid = laid_path(ex.path_odom, row, (0.0, 0.2, 0.1), odom)
+    # the robot stands 0.2 m left of the laid path's first pose, turned 0.1 rad from it
+    rel = relative(laid[0], np.asarray([odom]))[0]
+    assert np.allclose(rel, [0.0, 0.2, 0.1], atol=1e-9)
+    assert len(laid) == len(ex.path_odom) - row
+    seg = np.linalg.norm(np.diff(laid[:, :2], axis=0), axis=1)
+    seg0 = np.linalg.norm(np.diff(ex.path_odom[row:, :2], axis=0), axis=1)
+    assert np.allclose(seg, seg0)  # the same path, moved
+
+
+def test_the_plan_draws_every_trial_up_front_and_the_stretch_moves_path_and_starts(model):
+    from sims.stretch import route_stretches
+
+    plain = plan_evaluation("fgh3", "route1", model, trials=3, policy="replay")
+    longer = plan_evaluation(
+        "fgh3", "route1", model, trials=3, policy="replay",
+        stretch=route_stretches("fgh3", "route1", 1.3),
+    )  # fmt: skip
+    assert [s.seed for s in plain.specs] == [0, 1, 2]
+    assert plain.specs[0].world == "fgh3" and longer.specs[0].world.endswith(".yaml")
+    assert longer.conditions["stretch"] == ["x:1.5:8:1.3", "y:18:23.5:1.3"]
+    legs = np.diff(plain.path[[0, ex_corner(plain.path), -1], :2], axis=0)
+    legs_long = np.diff(longer.path[[0, ex_corner(longer.path), -1], :2], axis=0)
+    assert np.abs(legs_long).sum() > 1.2 * np.abs(legs).sum()
+    assert all(b.pose[0] > a.pose[0] for a, b in zip(plain.starts, longer.starts, strict=True))
+
+
+def ex_corner(path: np.ndarray) -> int:
+    return int(np.argmin(np.hypot(path[:, 0] - 0.0, path[:, 1] - path[0, 1])))
