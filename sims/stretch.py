@@ -144,9 +144,7 @@ def route_stretches(
             out.append(s)
             shift += s.shift
     if not out:
-        raise ImaError(
-            f"route '{route}' has no leg long enough to stretch", key="--stretch"
-        )
+        raise ImaError(f"route '{route}' has no leg long enough to stretch", key="--stretch")
     return out
 
 

@@ -13,20 +13,28 @@ were fitted at): each guard of the current state's outgoing transitions is a
 :class:`~sequencer.features.detectors.Detector` (smoothing, hysteresis, arming and confirmation live
 there, as in learning); a transition fires when the weights of its fired guards reach its
 ``vote``, so one failing feature does not stop the route. The final state ends on its guards
-or once the distance travelled in it reaches the demonstrated mean. A state that lasts
+or on the distance travelled in it (below). A state that lasts
 ``watchdog`` times its longest demonstration (in time or distance, plus a small slack) without
 firing is a :class:`Failure`: which state, which guards, what they saw.
 
-Distance bounds a transition (``arm_distance``, ``max_distance`` in the file): in a state
-entered by a transition, its guards are fed only once the robot has travelled ``arm_distance``
-in it (fresh, so a level detector must still see the before side), and it fires on distance
-alone (:attr:`Fired.DISTANCE`) at ``max_distance`` if the guards have not (a ``stop`` state on
-time, at ``max_duration``: :attr:`Fired.TIME`). The state the run *started* in has neither: the
-robot was put down somewhere along it, so the distance since entry says nothing certain about
-where the boundary is; unless ``bound_started`` (the distance chain, which has nothing else),
-where the distance counts from the place the profile found. Started anywhere, a state with a
-profile is also credited with the distance and time the profile places the robot at
-(:meth:`FsmRuntime.locate`), so the final state ends at the target, not a whole episode on.
+Distance is a prior on where a transition fires, not a gate (``arm_distance``, ``max_distance``
+in the file): the guards are fed from the moment the state is entered, and within the window
+from ``arm_distance`` to ``max_distance`` of distance travelled in the state their vote decides
+as learned. Short of the window the link fires only on strong evidence: the vote weighted by how
+far each fired guard has gone towards its learned value after the boundary (half way or more
+counts in full) must reach ``strong`` (0.9), with at least two guards fired, so a corridor
+shorter than taught still turns where its features say, while a box ahead that pulls one guard
+across its level does not. Reaching the window, a guard that fired on the way but is no longer
+across its level starts over. At ``max_distance`` the link fires on distance alone
+(:attr:`Fired.DISTANCE`) if the guards have not (a ``stop`` state on time, at ``max_duration``:
+:attr:`Fired.TIME`). The state the run *started* in has the window (from the place its profile
+found, :meth:`FsmRuntime.locate`) but no distance-alone firing: where it was put down is an
+estimate; unless ``bound_started`` (the distance chain, which has nothing else). Started
+anywhere, a state with a profile is also credited with the distance and time the profile places
+the robot at, so the final state ends at the target, not a whole episode on. The end is the
+same: the end guards' vote within ``[end.arm, end.max]``, strong evidence before it, then
+``end.lead`` metres more (how far the demonstrations went on after their guards had spoken);
+else the distance at ``end.max`` (the mean, when there are no guards).
 
 A state with a learned ``heading`` (a straight driven at a steady compass heading) is held at
 that heading: :meth:`FsmRuntime.heading_setpoint` turns it into a yaw set point for
@@ -56,6 +64,8 @@ _STATE_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 WATCHDOG_FACTOR = 2.0  # "far beyond its longest demonstration"
 WATCHDOG_SLACK_TIME = 5.0  # s, so a state demonstrated in a few seconds is not cut at once
 WATCHDOG_SLACK_DISTANCE = 1.0  # m
+STRONG_EVIDENCE = 0.9  # the strength-weighted vote that fires a link short of its window
+STRONG_GUARDS = 2  # and how many of its guards must agree: one feature alone never overrides it
 
 
 @dataclass(frozen=True)
@@ -96,11 +106,13 @@ class Failure:
 
 @dataclass
 class _Link:
-    """A boundary at run time: its spec, its trigger name and one detector per guard."""
+    """A boundary at run time: its spec, its trigger name and one detector per guard;
+    ``armed`` once the distance in the state has reached the link's window."""
 
     spec: TransitionSpec
     trigger: str
     detectors: list[Detector] = field(default_factory=list)
+    armed: bool = False
 
 
 class _Model:
@@ -140,6 +152,7 @@ class FsmRuntime:
         slack_time: float = WATCHDOG_SLACK_TIME,
         slack_distance: float = WATCHDOG_SLACK_DISTANCE,
         bound_started: bool = False,
+        strong: float = STRONG_EVIDENCE,
     ) -> None:
         if not watchdog > 0:
             raise ImaError(f"watchdog factor must be positive, got {watchdog}", key="watchdog")
@@ -148,6 +161,12 @@ class FsmRuntime:
         self.slack_time = slack_time
         self.slack_distance = slack_distance
         self.bound_started = bound_started
+        if not 0.0 < strong <= 1.0:
+            raise ImaError(f"strong evidence must be in (0, 1], got {strong}", key="strong")
+        self.strong = strong
+        self._entries: dict[int, float | None] = {}
+        self._end_armed = False
+        self._end_seen: float | None = None
         self._behaviors: dict[str, tuple[BehaviorSpec, Any]] = {}
         names = [s.name for s in spec.states]
         for i, s in enumerate(spec.states):
@@ -365,12 +384,17 @@ class FsmRuntime:
             return None
         _, travelled = self.elapsed
         for link in self._links[self.state]:
-            if self._bounded and travelled < link.spec.arm_distance:
-                continue  # not yet near the place: the guards wait, fresh
+            if not link.armed and travelled >= link.spec.arm_distance:
+                link.armed = True  # near the place: what fired on the way and passed starts over
+                self._refresh(link.detectors)
             for det in link.detectors:
                 det.update(self._value(det.spec.feature))
-        for det in self._end if self.state == self.spec.end.state else ():
-            det.update(self._value(det.spec.feature))
+        if self.state == self.spec.end.state:
+            if not self._end_armed and travelled >= (self.spec.end.arm_distance or 0.0):
+                self._end_armed = True
+                self._refresh(self._end)
+            for det in self._end:
+                det.update(self._value(det.spec.feature))
         source = self.state
         spent, _ = self.elapsed
         for link in self._links[source]:
@@ -378,6 +402,10 @@ class FsmRuntime:
             by_time = self._bounded and longest is not None and spent >= longest
             forced = by_time or (self._bounded and most is not None and travelled >= most)
             ev = self._evidence(link.detectors, link.spec.vote, source)
+            early = not link.armed
+            if early:
+                ev["strength"] = round(_strong_score(link.detectors), 6)
+                ev["arm_distance"] = link.spec.arm_distance
             self._forced = link if forced else None
             try:
                 fired = self._model.trigger(link.trigger)
@@ -407,7 +435,19 @@ class FsmRuntime:
         return math.nan if x is None else float(x)
 
     def _vote_passes(self, link: _Link) -> bool:
-        return link is self._forced or _score(link.detectors) >= link.spec.vote - 1e-9
+        if link is self._forced:
+            return True
+        if not link.armed:  # short of the window: only strong evidence
+            return bool(link.detectors) and _strong_score(link.detectors) >= self.strong - 1e-9
+        return _score(link.detectors) >= link.spec.vote - 1e-9
+
+    def _refresh(self, dets: list[Detector]) -> None:
+        """Detectors that fired on the way but are no longer across their level start over, so
+        what passed (a box ahead, a person) does not carry into the window."""
+        for det in dets:
+            if det.fired and not _across(det):
+                entry = self._entries.get(id(det))
+                det.reset(entry if det.spec.form == "change" else None)
 
     def _entered(self) -> None:  # transitions' after_state_change: a new state begins
         self._credit = 0.0
@@ -420,27 +460,46 @@ class FsmRuntime:
         self._entry_time = self.time - self._credit * s.duration["mean"]
         self._entry_distance = self.distance - self._credit * s.distance["mean"]
         self._credit = 0.0
+        for link in self._links[self.state]:
+            link.armed = False
+        self._end_armed = False
+        self._end_seen: float | None = None
         dets = [d for link in self._links[self.state] for d in link.detectors]
         if self.state == self.spec.end.state:
             dets += self._end
         for det in dets:
             entry = self._value(det.spec.feature)
-            det.reset(entry if det.spec.form == "change" and math.isfinite(entry) else None)
+            ok = det.spec.form == "change" and math.isfinite(entry)
+            det.reset(entry if ok else None)
+            self._entries[id(det)] = entry if ok else None
 
     def _check_end(self, source: str) -> Transition | None:
         spec = self.spec.end
         _, travelled = self.elapsed
-        if self._end and _score(self._end) >= 0.5 - 1e-9:
-            kind = Fired.END_GUARDS
+        most = spec.max_distance
+        if most is None:
+            most = spec.distance_mean + spec.distance_tolerance
+        if self._end_seen is None and self._end:
+            if self._end_armed and _score(self._end) >= spec.vote - 1e-9:
+                self._end_seen = travelled
+            elif not self._end_armed and _strong_score(self._end) >= self.strong - 1e-9:
+                self._end_seen = travelled  # before the window, on strong evidence
+        if self._end_seen is not None and travelled >= self._end_seen + spec.lead - 1e-9:
+            kind = Fired.END_GUARDS  # announced, and the demonstrations' lead driven
         elif not self._end and travelled >= spec.distance_mean:
             kind = Fired.END_DISTANCE
-        elif self._end and travelled >= spec.distance_mean + spec.distance_tolerance:
+        elif self._end and travelled >= most:
             kind = Fired.END_DISTANCE  # the guards were silent: the demonstrations' distance
         else:
             return None
-        ev = self._evidence(self._end, 0.5, source)
+        ev = self._evidence(self._end, spec.vote, source)
         ev["distance_mean"] = spec.distance_mean
         ev["distance_tolerance"] = spec.distance_tolerance
+        if self._end:
+            ev["strength"] = round(_strong_score(self._end), 6)
+            if self._end_seen is not None:
+                ev["announced_at"] = round(self._end_seen, 4)
+                ev["lead"] = spec.lead
         return Transition(source, source, 0, kind, self.time, ev)
 
     def _check_watchdog(self) -> None:
@@ -472,6 +531,39 @@ class FsmRuntime:
             "distance": round(dd, 4),
             "guards": _guards(dets),
         }
+
+
+def _past(det: Detector) -> float:
+    """How far the detector's smoothed value is beyond its level, in the learned direction."""
+    s = det.spec
+    if det.value is None:
+        return -math.inf
+    d = _wrapped(det.value - s.level, s.period) if s.form == "level" else det.value - s.level
+    return d if s.direction == "rising" else -d
+
+
+def _across(det: Detector) -> bool:
+    return _past(det) >= 0.0
+
+
+def _strength(det: Detector) -> float:
+    """0..1: a fired detector's value half way or more from its level to the learned value
+    after the boundary counts 1, one just across its level about 0."""
+    if not det.fired:
+        return 0.0
+    s = det.spec
+    reach = abs(_wrapped(s.after - s.level, s.period) if s.form == "level" else s.after - s.level)
+    return float(min(1.0, max(0.0, _past(det) / max(0.5 * reach, 1e-12))))
+
+
+def _strong_score(dets: list[Detector]) -> float:
+    """The vote weighted by each fired guard's strength (:func:`_strength`); 0 unless at least
+    :data:`STRONG_GUARDS` guards have fired (one feature met in the wrong place, a box ahead,
+    never outweighs the distance)."""
+    total = sum(d.spec.weight for d in dets)
+    if total <= 0 or sum(d.fired for d in dets) < STRONG_GUARDS:
+        return 0.0
+    return sum(d.spec.weight * _strength(d) for d in dets) / total
 
 
 def _score(dets: list[Detector]) -> float:

@@ -21,7 +21,8 @@ Schema, version 1 (every key required unless marked optional; no other keys allo
       - {source: <state>, dest: <state>, boundary: <int >= 1>, vote: <(0, 1]>, guards: [<guard>],
          arm_distance: <m >= 0, optional>, max_distance: <m > 0, optional>,
          max_duration: <s > 0, optional>}
-    end: {state: <state>, guards: [<guard>], distance: {mean: <m>, tolerance: <m>}}
+    end: {state: <state>, guards: [<guard>], vote: <(0, 1], optional, 0.5>, lead: <m, optional>,
+          distance: {mean: <m>, tolerance: <m>, arm: <m, optional>, max: <m, optional>}}
 
     guard: {feature: <candidate feature>, form: level|change, level: <float>,
             direction: rising|falling, before: <float>, after: <float>, tolerance: <float >= 0>,
@@ -32,7 +33,11 @@ state (when it was entered by a transition); ``max_distance``: the transition fi
 alone if its guards have not fired by then; ``max_duration``: likewise on time (a ``stop``
 state, where the robot stands and no distance accrues). ``profile``: the features along the
 episode, with which starting anywhere finds both the state and how far along it the robot is
-(without it, the signature gives the state alone). See :mod:`sequencer.fsm.runtime`.
+(without it, the signature gives the state alone). ``end``: the route ends ``lead`` metres after
+the end guards' vote reaches ``vote`` with the distance in the final state within ``[arm, max]``
+(before ``arm``, on strong evidence only), else at ``max`` on distance (without guards: at
+``mean``; without ``arm``/``max``: from the start of the state to ``mean + tolerance``). See
+:mod:`sequencer.fsm.runtime`.
 
 Names are looked up in registries, never imported: a behaviour must be in
 ``behaviors.registry.BEHAVIORS`` (its params are checked by its parameter class), a feature in the
@@ -117,6 +122,10 @@ class EndSpec:
     guards: tuple[DetectorSpec, ...]
     distance_mean: float
     distance_tolerance: float
+    vote: float = 0.5
+    arm_distance: float | None = None
+    max_distance: float | None = None
+    lead: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -206,6 +215,8 @@ class _Transition:
 class _EndDistance:
     mean: Distance
     tolerance: Distance
+    arm: Distance | None = None
+    max: PositiveDistance | None = None
 
 
 @dataclass
@@ -213,6 +224,8 @@ class _End:
     state: str
     guards: list[_Guard]
     distance: _EndDistance
+    vote: Annotated[float, Field(gt=0.0, le=1.0)] = 0.5
+    lead: Distance = 0.0
 
 
 @dataclass
@@ -295,8 +308,17 @@ def _build(doc: Located) -> FsmSpec:
             _guards(doc, raw.end.guards, ("end", "guards")),
             raw.end.distance.mean,
             raw.end.distance.tolerance,
+            raw.end.vote,
+            raw.end.distance.arm,
+            raw.end.distance.max,
+            raw.end.lead,
         ),
     )
+    d = raw.end.distance
+    if d.arm is not None and d.max is not None and d.max <= d.arm:
+        raise doc.error(
+            f"end distance max {d.max} is not beyond arm {d.arm}", ("end", "distance", "max")
+        )
     _check_route_ends(doc, spec)
     return spec
 
@@ -319,7 +341,8 @@ def distance_chain(spec: FsmSpec) -> FsmSpec:
                 max_duration=max(source.duration["mean"], 1e-3) if standing else None,
             )
         )
-    return replace(spec, transitions=tuple(transitions), end=replace(spec.end, guards=()))
+    end = replace(spec.end, guards=(), arm_distance=None, max_distance=None)
+    return replace(spec, transitions=tuple(transitions), end=end)
 
 
 def _check_route_ends(doc: Located, spec: FsmSpec) -> None:

@@ -9,6 +9,11 @@ otherwise split at its middle), the shortest first on ties. A trial still differ
 episode is missing, mislabelled, or too long to be noise, is excluded, by name and with the
 reason. There is no split of an episode: a missing motor change cannot be invented where the
 operator made none, so such a trial is excluded rather than cut by guesswork.
+
+A ``stop`` shorter than ``min_stop`` samples (per trial) is merged like a spurious episode
+whatever its length against the median, unless most demonstrations have it there: then the
+consensus has it (every trial that lacks it is one edit away, every one that has it none), and
+it is an episode of the route (the operator waits at a door) rather than a moment's hesitation.
 """
 
 from __future__ import annotations
@@ -76,14 +81,15 @@ def _remove(episodes: list[tuple[int, int, str]], j: int) -> list[tuple[int, int
 
 
 def _repair(
-    eps: list[tuple[int, int, str]], target: tuple[str, ...], max_len: float
+    eps: list[tuple[int, int, str]], target: tuple[str, ...], max_len: float, min_stop: int = 0
 ) -> tuple[list[tuple[int, int, str]], list[str], str | None]:
     notes: list[str] = []
     while tuple(e[2] for e in eps) != target:
         dist = edit_distance([e[2] for e in eps], target)
         best = None
-        for j, (a, b, _) in enumerate(eps):
-            if len(eps) < 2 or b - a > max_len:
+        for j, (a, b, lab) in enumerate(eps):
+            short_stop = lab == "stop" and b - a < min_stop
+            if len(eps) < 2 or (b - a > max_len and not short_stop):
                 continue
             cand = _remove(eps, j)
             d = edit_distance([e[2] for e in cand], target)
@@ -107,15 +113,20 @@ def _repair(
     return eps, notes, None
 
 
-def align(segmentations: dict[str, Segmentation], spurious_fraction: float = 0.34) -> Alignment:
-    """Bring every trial to the consensus episodes; ImaError when fewer than two remain."""
+def align(
+    segmentations: dict[str, Segmentation],
+    spurious_fraction: float = 0.34,
+    min_stop: dict[str, int] | None = None,
+) -> Alignment:
+    """Bring every trial to the consensus episodes; ImaError when fewer than two remain.
+    ``min_stop``: per trial, the samples below which a stop is a hesitation (module doc)."""
     seqs = {n: s.episode_labels for n, s in segmentations.items()}
     target = consensus(list(seqs.values()))
     result = Alignment(labels=target, episodes={})
     for name, seg in segmentations.items():
         eps = [(a, b, lab) for (a, b), lab in zip(seg.episodes, seg.episode_labels, strict=True)]
         max_len = spurious_fraction * float(np.median([b - a for a, b, _ in eps]))
-        eps, notes, reason = _repair(eps, target, max_len)
+        eps, notes, reason = _repair(eps, target, max_len, (min_stop or {}).get(name, 0))
         if reason is not None:
             result.excluded[name] = reason
             continue

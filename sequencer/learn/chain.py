@@ -23,14 +23,27 @@ A straight episode also gets the compass heading the trials held over it, where 
 steady and the trials agree (:mod:`sequencer.features.heading`): without walls to centre on, that is
 what keeps the robot on the path after a heading error at the start or a turn that ended short.
 
-Each link also bounds where its guards may fire, by the distance travelled in the source state
-(odometry: a relative signal, "the change since the state was entered"): its guards arm after
-``arm_distance``, the shortest demonstration less a margin, and the link fires on distance alone
-at ``max_distance``, the longest plus the margin, if its guards stay silent. The margin is
-``max(ARM_STD * std, ARM_FRACTION * mean, ARM_MIN)``: the demonstrations agree to a few tenths
-of a metre, but where the state began live depends on how the previous guard fired. A guard
-whose learned level is met in a lighting it was not taught in can then only fire near the
-place, not 10 m early; one that never comes no longer stops the route.
+Each link also carries the distance travelled in the source state as a prior on where its
+guards fire (odometry: a relative signal, "the change since the state was entered"): a window
+from ``arm_distance``, the shortest demonstration less a margin, to ``max_distance``, the longest
+plus a margin, in which the guards' vote decides as learned; outside it only strong evidence
+fires the link (see :mod:`sequencer.fsm.runtime`), and at ``max_distance`` it fires on distance
+alone if its guards have stayed silent. The margins widen with the distance's uncertainty:
+``max(ARM_STD * std, fraction * mean, ARM_MIN)``, ``ARM_FRACTION`` of the mean below and
+``MAX_FRACTION`` above. The demonstrations agree to a few tenths of a metre, but the odometry
+that measures it live over-reads by a sixth on slipping wheels, and the corridor may be longer
+or shorter than where it was taught. A guard whose learned level is met in a lighting it was not
+taught in can then fire early only if it is met outright; one that never comes no longer stops
+the route. A ``stop`` episode (the robot stands; no distance accrues) is left on its mean
+duration instead (``max_duration``).
+
+The route's end is learned like the boundaries: the precursors of the final stop
+(:func:`~sequencer.learn.select.end_precursors`) are the end guards, voting by weight, with the
+final episode's distance window around them and its mean distance as the fallback. What
+announces the target comes before it (a wall closing in beside the robot a metre and a half
+short of the lobby): ``end_lead`` is how far on the demonstrations went after the guards' vote
+passed (their median over the trials, the guards run over each trial as they will live), and the
+robot drives that much further before it stops.
 """
 
 from __future__ import annotations
@@ -42,7 +55,7 @@ from itertools import pairwise
 import numpy as np
 
 from sequencer.features.candidates import is_candidate, is_relative
-from sequencer.features.detectors import DetectorSpec
+from sequencer.features.detectors import Detector, DetectorSpec
 from sequencer.features.heading import LearnedHeading, learned_heading
 from sequencer.learn.exemplar import Exemplar, circular_mean
 from sequencer.learn.select import RESPONSE, Selection
@@ -50,7 +63,9 @@ from sequencer.learn.trial import Trial
 
 BEHAVIOR_OF = {"straight": "move_forward", "left": "turn", "right": "turn", "stop": "stop"}
 ARM_STD = 3.0  # demonstrations' s.d. of the distance in the state
-ARM_FRACTION = 0.2  # of the mean distance in the state
+ARM_FRACTION = 0.3  # of the mean distance in the state, below the shortest demonstration
+MAX_FRACTION = 0.4  # of the mean distance in the state, beyond the longest demonstration
+END_FRACTION = 0.6  # the same for the end: where the final state began is a boundary's estimate
 ARM_MIN = 0.5  # m
 PROFILE_POINTS = 8  # places along an episode where its profile samples the exemplar
 
@@ -120,12 +135,15 @@ class Link:
     vote: float = 0.5
     arm_distance: float = 0.0
     max_distance: float | None = None
+    max_duration: float | None = None
 
 
-def distance_bounds(d: Stats) -> tuple[float, float]:
-    """(arm_distance, max_distance) of a link leaving a state with distance stats ``d``."""
-    margin = max(ARM_STD * d.std, ARM_FRACTION * d.mean, ARM_MIN)
-    return max(0.0, d.min - margin), d.max + margin
+def distance_bounds(d: Stats, beyond: float = MAX_FRACTION) -> tuple[float, float]:
+    """(arm_distance, max_distance) of a link leaving a state with distance stats ``d``;
+    ``beyond``: the fraction of the mean the window reaches past the longest demonstration."""
+    low = max(ARM_STD * d.std, ARM_FRACTION * d.mean, ARM_MIN)
+    high = max(ARM_STD * d.std, beyond * d.mean, ARM_MIN)
+    return max(0.0, d.min - low), d.max + high
 
 
 @dataclass
@@ -137,6 +155,8 @@ class Chain:
     links: list[Link]
     end_distance: Stats
     end_guards: list[DetectorSpec] = field(default_factory=list)
+    end_vote: float = 0.5
+    end_lead: float = 0.0
 
 
 def _relative(name: str) -> bool:
@@ -161,12 +181,43 @@ def behavior_of(label: str, v: float, omega: float) -> tuple[str, dict[str, floa
     return name, {}
 
 
+def end_lead(
+    trials: Mapping[str, Trial],
+    episodes: Mapping[str, Sequence[tuple[int, int]]],
+    features: Mapping[str, np.ndarray],
+    names: Sequence[str],
+    guards: Sequence[DetectorSpec],
+    vote: float,
+) -> float:
+    """Median over the trials of the distance from where the end guards' vote passes in the
+    final episode to the stop (0 when it passes in none)."""
+    if not guards:
+        return 0.0
+    total = sum(g.weight for g in guards) or 1.0
+    leads = []
+    for t, eps in episodes.items():
+        a, b = eps[-1]
+        x = features[t]
+        cols = [list(names).index(g.feature) for g in guards]
+        dets = [Detector(g) for g in guards]
+        for det, j in zip(dets, cols, strict=True):
+            det.reset(float(x[a, j]) if det.spec.form == "change" else None)
+        for i in range(a, b):
+            for det, j in zip(dets, cols, strict=True):
+                det.update(float(x[i, j]))
+            if sum(d.spec.weight for d in dets if d.fired) / total >= vote - 1e-9:
+                leads.append(path_length(trials[t], i, b))
+                break
+    return float(np.median(leads)) if leads else 0.0
+
+
 def build_chain(
     trials: Mapping[str, Trial],
     episodes: Mapping[str, Sequence[tuple[int, int]]],
     ex: Exemplar,
     selection: Selection,
     vote: float = 0.5,
+    features: Mapping[str, np.ndarray] | None = None,
 ) -> Chain:
     nz = ex.normalised
     first = next(iter(trials.values()))
@@ -209,14 +260,26 @@ def build_chain(
         trig = selection.triggers(k)
         total = sum(u.spec.weight for u in trig) or 1.0
         guards = [replace(u.spec, weight=round(u.spec.weight / total, 4)) for u in trig]
-        arm, most = distance_bounds(nodes[k - 1].distance)
-        links.append(Link(k, nodes[k - 1].name, nodes[k].name, guards, vote, arm, most))
+        source = nodes[k - 1]
+        if source.behavior == "stop":  # standing: no distance accrues, the pause is timed
+            link = Link(k, source.name, nodes[k].name, guards, vote, 0.0, None)
+            link.max_duration = max(source.duration.mean, 1e-3)
+        else:
+            arm, most = distance_bounds(source.distance)
+            link = Link(k, source.name, nodes[k].name, guards, vote, arm, most)
+        links.append(link)
         nodes[k].precursors = [g.feature for g in guards]
         nodes[k - 1].ends_on = [g.feature for g in guards]
         nodes[k].responses = [
             f for f in selection.salient.get(k, []) if selection.roles.get((k, f)) == RESPONSE
         ]
     last = nodes[-1]
+    total = sum(u.spec.weight for u in selection.end) or 1.0
+    end = [replace(u.spec, weight=round(u.spec.weight / total, 4)) for u in selection.end]
+    last.ends_on = [g.feature for g in end]
+    lead = 0.0
+    if features is not None:
+        lead = end_lead(trials, episodes, features, nz.names, end, vote)
     return Chain(
         world=str(first.metadata.get("world", "")),
         route=str(first.metadata.get("route", "")),
@@ -224,4 +287,7 @@ def build_chain(
         nodes=nodes,
         links=links,
         end_distance=last.distance,
+        end_guards=end,
+        end_vote=vote,
+        end_lead=round(lead, 4),
     )

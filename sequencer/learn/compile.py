@@ -13,7 +13,7 @@ import yaml
 
 from sequencer.features.detectors import DetectorSpec
 from sequencer.fsm.spec import VERSION
-from sequencer.learn.chain import Chain
+from sequencer.learn.chain import END_FRACTION, Chain, distance_bounds
 
 
 def _r(x: float) -> float:
@@ -33,6 +33,11 @@ def _guard(g: DetectorSpec) -> dict[str, Any]:
         "confirm": int(g.confirm),
         "weight": _r(g.weight),
     }
+
+
+def _window(chain: Chain) -> dict[str, float]:
+    arm, most = distance_bounds(chain.end_distance, END_FRACTION)
+    return {"arm": _r(arm), "max": _r(most)}
 
 
 def compile_chain(chain: Chain) -> dict[str, Any]:
@@ -89,17 +94,21 @@ def compile_chain(chain: Chain) -> dict[str, Any]:
                 "guards": [_guard(g) for g in ln.guards],
                 "arm_distance": _r(ln.arm_distance),
                 **({"max_distance": _r(ln.max_distance)} if ln.max_distance is not None else {}),
+                **({"max_duration": _r(ln.max_duration)} if ln.max_duration is not None else {}),
             }
             for ln in chain.links
         ],
         "end": {
             "state": last.name,
             "guards": [_guard(g) for g in chain.end_guards],
+            "vote": _r(chain.end_vote),
+            **({"lead": _r(chain.end_lead)} if chain.end_guards else {}),
             "distance": {
                 "mean": _r(chain.end_distance.mean),
                 "tolerance": _r(
                     max(2 * chain.end_distance.std, 0.05 * chain.end_distance.mean, 0.1)
                 ),
+                **(_window(chain) if chain.end_guards else {}),
             },
         },
     }

@@ -33,7 +33,7 @@ from sequencer.features.signals import SignalStream, recorded_topics
 from sequencer.learn.trial import Trial
 
 #: the signals a trial may hold, in this order (streams of :mod:`sequencer.features.signals`)
-SIGNALS = ("cmd", "laser", "sonar", "odom", "dmu", "compass", "pose")
+SIGNALS = ("cmd", "teleop", "laser", "sonar", "odom", "dmu", "compass", "pose")
 FRAMES = "frames"
 DEFAULT_ROBOT = "scooter"  # the robot of a recording that names none
 _EPS = 1e-6  # a tick this close after a sample's stamp still sees it (float stamps)

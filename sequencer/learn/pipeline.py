@@ -36,6 +36,8 @@ class LearnConfig:
 
     segment: str = "threshold"
     segment_params: dict[str, Any] = field(default_factory=dict)
+    motor: str = "teleop"
+    min_stop: float = 2.0
     spurious_fraction: float = 0.34
     resample: str = "linear"
     window: int = 10
@@ -161,6 +163,19 @@ def feature_tables(trials: Sequence[Trial], config: LearnConfig, notes: list[str
     return mats, names, periods
 
 
+def motor_signals(trials: Sequence[Trial], wanted: str, notes: list[str]) -> dict[str, str]:
+    """Per trial, the motor signal learned from: ``wanted`` where the trial has it, else
+    ``cmd`` (noted). All trials of one route use one signal when they can."""
+    if wanted not in ("teleop", "cmd"):
+        raise ImaError(f"unknown motor signal '{wanted}'", key="motor", hint="use teleop or cmd")
+    lacking = [t.name for t in trials if wanted not in t.signals]
+    if lacking and wanted != "cmd":
+        if len(lacking) < len(trials):
+            _warn(notes, f"'{wanted}' missing in trial(s) {', '.join(lacking)}: all cut at 'cmd'")
+        return {t.name: "cmd" for t in trials}
+    return {t.name: wanted for t in trials}
+
+
 def learn(
     trials: Sequence[Trial], config: LearnConfig | None = None, progress: Progress | None = None
 ) -> LearnResult:
@@ -173,9 +188,13 @@ def learn(
     say("features", 0.0)
     mats, names, periods = feature_tables(trials, config, notes)
     say("segment", 0.3)
-    segs = {t.name: segment(t, config.segment, **config.segment_params) for t in trials}
+    motors = motor_signals(trials, config.motor, notes)
+    segs = {
+        t.name: segment(t, config.segment, motors[t.name], **config.segment_params) for t in trials
+    }
     say("align", 0.4)
-    alignment = align(segs, config.spurious_fraction)
+    short = {t.name: round(config.min_stop / t.tau) for t in trials}
+    alignment = align(segs, config.spurious_fraction, short)
     for t, why in alignment.excluded.items():
         _warn(notes, f"trial '{t}' excluded: {why}")
     for t, what in alignment.merged.items():
@@ -184,7 +203,7 @@ def learn(
     say("normalise", 0.5)
     norm = normalise(
         {t: mats[t] for t in kept},
-        {t: by_name[t].motor for t in kept},
+        {t: np.asarray(by_name[t].signals[motors[t]], dtype=float) for t in kept},
         kept,
         names,
         periods,
@@ -198,7 +217,9 @@ def learn(
     selection = select(
         scores, {t: mats[t] for t in kept}, kept, config.selection, config.smoothing, config.confirm
     )
-    chain = build_chain({t: by_name[t] for t in kept}, kept, ex, selection, config.vote)
+    chain = build_chain(
+        {t: by_name[t] for t in kept}, kept, ex, selection, config.vote, {t: mats[t] for t in kept}
+    )
     say("done", 1.0)
     return LearnResult(
         by_name, mats, names, segs, alignment, norm, ex, scores, selection, chain, config, notes

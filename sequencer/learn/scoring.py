@@ -23,6 +23,16 @@ All scores are computed for every feature at once on the (M, L, F) normalised ar
   at B_k: a precursor that steps three samples early (a side corridor opening, then closing
   again as the robot passes it) hardly changes across B_k itself, and measured there it would
   be rejected for being early, which is what makes it a trigger.
+* ``strength`` (not in the thesis): how much the feature changes across the event, as a share
+  of its range along the route, trial by trial: per trial, the mean over the ``STRENGTH_HALF``
+  normalised samples after B_k minus the mean over those before it, divided by that trial's
+  range of the feature (its 2nd to 98th percentile over the whole sequence; a quarter turn for
+  a heading), and the median of that over the trials, in absolute value. A feature that
+  changes with the motor but by a sliver of what it does elsewhere on the route (the range
+  ahead dropping from 8.0 to 7.4 m, the edge count moving by a fifth) is correlated and
+  consistent, and useless to steer by: one box in the corridor moves it as far. Per trial and
+  by the median, it does not depend on how many trials there are, as the exemplar's sharpness
+  (averaging blurs a step whose timing varies) and the scatter terms do.
 """
 
 from __future__ import annotations
@@ -32,9 +42,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ima.errors import ImaError
-from sequencer.learn.exemplar import Exemplar, wrapped_difference
+from sequencer.learn.exemplar import Exemplar, circular_mean, wrapped_difference
 
 MOTOR_NAMES = ("v", "omega")
+STRENGTH_HALF = 8  # normalised samples either side of B_k that the strength compares
+QUARTER_TURN = 0.25  # of its period: the range a heading's strength is measured against
 
 
 @dataclass
@@ -54,6 +66,7 @@ class BoundaryScores:
     rho_trials: np.ndarray  # (M, F)
     lag_trials: np.ndarray  # (M, F)
     separation: np.ndarray
+    strength: np.ndarray
 
 
 @dataclass
@@ -150,6 +163,35 @@ def shifted_step(mean: np.ndarray, b: int, half: int, lags: np.ndarray) -> np.nd
     return out
 
 
+def trial_ranges(data: np.ndarray, periods: np.ndarray) -> np.ndarray:
+    """(M, F): each trial's range of each feature, 2nd to 98th percentile over the sequence
+    (a quarter of its period for a circular feature)."""
+    q = np.quantile(data, [0.02, 0.98], axis=1)
+    circ = np.isfinite(periods)
+    return np.where(circ, QUARTER_TURN * np.where(circ, periods, 0.0), q[1] - q[0])
+
+
+def strength(
+    data: np.ndarray, periods: np.ndarray, b: int, ranges: np.ndarray, half: int = STRENGTH_HALF
+) -> np.ndarray:
+    """(F,): |median over trials of (mean after B_k - mean before) / the trial's range|."""
+    length = data.shape[1]
+    b = int(min(max(b, 1), length - 1))
+    lo, hi = max(0, b - half), min(length, b + half)
+    step = wrapped_difference(_mean(data[:, b:hi], periods), _mean(data[:, lo:b], periods), periods)
+    rel = step / np.maximum(ranges, 1e-12)
+    return np.abs(np.median(rel, axis=0))
+
+
+def _mean(x: np.ndarray, periods: np.ndarray) -> np.ndarray:
+    """Mean over axis 1 of (M, n, F), circular where the column's period is finite."""
+    out = x.mean(axis=1)
+    for p in np.unique(periods[np.isfinite(periods)]):
+        cols = periods == p
+        out[:, cols] = circular_mean(x[:, :, cols], float(p), axis=1)
+    return out
+
+
 def score(
     ex: Exemplar, width: int = 10, max_lag: int | None = None, norm: str = "max", eps: float = 1e-9
 ) -> Scores:
@@ -166,6 +208,7 @@ def score(
     data_u = _unwrap_time(nz.data, periods)
     out = Scores(nz.names, periods, norm_j, scored, reasons, width, z)
     length = ex.mean.shape[0]
+    ranges = trial_ranges(nz.data, periods)
     for k, b in enumerate(nz.boundaries, 1):
         lo, hi = window(int(b), width, length)
         w = hi - lo
@@ -195,6 +238,7 @@ def score(
                 rho_trials=rho_tr * nan,
                 lag_trials=lag_tr,
                 separation=sep * nan,
+                strength=strength(nz.data, periods, int(b), ranges) * nan,
             )
         )
     return out

@@ -17,6 +17,11 @@ maximal run of one state. Two methods:
 
 The robot standing still before it starts and after it arrives is not an episode: leading and
 trailing stops are trimmed (``trim_stops``), so the trial's stop is the end of the last episode.
+
+``signal`` names the motor signal cut: ``teleop``, the operator's own command before the
+safety layers, when the trial has it (the learner's default: the operator's intent, which a
+reflex that holds the base for a moment after a tight turn does not change), else ``cmd``, the
+command the base was given.
 """
 
 from __future__ import annotations
@@ -169,13 +174,23 @@ def absorb_short(labels: np.ndarray, min_len: int) -> np.ndarray:
         labels[a:b] = target[2]
 
 
-def segment(trial: Trial, method: str = "threshold", **params: Any) -> Segmentation:
+def segment(
+    trial: Trial, method: str = "threshold", signal: str = "cmd", **params: Any
+) -> Segmentation:
     """Episodes of one trial; see the module docstring for the methods and their parameters."""
-    motor = np.asarray(trial.motor, dtype=np.float64)
+    if signal not in trial.signals:
+        raise ImaError(
+            f"trial '{trial.name}' has no '{signal}' signal to cut into episodes",
+            key=signal,
+            hint="record it, or cut at 'cmd'",
+        )
+    motor = np.asarray(trial.signals[signal], dtype=np.float64)
+    if motor.ndim != 2 or motor.shape[1] < 2:
+        raise ImaError(f"trial '{trial.name}': '{signal}' is not [v, omega] rows", key=signal)
     if not np.all(np.isfinite(motor)):
         raise ImaError(
             f"trial '{trial.name}': the drive commands contain NaN or infinite values",
-            key="cmd",
+            key=signal,
             hint="episodes are cut at the motor signals; repair or drop the trial",
         )
     smooth = int(params.get("smooth", 3))

@@ -20,6 +20,10 @@ change, and a fire earlier than ``b - width`` is a false one. The approach looks
 than the window: at 3 Hz and 0.25 m/s ten samples are 0.8 m, about how far before the turn a
 side corridor opens, so the closed side must be looked for before that.
 
+``k`` one past the last boundary (the number of episodes) is the route's end: the stop that
+ends the final episode is its event, and only its approach can be fitted (nothing is recorded
+after the robot stood still).
+
 This is the trigger of a feature whose largest change is a *response* (the range
 ahead drops fast once the robot turns) but which also moves, consistently across trials, as
 the robot approaches the place of the turn: a level crossing of a function of position, which
@@ -49,6 +53,20 @@ class UniquenessResult:
     false_fires: list[str] = field(default_factory=list)
     hit_rate: float = 0.0
     delays: list[int | None] = field(default_factory=list)
+    robust_separation: float = 0.0
+
+
+MAD_SD = 1.4826  # the median absolute deviation of a normal scatter times this is its s.d.
+
+
+def robust_separation(before: Sequence[float], after: Sequence[float]) -> float:
+    """``|median(after) - median(before)|`` over the pooled median absolute deviation (as an
+    s.d.): the separation of :func:`~sequencer.features.detectors.fit_detector` without
+    letting one odd trial (a person in the way, a door left open) set the spread."""
+    b, a = np.asarray(before, dtype=float), np.asarray(after, dtype=float)
+    dev = np.concatenate([np.abs(b - np.median(b)), np.abs(a - np.median(a))])
+    gap = abs(float(np.median(a) - np.median(b)))
+    return gap / (MAD_SD * float(np.median(dev)) + 1e-12 * max(1.0, gap))
 
 
 def check(
@@ -64,17 +82,23 @@ def check(
     lag: int = 0,
     relative: bool = False,
     approach: bool = False,
+    max_false: float = 0.0,
 ) -> UniquenessResult:
     """Fit the detector of ``feature`` at boundary ``k`` (1-based) and test it in every trial.
 
     ``series`` maps each trial to the feature's raw (T,) values; ``episodes`` to its aligned
-    episodes.
+    episodes. It is unique when it fires early in at most ``max_false`` of the trials (a
+    share, rounded down: 0, the thesis's future-work item as stated, by default).
     """
     half = width // 2
     pre, post, entries, spans = [], [], [], []
     for name, eps in episodes.items():
         x = np.asarray(series[name], dtype=np.float64)
-        start, end, bk = eps[k - 1][0], eps[k][1], eps[k][0]
+        if k >= len(eps):  # the end of the route: the final episode's stop
+            approach = True
+            start, end, bk = eps[-1][0], eps[-1][1], eps[-1][1]
+        else:
+            start, end, bk = eps[k - 1][0], eps[k][1], eps[k][0]
         if approach:
             e = max(bk - APPROACH, start + 2)
             guard = max(start + 1, bk - width)
@@ -102,6 +126,29 @@ def check(
             delays.append(start + i - b)
         else:
             delays.append(None)
+    sides = [
+        [_side(v, spec, e) for v, e in zip(part, entries, strict=True)] for part in (pre, post)
+    ]
+    unique = len(false_fires) <= int(np.floor(max_false * len(spans) + 1e-9))
     return UniquenessResult(
-        feature, k, spec, sep, not false_fires, false_fires, hits / max(1, len(spans)), delays
+        feature,
+        k,
+        spec,
+        sep,
+        unique,
+        false_fires,
+        hits / max(1, len(spans)),
+        delays,
+        robust_separation(*sides),
     )
+
+
+def _side(values: np.ndarray, spec: DetectorSpec, entry: float) -> float:
+    """One trial's value on one side of the event, in the detector's form (a change from the
+    entry; unwrapped against the level for a heading)."""
+    v = np.asarray(values, dtype=float)
+    if spec.form == "change":
+        v = v - entry
+    if spec.period is not None:
+        v = spec.level + (v - spec.level + spec.period / 2) % spec.period - spec.period / 2
+    return float(np.median(v)) if len(v) else float("nan")

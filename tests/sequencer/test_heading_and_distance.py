@@ -63,13 +63,18 @@ def test_setpoint_is_a_wrapped_yaw_and_the_current_yaw_on_target(yaw, compass, t
 
 
 def test_distance_bounds_known_answer():
-    # margin = max(3 * 0.2, 0.2 * 13, 0.5) = 2.6
-    assert distance_bounds(Stats(13.0, 0.2, 13.3, 12.7)) == pytest.approx((10.1, 15.9))
+    # below: max(3 * 0.2, 0.3 * 13, 0.5) = 3.9; beyond: max(3 * 0.2, 0.4 * 13, 0.5) = 5.2
+    assert distance_bounds(Stats(13.0, 0.2, 13.3, 12.7)) == pytest.approx((8.8, 18.5))
     # a short turn: margin 0.5 m, the arm clipped at zero
     assert distance_bounds(Stats(0.4, 0.05, 0.45, 0.35)) == pytest.approx((0.0, 0.95))
 
 
-def _spec(arm: float, most: float | None, heading: dict | None = None) -> FsmSpec:
+SIDE = DetectorSpec("laser.left", "level", 3.0, "rising", 1.0, 5.0, 0.2, 1, 1, 1.0)
+
+
+def _spec(
+    arm: float, most: float | None, heading: dict | None = None, second: bool = False
+) -> FsmSpec:
     sig = {"laser.front": 8.0}
     states = tuple(
         StateSpec(
@@ -82,33 +87,55 @@ def _spec(arm: float, most: float | None, heading: dict | None = None) -> FsmSpe
         )
         for n in ("e1", "e2", "e3")
     )
+    guards = (FRONT, SIDE) if second else (FRONT,)
     trans = (
         TransitionSpec("e1", "e2", 1, 0.5, (FRONT,)),
-        TransitionSpec("e2", "e3", 2, 0.5, (FRONT,), arm, most),
+        TransitionSpec("e2", "e3", 2, 0.5 if not second else 1.0, guards, arm, most),
     )
     return FsmSpec("w", "r", 1 / 3, "e1", ("e3",), states, trans, EndSpec("e3", (), 3.0, 0.3))
 
 
-def _drive(rt: FsmRuntime, fronts: list[float], step: float = 0.1):
+def _drive(rt: FsmRuntime, fronts: list[float], step: float = 0.1, left: list[float] | None = None):
     out = []
     for i, f in enumerate(fronts):
-        t = rt.update({"laser.front": f}, distance=step * i, time=i / 3)
+        seen = {"laser.front": f, "laser.left": 1.0 if left is None else left[i]}
+        t = rt.update(seen, distance=step * i, time=i / 3)
         if t is not None:
             out.append((i, t.source, t.kind))
     return out
 
 
-def test_guards_wait_for_the_arm_distance_in_a_state_entered_by_a_transition():
+def test_short_of_the_window_a_weak_guard_waits_for_it():
     rt = FsmRuntime(_spec(arm=2.0, most=None))
-    # e1 -> e2 at sample 2; in e2 the range dips (sample 5, 0.3 m in) and again at 4 m (sample 42)
-    fronts = [8.0, 8.0, 2.0] + [8.0, 8.0, 2.0] + [8.0] * 36 + [2.0, 2.0]
+    # e1 -> e2 at sample 2; in e2 the range dips to 3.6 m (across the 4 m level, a fifth of the
+    # way to the 2 m learned after it) 0.3 m in (sample 5), and again at 4 m (sample 42)
+    fronts = [8.0, 8.0, 2.0] + [8.0, 8.0, 3.6] + [8.0] * 36 + [3.6, 3.6]
     fired = _drive(rt, fronts)
     assert fired == [(2, "e1", "guards"), (42, "e2", "guards")]
 
 
-def test_without_a_bound_the_early_dip_fires():
-    fired = _drive(FsmRuntime(_spec(arm=0.0, most=None)), [8.0, 8.0, 2.0, 8.0, 8.0, 2.0])
+def test_what_fired_on_the_way_and_passed_does_not_carry_into_the_window():
+    rt = FsmRuntime(_spec(arm=2.0, most=None))
+    fired = _drive(rt, [8.0, 8.0, 2.0] + [8.0, 8.0, 3.6] + [8.0] * 40)
+    assert fired == [(2, "e1", "guards")]  # the dip at 0.3 m is not counted at 2 m
+
+
+def test_short_of_the_window_guards_met_outright_fire_and_one_alone_does_not():
+    # a corridor shorter than taught: the range ahead reaches its learned 2 m 0.3 m into e2 and
+    # the side opens to its learned 5 m: both guards, in full, fire it short of the window
+    fronts = [8.0, 8.0, 2.0, 8.0, 8.0, 2.0, 2.0]
+    both = [1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 5.0]
+    fired = _drive(FsmRuntime(_spec(arm=2.0, most=None, second=True)), fronts, left=both)
     assert fired == [(2, "e1", "guards"), (5, "e2", "guards")]
+    # the range ahead alone (a box), in full: not short of the window
+    assert _drive(FsmRuntime(_spec(arm=2.0, most=None, second=True)), fronts) == [
+        (2, "e1", "guards")
+    ]
+    # without a window a weak dip is the learned vote
+    assert _drive(FsmRuntime(_spec(arm=0.0, most=None)), [8.0, 8.0, 2.0, 8.0, 8.0, 3.6]) == [
+        (2, "e1", "guards"),
+        (5, "e2", "guards"),
+    ]
 
 
 def test_silent_guards_give_way_to_the_distance_at_max_distance():
@@ -118,11 +145,15 @@ def test_silent_guards_give_way_to_the_distance_at_max_distance():
     assert fired[:2] == [(2, "e1", "guards"), (32, "e2", "distance")]
 
 
-def test_the_state_a_run_starts_in_has_no_distance_bound():
+def test_the_state_a_run_starts_in_never_ends_on_distance_alone():
+    rt = FsmRuntime(_spec(arm=5.0, most=6.0, second=True))
+    rt.start("e2")  # put down somewhere along e2: its distance since entry is an estimate
+    left = [1.0, 1.0, 5.0] + [1.0] * 80
+    fired = _drive(rt, [8.0, 8.0, 2.0] + [8.0] * 80, left=left)
+    assert fired[0] == (2, "e2", "guards")  # met outright: at once, not after 5 m
     rt = FsmRuntime(_spec(arm=5.0, most=6.0))
-    rt.start("e2")  # put down somewhere along e2: its distance since entry says nothing
-    fired = _drive(rt, [8.0, 8.0, 2.0] + [8.0] * 80)
-    assert fired[0] == (2, "e2", "guards")  # at once, not after 5 m
+    rt.start("e2")
+    assert _drive(rt, [8.0] * 80) == []  # 8 m, past max_distance, and no transition
 
 
 def test_runtime_heading_setpoint_only_where_learned():

@@ -10,12 +10,21 @@ from sequencer.fsm.spec import read_fsm
 from sequencer.learn.compile import write_fsm
 from sequencer.learn.pipeline import LearnConfig, learn
 from sequencer.learn.scores_table import to_csv
+from sequencer.learn.select import SELF_MOTION, SelectionConfig
 
 NEVER = {f"sonar.{i}" for i in range(17)} | {"dmu.az", "dmu.roll", "dmu.pitch", "hue.3"}
+THESIS = LearnConfig(selection=SelectionConfig(criterion="thesis"))
 
 
 @pytest.fixture(scope="module")
 def result():
+    """The thesis's criterion, as the reproduction runs it."""
+    return learn(make_trials(5, seed=3), THESIS)
+
+
+@pytest.fixture(scope="module")
+def ranked():
+    """The default criterion: few features, ranked."""
     return learn(make_trials(5, seed=3))
 
 
@@ -109,9 +118,7 @@ def test_vi_and_ci_agree_on_this_route():
 
 
 def _vi():
-    from sequencer.learn.select import SelectionConfig
-
-    return SelectionConfig(index="vi")
+    return SelectionConfig(index="vi", criterion="thesis")
 
 
 def test_ruptures_segmentation_finds_the_same_episodes():
@@ -124,7 +131,48 @@ def test_ruptures_segmentation_finds_the_same_episodes():
 
 def test_other_seeds_select_no_false_feature():
     for seed in (11, 12):
-        res = learn(make_trials(5, seed=seed))
+        res = learn(make_trials(5, seed=seed), THESIS)
         chosen = set(res.selection.salient[1]) | set(res.selection.salient[2])
         assert not chosen & NEVER
         assert "laser.longest_segment" in {u.feature for u in res.selection.triggers(1)}
+
+
+def test_the_ranked_selection_is_small_ranked_and_holds_the_triggers(ranked, result):
+    sel = ranked.selection
+    for k in (1, 2):
+        names = sel.salient[k]
+        assert 0 < len(names) <= 8
+        assert not set(names) & NEVER
+        # every trigger is salient, and none is the robot's own motion
+        trig = {u.feature for u in sel.triggers(k)}
+        assert trig <= set(names) and not trig & SELF_MOTION
+        assert len(trig) <= 8
+        # the triggers first, then the rest, each best first
+        first = [n for n in names if n in trig]
+        assert names[: len(first)] == first
+        for part in (first, names[len(first) :]):
+            ranks = [sel.rank[(k, n)] for n in part]
+            assert ranks == sorted(ranks, reverse=True)
+    assert "hue.0" in {u.feature for u in sel.triggers(1)}
+    assert "laser.longest_segment" in {u.feature for u in sel.triggers(2)}
+    assert "brightness" not in {u.feature for u in sel.triggers(1)}  # the flickering lamp
+    thesis = sum(len(v) for v in result.selection.salient.values())
+    assert sum(len(v) for v in sel.salient.values()) < thesis
+
+
+def test_the_ranked_guards_move_by_a_quarter_of_their_range(ranked):
+    from sequencer.learn.select import change_share, feature_ranges
+
+    raw = {t: m for t, m in ranked.features.items() if t in ranked.alignment.episodes}
+    ranges = feature_ranges(raw, ranked.scores.periods)
+    for k in (1, 2):
+        for u in ranked.selection.triggers(k):
+            assert change_share(u, ranges[ranked.names.index(u.feature)]) >= 0.25
+
+
+def test_the_end_is_learned_from_what_announces_the_stop(ranked):
+    end = ranked.chain.end_guards
+    assert all(g.feature not in SELF_MOTION for g in end)
+    assert len(end) <= 8
+    if end:
+        assert sum(g.weight for g in end) == pytest.approx(1.0, abs=1e-3)

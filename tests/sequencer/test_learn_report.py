@@ -23,6 +23,7 @@ from ima.messages import DMU_COMPONENTS
 from sequencer.features.candidates import candidates
 from sequencer.learn import report
 from sequencer.learn.pipeline import LearnConfig, learn
+from sequencer.learn.select import SelectionConfig
 from sequencer.learn.units import UNKNOWN, feature_unit
 
 FEATURES = ("laser.longest_segment", "sonar.0", "dmu.vx", "dmu.az", "dmu.yaw", "compass")
@@ -33,7 +34,10 @@ LINK = re.compile(r"!\[[^\]]*\]\(figures/([^)]+\.png)\)")
 
 @pytest.fixture(scope="module")
 def written(tmp_path_factory):
-    result = learn(make_trials(4, seed=3, frames=False), LearnConfig(features=FEATURES))
+    thesis = SelectionConfig(criterion="thesis")  # many salient features: every page kind
+    result = learn(
+        make_trials(4, seed=3, frames=False), LearnConfig(features=FEATURES, selection=thesis)
+    )
     out = tmp_path_factory.mktemp("model")
     caught: list[report.ReportFigure] = []
     build = report.report_figures

@@ -16,7 +16,8 @@ import pytest
 from sim_trials import drive_all, held_out_drives, teach_drives
 
 from sequencer.features.candidates import is_relative
-from sequencer.learn.pipeline import learn
+from sequencer.learn.pipeline import LearnConfig, learn
+from sequencer.learn.select import SelectionConfig
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 from learn_routes import demo_places, evaluate
@@ -24,16 +25,23 @@ from learn_routes import demo_places, evaluate
 ENVIRONMENT = ("laser", "sonar", "hue", "saturation", "brightness", "edges", "compass")
 
 
-def _learn(world: str, route: str, lightings=(None,)):
+def _learn(world: str, route: str, lightings=(None,), criterion: str = "thesis"):
     teach = drive_all(world, route, teach_drives(5, lightings=lightings))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return learn(teach)
+        return learn(teach, LearnConfig(selection=SelectionConfig(criterion=criterion)))
 
 
 @pytest.fixture(scope="session")
 def route1():
+    """The thesis's criterion: the features the thesis names as salient on route 1."""
     return _learn("fgh3", "route1")
+
+
+@pytest.fixture(scope="session")
+def route1_ranked():
+    """The default criterion: what the learned FSM runs on."""
+    return _learn("fgh3", "route1", criterion="ranked")
 
 
 @pytest.fixture(scope="session")
@@ -74,13 +82,25 @@ def test_relative_guards_are_changes_and_not_in_signatures(route1):
         assert not any(is_relative(f) for f in node.signature)
 
 
-def test_route1_guards_fire_near_the_demonstrated_turns_on_held_out_trials(route1, route1_held):
-    ev = evaluate(route1, route1_held)
+@pytest.mark.parametrize("criterion", ["thesis", "ranked"])
+def test_route1_guards_fire_near_the_demonstrated_turns_on_held_out_trials(
+    criterion, route1, route1_ranked, route1_held
+):
+    learned = route1 if criterion == "thesis" else route1_ranked
+    ev = evaluate(learned, route1_held)
     for k, e in ev.items():
         assert e["replays"] == len(route1_held)
         assert e["hits"] == e["replays"], (k, e)
-    places = demo_places(route1)
+    places = demo_places(learned)
     assert np.hypot(*(places[1] - (0.6, 25.0))) < 0.5  # the turn onset near corner 300
+
+
+def test_route1_ranked_selection_is_small_and_turns_on_the_environment(route1_ranked):
+    sel = route1_ranked.selection
+    assert all(0 < len(sel.salient[k]) <= 8 for k in (1, 2))
+    feats = [u.feature for u in sel.triggers(1)]
+    assert feats and all(f.startswith(ENVIRONMENT) for f in feats), feats
+    assert route1_ranked.chain.end_guards  # the stop is announced, not only measured
 
 
 def test_route3_under_changing_light_selects_no_hue_band():

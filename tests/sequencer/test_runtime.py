@@ -300,3 +300,28 @@ def test_locate_among_given_states():
     assert rt.locate({"laser.front": 2.1}, among=("e1",)) == ("e1", 0.75)
     with pytest.raises(ImaError):
         rt.locate({"laser.front": 2.1}, among=("e9",))
+
+
+def test_the_end_comes_a_learned_lead_after_its_guards_and_distance_is_the_fallback():
+    end = DetectorSpec("sonar.6", "level", 1.0, "falling", 3.0, 0.5, 0.1, 1, 1, 1.0)
+    base = fsm(end_guards=(end,))
+    spec = replace(base, end=replace(base.end, lead=0.5, arm_distance=1.0, max_distance=5.95))
+    rt = FsmRuntime(spec)
+    # e2 entered at sample 7 (guards fire at 5, confirm 2); 0.1 m per sample from then on
+    stream = [{"laser.front": 8.0, "sonar.6": 3.0}] * 5 + [
+        {"laser.front": 2.0, "sonar.6": 3.0}
+    ] * 20
+    stream += [{"laser.front": 2.0, "sonar.6": 0.5}] * 20
+    fired = run(rt, stream, speed=0.3)
+    # the wall closes in at sample 25 (1.8 m into e2): 0.5 m more, at sample 30
+    assert [(i, t.kind) for i, t in fired] == [(7, "guards"), (30, "end-guards")]
+    assert fired[1][1].evidence["announced_at"] == pytest.approx(1.8, abs=0.01)
+    # short of the window (before 1 m), the wall alone does not end the route
+    rt = FsmRuntime(spec)
+    stream = [{"laser.front": 8.0, "sonar.6": 3.0}] * 5 + [{"laser.front": 2.0, "sonar.6": 3.0}]
+    stream += [{"laser.front": 2.0, "sonar.6": 0.5}] * 3 + [
+        {"laser.front": 2.0, "sonar.6": 3.0}
+    ] * 80
+    fired = run(rt, stream, speed=0.3)
+    # never announced in the window: the route ends at max_distance, 5.95 m into e2
+    assert [(i, t.kind) for i, t in fired] == [(7, "guards"), (67, "end-distance")]

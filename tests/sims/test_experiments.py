@@ -166,7 +166,7 @@ def _synthetic_without_uniqueness():
     from sequencer.learn.pipeline import LearnConfig, learn
     from sequencer.learn.select import SelectionConfig
 
-    config = LearnConfig(selection=SelectionConfig(uniqueness=False))
+    config = LearnConfig(selection=SelectionConfig(uniqueness=False, criterion="thesis"))
     return learn(make_trials(5, seed=3), config)
 
 

@@ -17,10 +17,13 @@ def test_the_map_is_piecewise_affine_with_known_answers():
     pts = np.array([[0.0, 1.0], [2.0, 1.0], [4.0, 5.0], [6.0, -1.0], [10.0, 3.0]])
     assert np.allclose(s.map(pts), [[0, 1], [2, 1], [5, 5], [8, -1], [12, 3]])
     shrink = Stretch("y", 0.0, 10.0, 0.5)
-    assert np.allclose(shrink.map(np.array([[3.0, 4.0, 1.2], [3.0, 12.0, 0.0]])), [
-        [3.0, 2.0, 1.2],  # a pose keeps its heading
-        [3.0, 7.0, 0.0],
-    ])
+    assert np.allclose(
+        shrink.map(np.array([[3.0, 4.0, 1.2], [3.0, 12.0, 0.0]])),
+        [
+            [3.0, 2.0, 1.2],  # a pose keeps its heading
+            [3.0, 7.0, 0.0],
+        ],
+    )
 
 
 @given(st.floats(0.3, 3.0), st.lists(st.floats(-50, 50), min_size=2, max_size=20))
