@@ -13,6 +13,11 @@ sends the vector sum on. The attraction is either
   robot. The reference never leads the robot by more than ``max_lead`` so a blocked robot does
   not wind it up.
 
+Under a sequencer's behaviours (the repeat graph) ``hold_while_avoiding`` freezes that
+reference, and drops the instantaneous bearing, while an obstacle stands in the robot's lane
+within reach: corridor centring sees a box beside the line as something to centre away from
+and back onto, and its corrections would pull the robot into it before the field gets it past.
+
 A non-positive ``desired.v`` (stop, turn on the spot, back up) is the upper layer's explicit
 intent and passes through unchanged; the drive's emergency stop still guards it. When
 ``desired`` is stale (older than ``timeout`` on the graph clock) the agent publishes nothing:
@@ -64,7 +69,10 @@ class MotorSchemaAgent(Agent):
     class Params:
         """``robot`` names the description the body, its speed limit and the sensor mounts come
         from; ``field`` overrides :class:`~behaviors.potential_field.FieldParams` gains and
-        distances (``influence``, ``safety``, ``obstacle_gain``, ``swirl``, ...)."""
+        distances (``influence``, ``safety``, ``obstacle_gain``, ``swirl``, ...);
+        ``hold_while_avoiding`` holds the desired heading where it was while something stands
+        in the robot's lane within reach of the field (under a behaviour that centres between
+        the walls it fits, whose corrections would otherwise steer back onto the obstacle)."""
 
         robot: str = "scooter"
 
@@ -73,6 +81,7 @@ class MotorSchemaAgent(Agent):
         max_lead: Annotated[float, Field(gt=0, le=math.pi)] = math.pi / 2
         field: dict[str, float] = field(default_factory=dict)
         sonar_confirm: PositiveCount = 2
+        hold_while_avoiding: bool = False
 
         def __post_init__(self) -> None:
             for key in self.field:
@@ -140,13 +149,17 @@ class MotorSchemaAgent(Agent):
             odom = where
         else:
             bearing = desired.omega / fp.get("k_omega", 1.5)  # what omega asks for right now
+            avoiding = self._avoiding(where, fp)
+            if avoiding:  # the behaviour's corrections now answer the obstacle too: hold on
+                bearing = 0.0
             if where is None:  # blind to the heading: the bearing alone, robot frame
                 params = FieldParams(goal_heading=bearing, **fp)
             else:
                 heading = where[2]
                 if self.reference is None:
                     self.reference = heading
-                self.reference += desired.omega * dt
+                if not avoiding:
+                    self.reference += desired.omega * dt
                 lead = wrap(self.reference - heading)
                 lead = float(np.clip(lead, -self.params.max_lead, self.params.max_lead))
                 self.reference = heading + lead
@@ -154,6 +167,21 @@ class MotorSchemaAgent(Agent):
             odom = where
         cmd, self.state = potential_field(self._perception(odom), params, self.state)
         return cmd.v, cmd.omega
+
+    def _avoiding(self, where: tuple[float, float, float] | None, fp: dict[str, Any]) -> bool:
+        """Whether something is within the influence distance ahead, off the line of the walls
+        beside the robot: then the layer above (centring between walls it fits, holding a
+        heading) is steering round the obstacle's echoes as well, and its corrections are
+        held back while the field takes the robot past."""
+        if not self.params.hold_while_avoiding:
+            return False
+        pts = self._perception(where).obstacles()
+        if not len(pts):
+            return False
+        influence = fp.get("influence", FieldParams.influence)
+        half = self.body["half_width"] + fp.get("pass_clearance", FieldParams.pass_clearance)
+        near = np.hypot(pts[:, 0], pts[:, 1]) < influence + 1.0
+        return bool(np.any((pts[:, 0] > 0.0) & (np.abs(pts[:, 1]) < half) & near))
 
     def _where(self, frame: str) -> tuple[float, float, float] | None:
         if frame == "world":

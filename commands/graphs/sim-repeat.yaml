@@ -1,7 +1,8 @@
 # Repeating a taught route in simulation: the learned FSM drives Scooter on its own.
 # simulator (hardware and clock) -> features (the learner's candidate features, live, at tau)
-# -> sequencer (the FSM: guards, vote, watchdog; each state's behaviour) -> drive (auto layer,
-# under teleop; deadman and emergency stop) -> simulator.
+# -> sequencer (the FSM: guards, vote, watchdog; each state's behaviour) -> motor schema (the
+# potential field under every behaviour: obstacle avoidance summed with the behaviour's wish)
+# -> drive (auto layer, under teleop; deadman and emergency stop) -> simulator.
 # `ima run` loads this graph and overrides the world, route, start, seed and FSM file:
 #   ima run --world fgh3 --fsm models/route1/fsm.yaml
 #   ima launch sim-repeat --set sequencer.fsm=models/route1/fsm.yaml
@@ -55,6 +56,17 @@ agents:
       dmu: simulator/dmu
       compass: simulator/compass
       odom: simulator/odom
+  schema:
+    kind: motor-schema
+    rate: 10
+    params:
+      robot: scooter               # the body and where the range sensors sit
+      hold_while_avoiding: true    # the behaviour's corrections wait while passing an obstacle
+    inputs:
+      desired: sequencer/cmd       # what the behaviour asks for; a baseline's in its place
+      laser: simulator/laser
+      sonar: simulator/sonar
+      odom: simulator/odom
   drive:
     kind: drive
     rate: 20
@@ -64,6 +76,6 @@ agents:
       timeout: 0.5                 # deadman: the base stops when the sequencer goes quiet
       stop_distance: 0.5
     inputs:
-      auto: sequencer/cmd
+      auto: schema/cmd
       laser: simulator/laser
       sonar: simulator/sonar

@@ -158,7 +158,8 @@ def test_replay_from_the_taught_start_follows_the_path_and_fails_from_elsewhere(
     r = evaluate("fgh3", "route1", model, trials=2, policy="replay", start_noise=exact)
     assert [t.start for t in r.trials] == [START, START]
     assert r.successes == 2 and r.summary()["collisions"] == 0
-    assert max(t.deviation_mean for t in r.trials) < 0.05
+    # the motor schema beneath bends the path a little where the turn passes near a wall
+    assert max(t.deviation_mean for t in r.trials) < 0.25
     assert all(t.report == "replay finished" for t in r.trials)
     moved = evaluate("fgh3", "route1", model, trials=4, policy="replay", seed=5)
     far = [t for t in moved.trials if 8.0 - t.start[0] > 2.0]
@@ -247,3 +248,38 @@ def test_the_plan_draws_every_trial_up_front_and_the_stretch_moves_path_and_star
 
 def ex_corner(path: np.ndarray) -> int:
     return int(np.argmin(np.hypot(path[:, 0] - 0.0, path[:, 1] - path[0, 1])))
+
+
+@pytest.mark.slow
+def test_a_box_put_on_route1_after_teaching_is_passed_and_the_route_completed(route_models):
+    fsm = route_models.fsm("route1")
+    box = [5.0, 25.3, 0.5, 0.5]  # on the first leg, across the robot's right half
+    exact = StartNoise(0.0, 0.0, 0.0)
+    r = evaluate(
+        "fgh3", "route1", fsm, trials=1, start_noise=exact, sim={"boxes": [box]}, people=False
+    )
+    t = r.trials[0]
+    assert t.success, t.report
+    assert t.ending.value == "finished"
+    near = np.hypot(t.trajectory[:, 0] - box[0], t.trajectory[:, 1] - box[1]).min()
+    assert near > 0.5  # went round it: the body's half width and more from its centre
+    passed = t.trajectory[t.trajectory[:, 0] < box[0] - 1.0]
+    assert len(passed) and passed[:, 1].max() > 24.0  # and on along the corridor beyond it
+
+
+@pytest.mark.slow
+def test_every_policy_from_the_same_starts_and_distance_alone_fails_a_longer_floor(route_models):
+    from sims.stretch import route_stretches
+
+    fsm = route_models.fsm("route1")
+    longer = route_stretches("fgh3", "route1", 1.3)
+    runs = {
+        p: evaluate("fgh3", "route1", fsm, trials=2, policy=p, stretch=longer, people=False)
+        for p in ("learned", "distance-chain", "odometry")
+    }
+    starts = {p: [t.start for t in r.trials] for p, r in runs.items()}
+    assert starts["learned"] == starts["distance-chain"] == starts["odometry"]
+    assert runs["learned"].successes == 2
+    # every leg 30 % longer: the distance chain turns and stops where the taught floor did
+    assert runs["distance-chain"].successes == 0
+    assert all(t.final_error > 1.5 for t in runs["distance-chain"].trials)

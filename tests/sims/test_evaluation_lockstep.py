@@ -17,7 +17,7 @@ from sequencer.learn.demonstration import write_exemplar
 def test_inline_and_process_runs_give_the_same_trajectory(tmp_path: Path, policy: Policy):
     write_exemplar(tmp_path, route1_exemplar())
     model = tmp_path / "fsm.yaml"  # a baseline reads only the mean demonstration beside it
-    spec = TrialSpec(model, "fgh3", "route1", policy=policy, start=START)
+    spec = TrialSpec(model, "fgh3", "route1", policy=policy, start=START, oracle=(0, 0.0, 0.0, 0.0))
     inline = run_trial(spec)
     assert inline.ending is Ending.POLICY_DONE
     processes = run_trial(spec, processes=True)
