@@ -26,6 +26,7 @@ def experiments() -> dict[str, Experiment]:
     """Name -> function, in the order a full run goes (shared data first)."""
     from commands.experiments import (
         attention,
+        comparison,
         indexes,
         operators,
         outdoor,
@@ -42,6 +43,7 @@ def experiments() -> dict[str, Experiment]:
         "operators": operators.run,
         "attention": attention.run,
         "routes": routes.run,
+        "comparison": comparison.run,
     }
 
 
@@ -117,7 +119,7 @@ def register(subparsers: Any) -> None:
         "--only",
         default=None,
         help="comma-separated subset: outdoor,indexes,trial_count,uniqueness,operators,"
-        "attention,routes",
+        "attention,routes,comparison",
     )
     p.add_argument("--quick", action="store_true", help="shrink trial counts for a smoke test")
     p.set_defaults(func=_run)

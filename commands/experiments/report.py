@@ -1,9 +1,11 @@
 """``report.md`` and ``summary.json`` from the experiments' result dicts.
 
 A result dict holds ``title``, ``rows`` (``[what, thesis, ours]``), ``figures`` (paths relative
-to the out folder), ``notes`` and ``summary`` (JSON-ready numbers). The report puts one table
-per experiment, the thesis's figure beside ours, then its figures and notes; the summary keeps
-every experiment's ``summary`` under its name, with the wall time it took.
+to the out folder), ``notes`` and ``summary`` (JSON-ready numbers), and optionally ``top``
+(figures every reader looks for, put at the top level of ``summary.json``: the comparison's
+``policies`` and ``salient_per_boundary``). The report puts one table per experiment, the
+thesis's figure beside ours, then its figures and notes; the summary keeps every experiment's
+``summary`` under its name, with the wall time it took.
 """
 
 from __future__ import annotations
@@ -61,7 +63,7 @@ def write(out: str | Path, results: Mapping[str, Mapping[str, Any]], header: str
     folder.mkdir(parents=True, exist_ok=True)
     report = folder / "report.md"
     report.write_text(markdown(results, header))
-    doc = {
+    doc: dict[str, Any] = {
         name: {
             "title": r["title"],
             "seconds": r.get("seconds"),
@@ -70,5 +72,10 @@ def write(out: str | Path, results: Mapping[str, Mapping[str, Any]], header: str
         }
         for name, r in results.items()
     }
+    for name, r in results.items():
+        for key, value in (r.get("top") or {}).items():
+            if key in results:
+                raise ImaError(f"experiment '{name}' puts '{key}' on top of an experiment")
+            doc[key] = value
     (folder / "summary.json").write_text(json.dumps(doc, indent=1, sort_keys=True, default=str))
     return report

@@ -16,10 +16,13 @@ thresholds. Two designs are scored from the same learned combinations:
   and compared with the five-trial selection): the subsets come from the seven teach trials and
   the reference is the selection from all seven.
 
-Three criteria: the pipeline's whole selection (consistency, correlation, per-trial correlation,
-separation); consistency alone, what the thesis's table used ("only consistency ... was
-considered here"); and, as a proposed change measured here but not in the pipeline, the whole
-selection with its scatter estimates corrected for the number of trials M. CI is the mean
+Four criteria: the pipeline's selection (the default ``ranked`` criterion of
+:mod:`sequencer.learn.select`: few features that change a lot across the event, ranked, at most
+eight per boundary); the thesis's whole selection (``criterion="thesis"``: consistency,
+correlation, per-trial correlation, separation); consistency alone, what the thesis's table used
+("only consistency ... was considered here"); and, as a proposed change measured here but not in
+the pipeline, the thesis's selection with its scatter estimates corrected for the number of
+trials M. CI is the mean
 absolute deviation from the *sample* mean of M trials, whose expectation is sigma sqrt(2/pi)
 sqrt((M-1)/M): with 3 trials it reads 18 % lower than with 20 for the same scatter, so one
 threshold admits at k = 3 what it rejects at 20. Separation divides by an RMS about the sample
@@ -42,8 +45,8 @@ import numpy as np
 
 from commands.experiments.workspace import Workspace
 from ima.errors import ImaError
-from sequencer.learn.pipeline import LearnResult, learn
-from sequencer.learn.select import correlation_of, salient_mask
+from sequencer.learn.pipeline import LearnConfig, LearnResult, learn
+from sequencer.learn.select import SelectionConfig, correlation_of, salient_mask
 from sequencer.learn.selection_errors import SubsetErrorRates, subset_error_rates
 from sequencer.learn.trial import Trial
 
@@ -86,20 +89,25 @@ def corrected_items(result: LearnResult) -> set[Item]:
     return out
 
 
-CRITERIA: dict[str, Callable[[LearnResult], set[Item]]] = {
-    "selection": salient_items,
-    "consistency": consistent_items,
-    "corrected for M": corrected_items,
+RANKED, THESIS_CRITERION = "ranked", "thesis"
+#: label -> (the selection criterion learned with, what is read off the result)
+CRITERIA: dict[str, tuple[str, Callable[[LearnResult], set[Item]]]] = {
+    "selection": (RANKED, salient_items),
+    "thesis selection": (THESIS_CRITERION, salient_items),
+    "consistency": (THESIS_CRITERION, consistent_items),
+    "corrected for M": (THESIS_CRITERION, corrected_items),
 }
 
 
 class Learner:
-    """``learn`` on a list of trials, memoised on the trial objects (recordings of different
-    folders share names), so every criterion and design reuses one run per combination."""
+    """``learn`` on a list of trials with one selection criterion, memoised on the trial
+    objects (recordings of different folders share names), so every criterion and design
+    reuses one run per combination."""
 
-    def __init__(self) -> None:
+    def __init__(self, criterion: str = RANKED) -> None:
         self.cache: dict[tuple[int, ...], LearnResult | None] = {}
         self.failed: list[str] = []
+        self.config = LearnConfig(selection=SelectionConfig(criterion=criterion))
 
     def __call__(self, trials: list[Trial]) -> LearnResult | None:
         key = tuple(id(t) for t in trials)
@@ -107,7 +115,7 @@ class Learner:
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
-                    self.cache[key] = learn(trials)
+                    self.cache[key] = learn(trials, self.config)
             except ImaError as err:
                 self.failed.append(f"{', '.join(t.name for t in trials)}: {err}")
                 self.cache[key] = None
@@ -124,8 +132,14 @@ def selector(
     return select
 
 
+def salient_counts(result: LearnResult) -> dict[int, int]:
+    """How many features are salient at each boundary."""
+    return {k: len(v) for k, v in sorted(result.selection.salient.items())}
+
+
 def why_rejected(ref: LearnResult, item: Item) -> str:
-    """The reference's scores of ``item`` and the criteria it failed there."""
+    """The reference's scores of ``item`` and the criteria it failed there (for the ranked
+    criterion also its strength, and whether it was ranked out of the few kept)."""
     cfg = ref.config.selection
     bs = next(b for b in ref.scores.boundaries if b.k == item[0])
     j = ref.scores.names.index(item[1])
@@ -133,6 +147,9 @@ def why_rejected(ref: LearnResult, item: Item) -> str:
     rho = float(correlation_of(bs, cfg)[j])
     trho = float(np.median(np.abs(bs.rho_trials[:, j])))
     sep = float(bs.separation[j])
+    strength = float(bs.strength[j])
+    ranked = cfg.criterion == RANKED
+    weak = ranked and strength < cfg.min_strength
     failed = [
         name
         for name, bad in (
@@ -140,9 +157,12 @@ def why_rejected(ref: LearnResult, item: Item) -> str:
             (f"rho {rho:.2f} < {cfg.rho_threshold}", rho < cfg.rho_threshold),
             (f"trial rho {trho:.2f} < {cfg.trial_rho}", cfg.trial_rho > 0 and trho < cfg.trial_rho),
             (f"separation {sep:.2f} < {cfg.min_separation}", sep < cfg.min_separation),
+            (f"strength {strength:.2f} < {cfg.min_strength}", weak),
         )
         if bad
     ]
+    if ranked and not failed and item[1] not in ref.selection.salient.get(item[0], []):
+        failed.append(f"ranked below the {cfg.max_salient} kept")
     return "; ".join(failed) or "passes every criterion"
 
 
@@ -168,21 +188,23 @@ def run(ws: Workspace) -> dict[str, Any]:
     sizes = tuple(range(2, n_set + 1))
     reference = ws.trials(WORLD, ROUTE, n_ref, seed=100)
     teach_set = ws.trials(WORLD, ROUTE, n_set, seed=0)
-    learner = Learner()
+    learners = {c: Learner(c) for c in (RANKED, THESIS_CRITERION)}
+    learner = learners[RANKED]
     ws.say(f"trial count: reference from {n_ref} trials")
-    ref = learner(reference)
-    if ref is None:
-        raise ImaError("the reference trials could not be learned", hint="; ".join(learner.failed))
+    ref, ref_thesis = learner(reference), learners[THESIS_CRITERION](reference)
+    if ref is None or ref_thesis is None:
+        failed = [f for lr in learners.values() for f in lr.failed]
+        raise ImaError("the reference trials could not be learned", hint="; ".join(failed))
     pool = set(itertools.product(range(1, len(ref.alignment.labels)), ref.names))
     limit = 2 if ws.quick else None
     tables: dict[tuple[str, str], dict[int, SubsetErrorRates]] = {}
     for design, ref_trials in (("disjoint", reference), ("nested", teach_set)):
-        for label, criterion in CRITERIA.items():
+        for label, (which, criterion) in CRITERIA.items():
             ws.say(f"trial count: {design}, {label}, every combination of k = 2..{sizes[-1]}")
             tables[(design, label)] = subset_error_rates(
                 teach_set,
                 ref_trials,
-                select=selector(learner, criterion, pool),
+                select=selector(learners[which], criterion, pool),
                 candidates=pool,
                 sizes=[k for k in sizes if design == "disjoint" or k < n_set],
                 max_combinations=limit,
@@ -218,8 +240,10 @@ def run(ws: Workspace) -> dict[str, Any]:
         "disjoint: against the 20-trial reference; nested: against the 7 teach trials' own "
         "selection (the thesis's design, with 7 for its 5)",
         f"reference: {n_ref} trials, {len(ref_items)} salient of {len(pool)} (boundary, "
-        f"feature) pairs by the whole selection, {len(consistent_items(ref) & pool)} by "
-        f"consistency, {len(corrected_items(ref) & pool)} corrected for M; so the type-I "
+        f"feature) pairs by the selection ({salient_counts(ref)} per boundary), "
+        f"{len(salient_items(ref_thesis) & pool)} by the thesis's selection, "
+        f"{len(consistent_items(ref_thesis) & pool)} by consistency, "
+        f"{len(corrected_items(ref_thesis) & pool)} corrected for M; so the type-I "
         f"rate's denominator is {len(pool) - len(ref_items)} pairs, one pair ~"
         f"{100 / max(1, len(pool) - len(ref_items)):.1f}%",
     ]
@@ -251,7 +275,7 @@ def run(ws: Workspace) -> dict[str, Any]:
                 f"3 trials keep B{item[0]} {item[1]} in {m}/{three.n} combinations; the "
                 f"reference rejects it by {why_rejected(ref, item)}"
             )
-    notes.extend(f"not learned: {f}" for f in learner.failed)
+    notes.extend(f"not learned: {f}" for lr in learners.values() for f in lr.failed)
     return {
         "title": "Number of teach trials: selection errors against a 20-trial reference",
         "rows": rows,
@@ -261,12 +285,17 @@ def run(ws: Workspace) -> dict[str, Any]:
             "reference_trials": n_ref,
             "pool": len(pool),
             "reference_salient": len(ref_items),
+            "reference_salient_per_boundary": salient_counts(ref),
+            "reference_salient_thesis": len(salient_items(ref_thesis) & pool),
+            "three_trials": None
+            if three is None
+            else {"type_i": three.type_i, "type_ii": three.type_ii},
             "rates": {
                 f"{design} {label}": {str(k): v.as_dict() | {"rates": None} for k, v in t.items()}
                 for (design, label), t in tables.items()
             },
             "navigation": {str(k): {"successes": a, "trials": b} for k, (a, b) in nav.items()},
-            "goal": "3 trials: type I and type II <= 5% (whole selection, disjoint reference)",
+            "goal": "3 trials: type I and type II <= 5% (the selection, disjoint reference)",
             "goal_met": met if not ws.quick else None,
         },
     }

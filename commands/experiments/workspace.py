@@ -150,14 +150,17 @@ class Workspace:
         policy: str = "learned",
         lighting: str | None = None,
         people: bool = True,
+        **options: Any,
     ) -> EvaluationResult:
         """:func:`~commands.harness.evaluation.evaluate`, cached on the FSM file's bytes and the
-        arguments."""
+        arguments; ``options`` are its further keywords (``slip``, ``stretch``,
+        ``oracle_start``, ``start_noise``, ``sim``)."""
         fsm = Path(fsm)
         key_doc = {
             "fsm": hashlib.sha1(fsm.read_bytes()).hexdigest(),
             "exemplar": hashlib.sha1((fsm.parent / "exemplar.npz").read_bytes()).hexdigest(),
             "args": [world, route, trials, seed, policy, lighting, people],
+            "options": {k: _plain(v) for k, v in sorted(options.items())},
             "world": world_digest(world),
             "code": code_digest(),
         }
@@ -168,6 +171,7 @@ class Workspace:
                 cached: EvaluationResult = pickle.load(f)
             return cached
         tag = f"{policy} on {world}/{route}" + (f" ({lighting})" if lighting else "")
+        tag += "".join(f" {k}={_plain(v)}" for k, v in sorted(options.items()) if v)
         say: Callable[[str], None] = lambda text: self.say(f"  {tag}: {text}")  # noqa: E731
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -181,6 +185,7 @@ class Workspace:
                 lighting=lighting,
                 people=people,
                 progress=say,
+                **options,
             )
         cache.parent.mkdir(parents=True, exist_ok=True)
         with cache.open("wb") as f:
@@ -194,6 +199,18 @@ class Workspace:
             return str(Path(path).resolve().relative_to(self.out.resolve()))
         except ValueError:
             return str(path)
+
+
+def _plain(value: Any) -> Any:
+    """A JSON-ready stand-in for an evaluation option (stretches by their text, dataclasses
+    by their fields)."""
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if hasattr(value, "text") and callable(value.text):
+        return value.text()
+    if hasattr(value, "__dataclass_fields__"):
+        return {k: _plain(getattr(value, k)) for k in value.__dataclass_fields__}
+    return value
 
 
 def world_digest(world: str) -> str:
