@@ -28,8 +28,9 @@ across its level does not. Reaching the window, a guard that fired on the way bu
 across its level starts over. At ``max_distance`` the link fires on distance alone
 (:attr:`Fired.DISTANCE`) if the guards have not (a ``stop`` state on time, at ``max_duration``:
 :attr:`Fired.TIME`). The state the run *started* in has the window (from the place its profile
-found, :meth:`FsmRuntime.locate`) but no distance-alone firing: where it was put down is an
-estimate; unless ``bound_started`` (the distance chain, which has nothing else). Started
+found, :meth:`FsmRuntime.locate`) and fires on distance alone only ``LOCATE_SLACK`` of its mean
+distance beyond it: where it was put down is an estimate; unless ``bound_started`` (the
+distance chain, which has nothing else and takes the estimate as it is). Started
 anywhere, a state with a profile is also credited with the distance and time the profile places
 the robot at, so the final state ends at the target, not a whole episode on. The end is the
 same: the end guards' vote within ``[end.arm, end.max]``, strong evidence before it, then
@@ -66,6 +67,7 @@ WATCHDOG_SLACK_TIME = 5.0  # s, so a state demonstrated in a few seconds is not 
 WATCHDOG_SLACK_DISTANCE = 1.0  # m
 STRONG_EVIDENCE = 0.9  # the strength-weighted vote that fires a link short of its window
 STRONG_GUARDS = 2  # and how many of its guards must agree: one feature alone never overrides it
+LOCATE_SLACK = 0.25  # of the mean distance: how far beyond the window a started state waits
 
 
 @dataclass(frozen=True)
@@ -397,10 +399,11 @@ class FsmRuntime:
                 det.update(self._value(det.spec.feature))
         source = self.state
         spent, _ = self.elapsed
+        slack = 0.0 if self._bounded else LOCATE_SLACK * self.spec.state(source).distance["mean"]
         for link in self._links[source]:
             most, longest = link.spec.max_distance, link.spec.max_duration
             by_time = self._bounded and longest is not None and spent >= longest
-            forced = by_time or (self._bounded and most is not None and travelled >= most)
+            forced = by_time or (most is not None and travelled >= most + slack)
             ev = self._evidence(link.detectors, link.spec.vote, source)
             early = not link.armed
             if early:

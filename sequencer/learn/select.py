@@ -42,7 +42,10 @@ set, best first, of features that change *a lot*:
   as the exemplar's sharpness and the scatter terms do, so few trials select what many do;
 * a precursor's detector must move by ``guard_change`` or more of the feature's range over the
   training trials (2nd to 98th percentile; a quarter turn for a heading), ``|after - before|``:
-  a guard that fires when the range ahead drops from 8.0 to 7.4 m fires on a box as well;
+  a guard that fires when the range ahead drops from 8.0 to 7.4 m fires on a box as well. A
+  boundary where no unique precursor moves that much keeps the clearest one that moves at all
+  (best robust separation): under the distance prior a weak guard can only fire near the place,
+  and without one the boundary has only the distance;
 * the approach (above) is looked for in every consistent candidate (CI under its threshold in
   W_k), not only the salient responses: what the robot sees *before* it turns often does not
   correlate with the turn over ten samples at all, and it is what the trigger needs. Such a
@@ -103,7 +106,7 @@ class SelectionConfig:
     uniqueness: bool = True
     criterion: str = "ranked"
     min_strength: float = 0.4
-    guard_change: float = 0.25
+    guard_change: float = 0.2
     max_salient: int = 8
     max_guards: int = 8
     end: bool = True
@@ -256,6 +259,7 @@ def _select_ranked(
         with np.errstate(invalid="ignore"):
             event = salient_mask(bs, cfg) & (bs.strength >= cfg.min_strength)
         ranked: dict[str, float] = {}
+        weak: list[tuple[str, UniquenessResult, float, bool]] = []  # unique, but moves little
         for j, n in enumerate(scores.names):
             relative = is_relative(n) if is_candidate(n) else False
             if event[j]:
@@ -268,6 +272,8 @@ def _select_ranked(
                     u = fit(n, k, approach=False, lag=int(bs.lag[j]))
                     if change_share(u, ranges[j]) >= cfg.guard_change:
                         out.uniqueness[(k, n)] = weighted(u)
+                    elif u.unique:
+                        weak.append((n, weighted(u), change_share(u, ranges[j]), False))
                     continue
             position = relative and not np.isfinite(scores.periods[j])
             if position or n in SELF_MOTION or not cfg.approach or not scores.scored[j]:
@@ -277,10 +283,19 @@ def _select_ranked(
             if not (u.unique and u.robust_separation >= cfg.approach_separation):
                 continue
             if share < cfg.guard_change:
+                weak.append((n, weighted(u), share, True))
                 continue
             out.roles[(k, n)] = PRECURSOR
             out.approach.add((k, n))
             out.uniqueness[(k, n)] = weighted(u)
+            ranked[n] = max(ranked.get(n, 0.0), share)
+        if weak and not any(kk == k and u.unique for (kk, _), u in out.uniqueness.items()):
+            # nothing moves by guard_change: the clearest that moves at all, under the prior
+            n, u, share, by_approach = max(weak, key=lambda w: w[1].robust_separation)
+            out.roles[(k, n)] = PRECURSOR
+            out.uniqueness[(k, n)] = u
+            if by_approach:
+                out.approach.add((k, n))
             ranked[n] = max(ranked.get(n, 0.0), share)
         guards = {f for (kk, f), u in out.uniqueness.items() if kk == k and u.unique}
         best = sorted(ranked, key=lambda n: (n not in guards, -ranked[n]))[: cfg.max_salient]

@@ -145,7 +145,7 @@ def test_silent_guards_give_way_to_the_distance_at_max_distance():
     assert fired[:2] == [(2, "e1", "guards"), (32, "e2", "distance")]
 
 
-def test_the_state_a_run_starts_in_never_ends_on_distance_alone():
+def test_the_state_a_run_starts_in_ends_on_distance_only_well_beyond_its_window():
     rt = FsmRuntime(_spec(arm=5.0, most=6.0, second=True))
     rt.start("e2")  # put down somewhere along e2: its distance since entry is an estimate
     left = [1.0, 1.0, 5.0] + [1.0] * 80
@@ -153,7 +153,8 @@ def test_the_state_a_run_starts_in_never_ends_on_distance_alone():
     assert fired[0] == (2, "e2", "guards")  # met outright: at once, not after 5 m
     rt = FsmRuntime(_spec(arm=5.0, most=6.0))
     rt.start("e2")
-    assert _drive(rt, [8.0] * 80) == []  # 8 m, past max_distance, and no transition
+    # max_distance 6 m plus a quarter of e2's 4 m mean for where it was put down: 7 m
+    assert _drive(rt, [8.0] * 80) == [(70, "e2", "distance")]
 
 
 def test_runtime_heading_setpoint_only_where_learned():
