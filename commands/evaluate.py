@@ -77,6 +77,8 @@ def stretches(texts: list[str] | None, world: str, route: str) -> list[Any]:
 
 def run(args: argparse.Namespace) -> int:
     from commands.harness.evaluation import StartNoise, evaluate, plot_trajectories
+    from commands.progress import Progress, step_callback
+    from commands.report_trials import write_trials
 
     fsm = Path(args.fsm)
     runs = [(p, False) for p in POLICIES] if args.policy == "all" else [(args.policy, False)]
@@ -96,27 +98,26 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else fsm.parent
     results = []
     for policy, oracle in runs:
-
-        def say(text: str) -> None:
-            print(f"[evaluate] {text}", file=sys.stderr, flush=True)
-
-        result = evaluate(
-            args.world,
-            args.route,
-            fsm,
-            trials=args.trials,
-            seed=args.seed,
-            policy=policy,
-            lighting=args.lighting,
-            people=not args.no_people,
-            slip=args.slip,
-            start_noise=noise,
-            progress=say,
-            robot=args.robot,
-            stretch=stretch,
-            oracle_start=oracle,
-            start_state=args.start_state,
-        )
+        label = "odometry-oracle" if oracle else policy
+        bar = Progress(args.trials, f"evaluate {label}", sys.stderr, quiet=args.json, unit="trial")
+        with bar:
+            result = evaluate(
+                args.world,
+                args.route,
+                fsm,
+                trials=args.trials,
+                seed=args.seed,
+                policy=policy,
+                lighting=args.lighting,
+                people=not args.no_people,
+                slip=args.slip,
+                start_noise=noise,
+                progress=step_callback(bar),
+                robot=args.robot,
+                stretch=stretch,
+                oracle_start=oracle,
+                start_state=args.start_state,
+            )
         print(result.table())
         print()
         results.append(result)
@@ -126,6 +127,9 @@ def run(args: argparse.Namespace) -> int:
     summaries = [r.summary() for r in results]
     print(side_by_side(summaries))
     print(f"trajectory plot: {plot}")
+    page = write_trials(fsm.parent, results)
+    if page is not None:
+        print(f"report with the trials: {page}")
     if args.json:
         doc = summaries[0] if len(summaries) == 1 else {s["policy"]: s for s in summaries}
         print(json.dumps(doc, sort_keys=True))

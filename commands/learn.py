@@ -24,14 +24,16 @@ def register(subparsers: Any) -> None:
     p.add_argument("--rho-threshold", type=float, default=None, help="min max|rho|")
     p.add_argument("--min-separation", type=float, default=None, help="0 disables")
     p.add_argument("--no-report", action="store_true", help="skip the figures and report.md")
+    p.add_argument(
+        "--robot",
+        default=None,
+        help="robot description to read the trials with (default: the one each trial names)",
+    )
     p.set_defaults(func=run)
 
 
-def _progress(step: str, frac: float) -> None:
-    print(f"[learn] {frac * 100:3.0f}% {step}", file=sys.stderr, flush=True)
-
-
 def run(args: argparse.Namespace) -> int:
+    from commands.progress import Progress, fraction_callback
     from sequencer.learn.dataset import load_trials
     from sequencer.learn.model import write_model
     from sequencer.learn.pipeline import LearnConfig, learn
@@ -53,8 +55,9 @@ def run(args: argparse.Namespace) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("always")
         warnings.showwarning = lambda m, *a, **k: print(f"warning: {m}", file=sys.stderr)
-        trials = load_trials(args.data)
-        result = learn(trials, config, _progress)
+        trials = load_trials(args.data, robot=args.robot)
+        with Progress(100.0, "learn", sys.stderr, unit="%") as bar:
+            result = learn(trials, config, fraction_callback(bar))
     out = Path(args.out)
     if not args.no_report:
         print("[learn] writing the model and its report", file=sys.stderr, flush=True)

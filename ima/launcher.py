@@ -16,23 +16,27 @@ import shutil
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from collections import deque
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 import zmq
 
+from ima import run_folder
 from ima.errors import ImaError
 from ima.graph import Graph
+from ima.security import check_exposure, load_curve
 from ima.stop import Stop, StopKind
 from ima.transport import CONTROL, endpoints
 
-STOP_GRACE = 1.5  # seconds a worker gets to tear down before it is killed
-START_TIMEOUT = 30.0
+STATUS_FILE = "status.json"  # the run's state, rewritten every STATUS_PERIOD s
+STATUS_PERIOD = 1.0
+START_TIMEOUT = 30.0  # s for a graph's agents to be ready, plus START_PER_AGENT for each
+START_PER_AGENT = 0.5
+EXIT_GRACE = 1.0  # s an agent whose teardown is done gets to leave before it is killed
 
 
 @dataclass
@@ -40,7 +44,9 @@ class AgentExit:
     name: str
     exit_code: int | None = None
     restarts: int = 0
+    backoffs: list[float] = field(default_factory=list)  # seconds waited before each restart
     traceback: str | None = None
+    gaps: dict[str, int] = field(default_factory=dict)  # messages each input missed
 
 
 @dataclass
@@ -72,17 +78,43 @@ class _Worker:
 
 
 class Launcher:
-    def __init__(self, graph: Graph, output: TextIO | None = None) -> None:
+    """Runs the agents of ``graph`` on this machine: all of them, or with ``as_host`` those of
+    that host of a multi-host graph (``keys``: the key directory, overriding the graph's)."""
+
+    def __init__(
+        self,
+        graph: Graph,
+        output: TextIO | None = None,
+        as_host: str | None = None,
+        keys: str | None = None,
+        watched: Iterable[str] = (),
+    ) -> None:
+        """``watched``: outputs (``agent/output``) a :class:`~ima.tap.Tap` will listen to; their
+        publishers wait for it as for the graph's own subscribers, so it misses nothing."""
         self.graph = graph
         self.output = output if output is not None else sys.stdout
         self._out_lock = threading.Lock()
-        self.run_dir = Path(tempfile.mkdtemp(prefix="ima-"))
+        local = _local_agents(graph, as_host)
+        check_exposure(graph)
+        load_curve(graph, as_host, keys)  # a missing or unreadable key fails here, not in a worker
+        run_folder.remove_stale()
+        self.run_dir = run_folder.make()
         self.ends = endpoints(graph, self.run_dir)
         self.spec_path = self.run_dir / "graph.json"
-        self.spec_path.write_text(
-            json.dumps({"graph": graph.to_dict(), "endpoints": self.ends}, indent=1)
-        )
-        self.workers = {n: _Worker(n) for n in graph.order}
+        self.watched = sorted(set(watched))
+        for address in self.watched:
+            if address not in self.ends:
+                raise ImaError(f"no output '{address}' to watch in graph '{graph.name}'")
+        spec = {
+            "graph": graph.to_dict(),
+            "endpoints": self.ends,
+            "as_host": as_host,
+            "keys": keys,
+            "watched": self.watched,
+        }
+        self.spec_path.write_text(json.dumps(spec, indent=1))
+        self.workers = {n: _Worker(n) for n in local}
+        self._status_due = 0.0
         self.started = False
         self.signalled: str | None = None
         self.ctx = zmq.Context()
@@ -147,20 +179,24 @@ class Launcher:
 
     def _supervise(self, timeout: float | None) -> LaunchResult:
         t0 = time.monotonic()
+        start_timeout = START_TIMEOUT + START_PER_AGENT * len(self.workers)
         while True:
             if self.signalled is not None:
                 return self._result(0, Stop(StopKind.SIGNAL, None, f"stopped by {self.signalled}"))
             now = time.monotonic()
             if timeout is not None and now - t0 > timeout:
                 return self._result(0, Stop(StopKind.TIMEOUT, None, f"timeout after {timeout:g} s"))
-            if not self.started and now - t0 > START_TIMEOUT:
+            if not self.started and now - t0 > start_timeout:
                 late = [w.name for w in self.workers.values() if not w.ready]
-                what = f"agents not ready after {START_TIMEOUT:g} s: {late}"
+                what = f"agents not ready after {start_timeout:g} s: {late}"
                 return self._result(1, Stop(StopKind.NOT_READY, late[0] if late else None, what))
             if self.control.poll(20):
                 result = self._on_control()
                 if result is not None:
                     return result
+            if now >= self._status_due:
+                self._status_due = now + STATUS_PERIOD
+                self._write_status()
             for w in self.workers.values():
                 if w.restart_at is not None and now >= w.restart_at:
                     w.restart_at = None
@@ -171,6 +207,25 @@ class Launcher:
                         return result
             if all(w.finished for w in self.workers.values()):
                 return self._result(0, Stop(StopKind.ALL_FINISHED, None, "every agent finished"))
+
+    def _write_status(self) -> None:
+        """The run's state for ``ima graph show``: each agent's process, restarts and gaps."""
+        agents = {
+            name: {
+                "pid": w.proc.pid if w.proc is not None else None,
+                "running": w.proc is not None and w.proc.poll() is None,
+                "ready": w.ready,
+                "restarts": w.info.restarts,
+                "exit_code": w.info.exit_code,
+                "gaps": w.info.gaps,
+            }
+            for name, w in self.workers.items()
+        }
+        doc = {"graph": self.graph.name, "started": self.started, "agents": agents}
+        tmp = self.run_dir / "status.json.tmp"
+        with contextlib.suppress(OSError):
+            tmp.write_text(json.dumps(doc))
+            tmp.replace(self.run_dir / STATUS_FILE)
 
     def _on_control(self) -> LaunchResult | None:
         while True:
@@ -195,11 +250,21 @@ class Launcher:
                 return self._result(0, stop)
             elif kind == b"crash":
                 w.crash_text = rest[0].decode(errors="replace") if rest else None
+            elif kind == b"gaps" and rest:
+                self._take_gaps(w, rest[0])
+
+    @staticmethod
+    def _take_gaps(w: _Worker, frame: bytes) -> None:
+        with contextlib.suppress(ValueError, AttributeError):
+            w.info.gaps = {str(k): int(v) for k, v in json.loads(frame).items()}
 
     def _on_exit(self, w: _Worker) -> LaunchResult | None:
         assert w.proc is not None
         code = w.proc.returncode
         w.proc = None
+        for other in self.workers.values():  # under lockstep, no one waits for it from now on
+            if other is not w and other.proc is not None:
+                self.send(other.name, b"down", w.name.encode())
         if w.pump is not None:
             w.pump.join(1.0)  # the last lines carry the traceback
         pending = self._on_control()
@@ -225,6 +290,7 @@ class Launcher:
         delay = policy.backoff * (2 ** len(w.restart_times))
         w.restart_times.append(now)
         w.info.restarts += 1
+        w.info.backoffs.append(min(delay, 30.0))
         w.restart_at = now + min(delay, 30.0)
         self._say(f"agent '{w.name}' exited with code {code}; restarting in {delay:.2f} s")
         return None
@@ -243,26 +309,58 @@ class Launcher:
             self.output.flush()
 
     def _stop_all(self) -> None:
-        live = [w for w in self.workers.values() if w.proc is not None]
-        for w in live:
+        """Ask every agent to stop, then give each its own grace (``grace:`` in the graph) to
+        finish its teardown before it is killed; all graces run at the same time. An agent
+        that said its teardown is done gets :data:`EXIT_GRACE` more to leave, then goes
+        quietly (many interpreters exiting at once on few cores take a while)."""
+        live = {w.name: w for w in self.workers.values() if w.proc is not None}
+        for w in live.values():
             self.send(w.name, b"stop")
-        deadline = time.monotonic() + STOP_GRACE
-        for w in live:
-            assert w.proc is not None
-            try:
-                w.proc.wait(max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                self._say(f"agent '{w.name}' did not stop within {STOP_GRACE} s; killed")
-            self._kill(w.proc)  # also whatever the agent started in its process group
-            w.proc.wait()
-            if w.info.exit_code is None or w.proc.returncode != 0:
-                w.info.exit_code = w.proc.returncode
-            w.proc = None
+        t0 = time.monotonic()
+        done: dict[str, float] = {}
+        while live:
+            now = time.monotonic()
+            for name in self._torn_down():
+                done.setdefault(name, now)
+            for w in list(live.values()):
+                assert w.proc is not None
+                grace = self.graph.agents[w.name].grace
+                if w.proc.poll() is None:
+                    if w.name in done:
+                        if now < done[w.name] + EXIT_GRACE:
+                            continue
+                    elif now < t0 + grace:
+                        continue
+                    else:
+                        self._say(f"agent '{w.name}' did not stop within {grace:g} s; killed")
+                self._kill(w.proc)  # also whatever the agent started in its process group
+                w.proc.wait()
+                code = w.proc.returncode if w.name not in done else 0
+                if w.info.exit_code is None or code != 0:
+                    w.info.exit_code = code
+                w.proc = None
+                del live[w.name]
+            if live:
+                self.control.poll(20)
 
-    def _install_signals(self) -> dict[int, object] | None:
+    def _torn_down(self) -> list[str]:
+        """The agents whose 'done' (teardown finished) has come in on the control channel; the
+        final gap counts they send before it are kept."""
+        names: list[str] = []
+        while True:
+            try:
+                ident, kind, *rest = self.control.recv_multipart(zmq.NOBLOCK)
+            except zmq.Again:
+                return names
+            if kind == b"done":
+                names.append(ident.decode())
+            elif kind == b"gaps" and rest and (w := self.workers.get(ident.decode())):
+                self._take_gaps(w, rest[0])
+
+    def _install_signals(self) -> dict[int, Any] | None:
         if threading.current_thread() is not threading.main_thread():
             return None
-        previous = {}
+        previous: dict[int, Any] = {}
         for sig in (signal.SIGINT, signal.SIGTERM):
 
             def handler(signum: int, frame: object) -> None:
@@ -271,10 +369,29 @@ class Launcher:
             previous[sig] = signal.signal(sig, handler)
         return previous
 
-    def _restore_signals(self, previous: dict[int, object] | None) -> None:
+    def _restore_signals(self, previous: dict[int, Any] | None) -> None:
         if previous:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)  # type: ignore[arg-type]
+
+
+def _local_agents(graph: Graph, as_host: str | None) -> list[str]:
+    """The agents this launcher runs, in graph order."""
+    if not graph.hosts:
+        if as_host is not None:
+            raise ImaError(f"--as {as_host}: graph '{graph.name}' declares no hosts")
+        return list(graph.order)
+    if as_host is None:
+        raise ImaError(
+            f"graph '{graph.name}' spans hosts {', '.join(graph.hosts)}",
+            hint="say which one this machine is: ima launch GRAPH --as HOST",
+        )
+    if as_host not in graph.hosts:
+        raise ImaError(f"--as {as_host}: no such host", hint=f"hosts: {', '.join(graph.hosts)}")
+    local = [n for n in graph.order if graph.agents[n].host == as_host]
+    if not local:
+        raise ImaError(f"no agent of graph '{graph.name}' runs on host '{as_host}'")
+    return local
 
 
 def _traceback_from(lines: deque[str]) -> str | None:
@@ -286,9 +403,14 @@ def _traceback_from(lines: deque[str]) -> str | None:
 
 
 def run_graph(
-    graph: Graph, timeout: float | None = None, output: TextIO | None = None
+    graph: Graph,
+    timeout: float | None = None,
+    output: TextIO | None = None,
+    as_host: str | None = None,
+    keys: str | None = None,
 ) -> LaunchResult:
-    """Run ``graph`` as one process per agent until it stops; never raises for agent failures."""
+    """Run ``graph`` as one process per agent until it stops; never raises for agent failures
+    (``as_host``, ``keys``: see :class:`Launcher`)."""
     if not graph.agents:
         raise ImaError("the graph has no agents")
-    return Launcher(graph, output).run(timeout)
+    return Launcher(graph, output, as_host, keys).run(timeout)

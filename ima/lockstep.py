@@ -8,8 +8,10 @@ the graph order and marker k-1 from those after it; it delivers the messages of 
 sorted by (step, producer, publication order, input) -- the inline runner's first-in-first-out
 order --
 ticks if due, sends its markers and acknowledges k to the clock owner. The owner starts step k+1
-when every agent has acknowledged k. An agent that stays silent past ``lockstep_timeout`` (it
-crashed, say) is waited for no longer, with a warning, until it catches up.
+when every agent has acknowledged k. An agent whose process died is waited for no longer as
+soon as the launcher says so (``down`` on the control channel); one that stays silent past
+``lockstep_timeout`` (hung, say) is waited for no longer either, with a warning. Either rejoins
+when its markers catch up.
 """
 
 from __future__ import annotations
@@ -84,7 +86,7 @@ class Lockstep:
         sock, offset, copy = inp.sock, inp.offset, inp.copy
         name, latest, producer = inp.conn.input, inp.conn.policy == "latest", inp.producer_index
         slot = inp.slot
-        while sock.get(_EVENTS) & _POLLIN:
+        while int(sock.get(_EVENTS)) & _POLLIN:
             step, ordinal, frames = read(sock, offset, copy)
             if ordinal == MARK:
                 self.markers[name] = step
@@ -95,7 +97,7 @@ class Lockstep:
     def receive_clock(self) -> None:
         sock = self.rt.clock_sub
         assert sock is not None
-        while sock.get(_EVENTS) & _POLLIN:
+        while int(sock.get(_EVENTS)) & _POLLIN:
             step, ordinal, value = read(sock, _CLOCK_OFFSET, True)
             if ordinal == MARK:
                 self.clock_times[step] = value
@@ -111,6 +113,18 @@ class Lockstep:
             if stop:
                 reason, code = stop
                 self.requests.setdefault(agent, (reason.decode(), code.decode() or None))
+
+    def agent_down(self, agent: str) -> None:
+        """The launcher saw ``agent``'s process end: step on without it at once (its inputs
+        fall silent) instead of waiting ``lockstep_timeout``; it rejoins when it is back."""
+        gone = [f"agent {agent}"] if self.owner and agent in self.acked else []
+        gone += [f"input {i.conn.input}" for i in self.rt.inputs if i.conn.agent == agent]
+        if gone:
+            self.rt.log.warning(
+                "step %d: agent '%s' is down; stepping on without it (the run is no longer "
+                "reproducible)", self.next, agent,
+            )  # fmt: skip
+            self.lagging.update(gone)
 
     # --- stepping ---------------------------------------------------------------------------
     def advance(self) -> float:
@@ -180,7 +194,8 @@ class Lockstep:
             for old in [s for s in self.clock_times if s < k]:
                 del self.clock_times[old]
         index = rt.index
-        batch, rest = [], []
+        batch: list[_Pending] = []
+        rest: list[_Pending] = []
         for p in self.pending:
             (batch if p[0] <= (k if p[1] < index else k - 1) else rest).append(p)
         self.pending = rest

@@ -54,10 +54,11 @@ from itertools import pairwise
 
 import numpy as np
 
+from ima.geometry import circular_mean, path_length
 from sequencer.features.candidates import is_candidate, is_relative
 from sequencer.features.detectors import Detector, DetectorSpec
 from sequencer.features.heading import LearnedHeading, learned_heading
-from sequencer.learn.exemplar import Exemplar, circular_mean
+from sequencer.learn.exemplar import Exemplar
 from sequencer.learn.select import RESPONSE, Selection
 from sequencer.learn.trial import Trial
 
@@ -163,12 +164,12 @@ def _relative(name: str) -> bool:
     return is_candidate(name) and is_relative(name)
 
 
-def path_length(trial: Trial, start: int, stop: int) -> float:
+def travelled(trial: Trial, start: int, stop: int) -> float:
     for name in ("odom", "pose"):
         if name in trial.signals:
             xy = np.asarray(trial.signals[name], dtype=float)[start:stop, :2]
             if np.all(np.isfinite(xy)):
-                return float(np.hypot(*np.diff(xy, axis=0).T).sum())
+                return path_length(xy)
     return float(np.abs(trial.motor[start:stop, 0]).sum() * trial.tau)
 
 
@@ -206,7 +207,7 @@ def end_lead(
             for det, j in zip(dets, cols, strict=True):
                 det.update(float(x[i, j]))
             if sum(d.spec.weight for d in dets if d.fired) / total >= vote - 1e-9:
-                leads.append(path_length(trials[t], i, b))
+                leads.append(travelled(trials[t], i, b))
                 break
     return float(np.median(leads)) if leads else 0.0
 
@@ -234,7 +235,7 @@ def build_chain(
             p = nz.periods[j]
             sig[f] = float(circular_mean(x, float(p)) if np.isfinite(p) else x.mean())
         durations = [(eps[k][1] - eps[k][0]) * trials[t].tau for t, eps in episodes.items()]
-        distances = [path_length(trials[t], *eps[k]) for t, eps in episodes.items()]
+        distances = [travelled(trials[t], *eps[k]) for t, eps in episodes.items()]
         heading = None
         if label == "straight" and all("compass" in trials[t].signals for t in episodes):
             heading = learned_heading(

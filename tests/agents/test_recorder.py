@@ -188,7 +188,9 @@ def test_every_topic_and_the_metadata_read_back_with_the_mcap_reader(tmp_path: P
                 assert obj["format"] == "jpeg"
                 jpegs.append(base64.b64decode(obj["data"]))
         metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    tf = {t: counts.pop(t) for t in ("/tf", "/tf_static")}
     assert counts == {f"/{t}": source.sent[t] for t in TOPICS}
+    assert tf["/tf_static"] == 1 and tf["/tf"] >= source.sent["odom"]
     assert counts["/camera"] == 30 and counts["/laser"] == 9 and counts["/contact"] == 1
     assert schemas["/laser"] == "foxglove.LaserScan"
     assert schemas["/camera"] == "foxglove.CompressedImage"
@@ -266,6 +268,7 @@ def wait_for_size(path: Path, size: int, proc: subprocess.Popen | None, timeout:
     pytest.fail(f"{path} did not grow past {size} bytes in {timeout} s")
 
 
+@pytest.mark.slow
 def test_a_recorder_killed_mid_trial_leaves_a_readable_incomplete_file(tmp_path: Path) -> None:
     path = tmp_path / "trial_000.mcap"
     script = KILL_SCRIPT.format(here=str(HERE), path=str(path))
@@ -284,6 +287,7 @@ def test_a_recorder_killed_mid_trial_leaves_a_readable_incomplete_file(tmp_path:
     assert rec.metadata["world"] == "fgh3"
 
 
+@pytest.mark.slow
 @pytest.mark.e2e
 def test_a_recorder_process_killed_in_a_process_graph_leaves_an_incomplete_file(
     tmp_path: Path,
