@@ -15,8 +15,10 @@ sends the vector sum on. The attraction is either
 
 Under a sequencer's behaviours (the repeat graph) ``hold_while_avoiding`` freezes that
 reference, and drops the instantaneous bearing, while an obstacle stands in the robot's lane
-within reach: corridor centring sees a box beside the line as something to centre away from
-and back onto, and its corrections would pull the robot into it before the field gets it past.
+within reach and the sequencer (its ``state`` heartbeat) says it is going straight (a turn at a
+corner, with the wall ahead, is turned as asked): corridor centring sees a box beside the line
+as something to centre away from and back onto, and its corrections would pull the robot into it
+before the field gets it past.
 
 A non-positive ``desired.v`` (stop, turn on the spot, back up) is the upper layer's explicit
 intent and passes through unchanged; the drive's emergency stop still guards it. When
@@ -42,7 +44,7 @@ from ima.config import ParamError, validate
 from ima.config.types import Hz, PositiveCount, PositiveSeconds
 from ima.errors import ImaError
 from ima.geometry import wrap
-from ima.messages import LaserScan, Message, Odometry, Pose2D, RangeArray, Twist
+from ima.messages import LaserScan, Message, Odometry, Pose2D, RangeArray, StateEvent, Twist
 from ima.robot import load_robot
 
 _FIELD_KEYS = set(FieldParams.__dataclass_fields__) - {"goal_x", "goal_y", "goal_heading"}
@@ -59,6 +61,7 @@ class MotorSchemaAgent(Agent):
         "goal": Input(Pose2D),
         "pose": Input(Pose2D),
         "odom": Input(Odometry),
+        "state": Input(StateEvent, policy="queue", depth=16),  # every change, the last counts
     }
     outputs: ClassVar[dict[str, type[Message]]] = {"cmd": Twist}
 
@@ -71,8 +74,9 @@ class MotorSchemaAgent(Agent):
         from; ``field`` overrides :class:`~behaviors.potential_field.FieldParams` gains and
         distances (``influence``, ``safety``, ``obstacle_gain``, ``swirl``, ...);
         ``hold_while_avoiding`` holds the desired heading where it was while something stands
-        in the robot's lane within reach of the field (under a behaviour that centres between
-        the walls it fits, whose corrections would otherwise steer back onto the obstacle)."""
+        in the robot's lane within reach of the field and the sequencer's ``state`` says its
+        behaviour is ``move_forward`` (which centres between the walls it fits, and whose
+        corrections would otherwise steer back onto the obstacle); a turn is turned as asked."""
 
         robot: str = "scooter"
 
@@ -180,6 +184,10 @@ class MotorSchemaAgent(Agent):
             return False
         influence = fp.get("influence", FieldParams.influence)
         half = self.body["half_width"] + fp.get("pass_clearance", FieldParams.pass_clearance)
+        state = self.latest.get("state")
+        going = state.evidence.get("behavior") if isinstance(state, StateEvent) else None
+        if going != "move_forward":
+            return False  # a turn (or a layer that does not say) is driven as asked
         near = np.hypot(pts[:, 0], pts[:, 1]) < influence + 1.0
         return bool(np.any((pts[:, 0] > 0.0) & (np.abs(pts[:, 1]) < half) & near))
 

@@ -207,7 +207,7 @@ class SequencerAgent(Agent):
         cmd, self._behavior_state = spec.step(perception, params, self._behavior_state)
         self.publish("cmd", Twist(v=cmd.v, omega=cmd.omega))
         dt, dd = rt.elapsed
-        heartbeat = {"elapsed": round(dt, 4), "distance": round(dd, 4)}
+        heartbeat = {"elapsed": round(dt, 4), "distance": round(dd, 4), "behavior": spec.name}
         self.publish("state", StateEvent(state=rt.state, evidence=heartbeat))
 
     def _begin(self, sample: dict[str, float]) -> None:

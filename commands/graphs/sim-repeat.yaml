@@ -61,9 +61,10 @@ agents:
     rate: 10
     params:
       robot: scooter               # the body and where the range sensors sit
-      hold_while_avoiding: true    # the behaviour's corrections wait while passing an obstacle
+      hold_while_avoiding: true    # a straight's corrections wait while passing an obstacle
     inputs:
       desired: sequencer/cmd       # what the behaviour asks for; a baseline's in its place
+      state: sequencer/state       # which behaviour that is
       laser: simulator/laser
       sonar: simulator/sonar
       odom: simulator/odom

@@ -262,6 +262,8 @@ def _baseline(agents: dict[str, Any], spec: TrialSpec) -> None:
             address = source["from"] if isinstance(source, dict) else source
             if address == "sequencer/cmd":
                 entry["inputs"][name] = "policy/cmd"
+            elif address.startswith("sequencer/"):
+                del entry["inputs"][name]  # a baseline has no states to say
     if "features" not in agents:
         sim = agents["simulator"]["params"]
         sim["camera"] = False

@@ -165,7 +165,8 @@ def test_replay_from_the_taught_start_follows_the_path_and_fails_from_elsewhere(
     moved = evaluate("fgh3", "route1", model, trials=4, policy="replay", seed=5)
     far = [t for t in moved.trials if 8.0 - t.start[0] > 2.0]
     assert far  # open loop: a start 2 m or more along the leg overshoots the turn
-    assert all(not t.success and t.final_error > 2.0 for t in far)
+    assert all(not t.success and t.final_error > 1.5 for t in far)  # the field keeps it off
+    assert max(t.final_error for t in far) > 5.0  # the walls, not on the route
 
 
 @pytest.mark.slow
