@@ -227,3 +227,36 @@ def test_the_corrected_selection_only_tightens_the_whole_selection():
     dropped = [(bs.k, n) for bs in result.scores.boundaries for n in result.scores.names]
     dropped = [i for i in dropped if i not in whole]
     assert dropped and all(why_rejected(result, i) != "passes every criterion" for i in dropped)
+
+
+def test_the_comparison_is_kept_at_the_top_of_the_summary(tmp_path):
+    policies = {"learned": {"slip": {"success": 10, "trials": 10}}}
+    results = {
+        **SMALL,
+        "comparison": {
+            "title": "Every policy",
+            "rows": [["slip", "-", "learned 10/10"]],
+            "summary": {"policies": policies},
+            "top": {"policies": policies, "salient_per_boundary": {"1": 8, "2": 6}},
+        },
+    }
+    write(tmp_path, results)
+    doc = json.loads((tmp_path / "summary.json").read_text())
+    assert doc["policies"]["learned"]["slip"] == {"success": 10, "trials": 10}
+    assert doc["salient_per_boundary"] == {"1": 8, "2": 6}
+    assert doc["comparison"]["summary"]["policies"] == policies
+    with pytest.raises(ImaError, match="on top of an experiment"):
+        write(tmp_path, {**results, "comparison": {**results["comparison"], "top": {"outdoor": 1}}})
+
+
+def test_the_comparison_covers_every_case_and_policy_the_goal_names():
+    from commands.experiments.comparison import POLICIES, cases
+
+    names = [c.name for c in cases()]
+    assert names == [
+        "fgh3_route1", "fgh3_route2", "fgh3_route3", "fgh3_route4", "fgh2", "campus",
+        "slip", "changed_geometry", "hasty", "jerky",
+    ]  # fmt: skip
+    assert set(POLICIES) == {"learned", "replay", "odometry", "odometry-oracle", "distance-chain"}
+    longer = next(c for c in cases() if c.name == "changed_geometry")
+    assert [s.factor for s in longer.options["stretch"]] == [1.3, 1.3]
