@@ -20,6 +20,7 @@ from sequencer.fsm.spec import (
     ProfileSpec,
     StateSpec,
     TransitionSpec,
+    distance_chain,
 )
 
 FRONT = DetectorSpec("laser.front", "level", 4.0, "falling", 8.0, 2.0, 0.2, 3, 2, 1.0)
@@ -259,3 +260,68 @@ def test_the_machine_holds_only_callables():
             for t in ts:
                 assert all(callable(c.func) for c in t.conditions)
     assert all(callable(c) for c in rt.machine.after_state_change)
+
+
+def test_the_distance_chain_switches_each_boundary_at_its_mean_distance():
+    spec = distance_chain(fsm(end_guards=(FRONT,)))
+    assert all(t.guards == () for t in spec.transitions) and spec.end.guards == ()
+    assert spec.transitions[0].max_distance == 4.0  # e1's mean distance
+    rt = FsmRuntime(spec, bound_started=True)
+    rt.start("e1", progress=0.5)  # put down half way along e1: 2 m of it behind
+    stream = [{"laser.front": 2.0}] * 60  # what the learned guard would fire on, ignored
+    fired = run(rt, stream, speed=0.3)  # 0.1 m per sample
+    assert [(i, t.kind) for i, t in fired] == [(20, "distance"), (50, "end-distance")]
+
+
+def test_a_stop_state_ends_on_its_demonstrated_duration():
+    stop = replace(state("e2", "stop", {}), duration={"mean": 2.0, "max": 2.5})
+    states = (state("e1", laser_front=8.0), stop, state("e3", laser_front=3.0))
+    spec = distance_chain(fsm(states=states))
+    assert spec.transitions[1].max_duration == 2.0 and spec.transitions[1].max_distance is None
+    rt = FsmRuntime(spec, bound_started=True)
+    fired = run(rt, [{}] * 90, speed=0.3)
+    kinds = [(t.source, t.kind) for _, t in fired]
+    assert kinds == [("e1", "distance"), ("e2", "time"), ("e3", "end-distance")]
+    (i1, _), (i2, _), _ = fired
+    assert (i2 - i1) / 3 == pytest.approx(2.0, abs=0.34)  # two seconds standing
+
+
+def test_locate_among_given_states():
+    straight = replace(
+        state("e1", laser_front=8.0),
+        profile=ProfileSpec((0.25, 0.75), {"laser.front": (7.0, 3.0)}),
+    )
+    other = replace(
+        state("e2", "turn", {"v": 0.1, "omega": 0.5}, laser_front=2.0),
+        profile=ProfileSpec((0.5,), {"laser.front": (2.0,)}),
+    )
+    rt = FsmRuntime(fsm(states=(straight, other)))
+    assert rt.locate({"laser.front": 2.1}) == ("e2", 0.5)
+    assert rt.locate({"laser.front": 2.1}, among=("e1",)) == ("e1", 0.75)
+    with pytest.raises(ImaError):
+        rt.locate({"laser.front": 2.1}, among=("e9",))
+
+
+def test_the_end_comes_a_learned_lead_after_its_guards_and_distance_is_the_fallback():
+    end = DetectorSpec("sonar.6", "level", 1.0, "falling", 3.0, 0.5, 0.1, 1, 1, 1.0)
+    base = fsm(end_guards=(end,))
+    spec = replace(base, end=replace(base.end, lead=0.5, arm_distance=1.0, max_distance=5.95))
+    rt = FsmRuntime(spec)
+    # e2 entered at sample 7 (guards fire at 5, confirm 2); 0.1 m per sample from then on
+    stream = [{"laser.front": 8.0, "sonar.6": 3.0}] * 5 + [
+        {"laser.front": 2.0, "sonar.6": 3.0}
+    ] * 20
+    stream += [{"laser.front": 2.0, "sonar.6": 0.5}] * 20
+    fired = run(rt, stream, speed=0.3)
+    # the wall closes in at sample 25 (1.8 m into e2): 0.5 m more, at sample 30
+    assert [(i, t.kind) for i, t in fired] == [(7, "guards"), (30, "end-guards")]
+    assert fired[1][1].evidence["announced_at"] == pytest.approx(1.8, abs=0.01)
+    # short of the window (before 1 m), the wall alone does not end the route
+    rt = FsmRuntime(spec)
+    stream = [{"laser.front": 8.0, "sonar.6": 3.0}] * 5 + [{"laser.front": 2.0, "sonar.6": 3.0}]
+    stream += [{"laser.front": 2.0, "sonar.6": 0.5}] * 3 + [
+        {"laser.front": 2.0, "sonar.6": 3.0}
+    ] * 80
+    fired = run(rt, stream, speed=0.3)
+    # never announced in the window: the route ends at max_distance, 5.95 m into e2
+    assert [(i, t.kind) for i, t in fired] == [(7, "guards"), (67, "end-distance")]

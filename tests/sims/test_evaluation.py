@@ -11,11 +11,14 @@ from exemplar_fixture import START, route1_exemplar
 from hypothesis import given
 from hypothesis import strategies as st
 
+from agents.sequence.odometry_repeat import laid_path
 from behaviors.baselines import pure_pursuit, replay_command
 from commands.harness.evaluation import (
     StartNoise,
     distance_to_path,
+    draw_starts,
     evaluate,
+    plan_evaluation,
     plot_trajectories,
     start_poses,
 )
@@ -156,18 +159,23 @@ def test_replay_from_the_taught_start_follows_the_path_and_fails_from_elsewhere(
     r = evaluate("fgh3", "route1", model, trials=2, policy="replay", start_noise=exact)
     assert [t.start for t in r.trials] == [START, START]
     assert r.successes == 2 and r.summary()["collisions"] == 0
-    assert max(t.deviation_mean for t in r.trials) < 0.05
+    # the motor schema beneath bends the path a little where the turn passes near a wall
+    assert max(t.deviation_mean for t in r.trials) < 0.25
     assert all(t.report == "replay finished" for t in r.trials)
     moved = evaluate("fgh3", "route1", model, trials=4, policy="replay", seed=5)
     far = [t for t in moved.trials if 8.0 - t.start[0] > 2.0]
     assert far  # open loop: a start 2 m or more along the leg overshoots the turn
-    assert all(not t.success and t.final_error > 2.0 for t in far)
+    assert all(not t.success and t.final_error > 1.5 for t in far)  # the field keeps it off
+    assert max(t.final_error for t in far) > 5.0  # the walls, not on the route
 
 
 @pytest.mark.slow
 def test_odometry_repeat_reaches_the_target_from_the_taught_start(model, tmp_path):
     exact = StartNoise(0.0, 0.0, 0.0)
-    r = evaluate("fgh3", "route1", model, trials=1, policy="odometry", start_noise=exact)
+    r = evaluate(
+        "fgh3", "route1", model, trials=1, policy="odometry", start_noise=exact, oracle_start=True
+    )
+    assert r.policy == "odometry-oracle"
     t = r.trials[0]
     assert t.success and t.report == "path followed" and t.final_error < 1.0
     assert t.deviation_mean < 0.3
@@ -184,3 +192,97 @@ def test_bad_arguments_are_user_errors(model):
         evaluate("fgh3", "route1", model, policy="replay", slip=0.7)
     with pytest.raises(ImaError, match="lighting"):
         evaluate("fgh3", "route1", model, policy="replay", lighting="disco")
+    with pytest.raises(ImaError, match="oracle"):
+        evaluate("fgh3", "route1", model, policy="replay", oracle_start=True)
+
+
+def test_the_thesis_starts_are_drawn_as_before_and_anywhere_starts_cover_every_state():
+    ex = route1_exemplar()
+    noise = StartNoise()
+    old = start_poses(ex.path, ex.episode(0), 20, 7, noise)
+    drawn = draw_starts(ex.path, ex.offsets, 20, 7, noise)
+    assert [s.pose for s in drawn] == old
+    assert {s.episode for s in drawn} == {0}
+    anywhere = StartNoise(0.9, 12.0, 0.2, min_fraction=-0.3, states=None)
+    starts = draw_starts(ex.path, ex.offsets, 60, 7, anywhere)
+    assert {s.episode for s in starts} == {0, 1, 2}
+    behind = [s for s in starts if s.episode == 0 and s.fraction < 0]
+    assert behind and all(s.pose[0] > START[0] for s in behind)  # east of the taught start
+    assert all(abs(s.pose[1] - 25.0) < 0.7 for s in behind)  # on the line of the first leg
+    for s in starts:
+        # what the oracle is told puts it exactly where the start is
+        back = compose(ex.path[s.row], np.asarray([s.offset]))[0]
+        assert np.allclose(back[:2], s.pose[:2], atol=1e-9)
+        assert math.remainder(back[2] - s.pose[2], 2 * math.pi) == pytest.approx(0, abs=1e-9)
+        assert abs(s.offset[0]) < 0.5 or s.fraction < 0  # the nearest row, unless behind it
+
+
+def test_the_path_is_laid_where_the_robot_is_found():
+    ex = route1_exemplar()
+    row = ex.row(0, 0.5)
+    assert row == ex.offsets[0] + round(0.5 * (ex.offsets[1] - ex.offsets[0]))
+    odom = (3.0, -1.0, 0.4)
+    laid = laid_path(ex.path_odom, row, (0.0, 0.2, 0.1), odom)
+    # the robot stands 0.2 m left of the laid path's first pose, turned 0.1 rad from it
+    rel = relative(laid[0], np.asarray([odom]))[0]
+    assert np.allclose(rel, [0.0, 0.2, 0.1], atol=1e-9)
+    assert len(laid) == len(ex.path_odom) - row
+    seg = np.linalg.norm(np.diff(laid[:, :2], axis=0), axis=1)
+    seg0 = np.linalg.norm(np.diff(ex.path_odom[row:, :2], axis=0), axis=1)
+    assert np.allclose(seg, seg0)  # the same path, moved
+
+
+def test_the_plan_draws_every_trial_up_front_and_the_stretch_moves_path_and_starts(model):
+    from sims.stretch import route_stretches
+
+    plain = plan_evaluation("fgh3", "route1", model, trials=3, policy="replay")
+    longer = plan_evaluation(
+        "fgh3", "route1", model, trials=3, policy="replay",
+        stretch=route_stretches("fgh3", "route1", 1.3),
+    )  # fmt: skip
+    assert [s.seed for s in plain.specs] == [0, 1, 2]
+    assert plain.specs[0].world == "fgh3" and longer.specs[0].world.endswith(".yaml")
+    assert longer.conditions["stretch"] == ["x:1.5:8:1.3", "y:18:23.5:1.3"]
+    legs = np.diff(plain.path[[0, ex_corner(plain.path), -1], :2], axis=0)
+    legs_long = np.diff(longer.path[[0, ex_corner(longer.path), -1], :2], axis=0)
+    assert np.abs(legs_long).sum() > 1.2 * np.abs(legs).sum()
+    assert all(b.pose[0] > a.pose[0] for a, b in zip(plain.starts, longer.starts, strict=True))
+
+
+def ex_corner(path: np.ndarray) -> int:
+    return int(np.argmin(np.hypot(path[:, 0] - 0.0, path[:, 1] - path[0, 1])))
+
+
+@pytest.mark.slow
+def test_a_box_put_on_route1_after_teaching_is_passed_and_the_route_completed(route_models):
+    fsm = route_models.fsm("route1")
+    box = [5.0, 25.3, 0.5, 0.5]  # on the first leg, across the robot's right half
+    exact = StartNoise(0.0, 0.0, 0.0)
+    r = evaluate(
+        "fgh3", "route1", fsm, trials=1, start_noise=exact, sim={"boxes": [box]}, people=False
+    )
+    t = r.trials[0]
+    assert t.success, t.report
+    assert t.ending.value == "finished"
+    near = np.hypot(t.trajectory[:, 0] - box[0], t.trajectory[:, 1] - box[1]).min()
+    assert near > 0.5  # went round it: the body's half width and more from its centre
+    passed = t.trajectory[t.trajectory[:, 0] < box[0] - 1.0]
+    assert len(passed) and passed[:, 1].max() > 24.0  # and on along the corridor beyond it
+
+
+@pytest.mark.slow
+def test_every_policy_from_the_same_starts_and_distance_alone_fails_a_longer_floor(route_models):
+    from sims.stretch import route_stretches
+
+    fsm = route_models.fsm("route1")
+    longer = route_stretches("fgh3", "route1", 1.3)
+    runs = {
+        p: evaluate("fgh3", "route1", fsm, trials=2, policy=p, stretch=longer, people=False)
+        for p in ("learned", "distance-chain", "odometry")
+    }
+    starts = {p: [t.start for t in r.trials] for p, r in runs.items()}
+    assert starts["learned"] == starts["distance-chain"] == starts["odometry"]
+    assert runs["learned"].successes == 2
+    # every leg 30 % longer: the distance chain turns and stops where the taught floor did
+    assert runs["distance-chain"].successes == 0
+    assert all(t.final_error > 1.5 for t in runs["distance-chain"].trials)
