@@ -18,7 +18,7 @@ from typing import Any, TextIO
 
 from commands.evaluate import side_by_side
 from commands.harness.evaluation import POLICIES
-from commands.progress import Progress, fraction_callback, step_callback
+from commands.progress import Progress, fraction_callback, trial_callback
 
 
 def learn_model(data: Path, model: Path, say: TextIO) -> Any:
@@ -66,9 +66,12 @@ def run_demo(
     seed: int = 0,
     stream: TextIO | None = None,
     robot: str = "scooter",
+    workers: int = 1,
 ) -> dict:
-    """Teach, learn, evaluate; returns the summaries by policy (also in ``out/results.json``)."""
+    """Teach, learn, evaluate (on ``workers`` local processes); returns the summaries by
+    policy (also in ``out/results.json``)."""
     from commands.harness.evaluation import evaluate, plot_trajectories
+    from commands.harness.pool import TrialPool
     from commands.teach import TeachPlan, teach
 
     say = stream if stream is not None else sys.stdout
@@ -86,15 +89,16 @@ def run_demo(
     say.write(learned + "\n")
     say.write(f"== 3/3 evaluate: {trials} trials from perturbed starts, learned vs baselines\n")
     results = []
-    for policy in POLICIES:
-        with Progress(trials, f"evaluate {policy}", say, unit="trial") as bar:
-            fsm = model / "fsm.yaml"
-            r = evaluate(
-                "fgh3", "route1", fsm, trials, seed, policy,
-                progress=step_callback(bar), robot=robot,
-            )  # fmt: skip
-        say.write(r.table() + "\n\n")
-        results.append(r)
+    with TrialPool(workers) as pool:
+        for policy in POLICIES:
+            with Progress(trials, f"evaluate {policy}", say, unit="trial") as bar:
+                fsm = model / "fsm.yaml"
+                r = evaluate(
+                    "fgh3", "route1", fsm, trials, seed, policy,
+                    progress=trial_callback(bar), robot=robot, pool=pool,
+                )  # fmt: skip
+            say.write(r.table() + "\n\n")
+            results.append(r)
     summaries = [r.summary() for r in results]
     table = side_by_side(summaries)
     plot = plot_trajectories(results, out / "trajectories.png")
@@ -128,7 +132,7 @@ def run_demo(
 
 
 def _run(args: argparse.Namespace) -> int:
-    doc = run_demo(Path(args.out), args.trials, args.seed, robot=args.robot)
+    doc = run_demo(Path(args.out), args.trials, args.seed, robot=args.robot, workers=args.workers)
     return 0 if doc["learned"]["successes"] == doc["learned"]["trials"] else 1
 
 
@@ -142,4 +146,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--trials", type=int, default=10, help="evaluation trials per policy")
     p.add_argument("--seed", type=int, default=0, help="seed of the evaluation starts")
     p.add_argument("--robot", default="scooter", help="built-in robot or description file")
+    p.add_argument(
+        "--workers", type=int, default=1, help="evaluation trials in parallel on N processes"
+    )
     p.set_defaults(func=_run)

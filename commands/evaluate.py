@@ -6,7 +6,9 @@ matching finds the robot; ``--oracle-start`` lays it at the true start) and ``di
 (the FSM without its guards). ``--stretch`` changes the world's geometry for the evaluation;
 ``--start-in``, ``--start-from`` and ``--lateral`` start anywhere. Prints a table per policy and
 a side-by-side summary; ``--json`` prints the summary as one JSON object on the last line. The
-trajectory plot goes to ``--out`` (default: the model folder).
+trajectory plot goes to ``--out`` (default: the model folder). ``--workers N`` runs the trials
+on a local Dask cluster of N processes, ``--scheduler tcp://HOST:8786`` on an existing one; the
+results are the same to the bit as a serial run's.
 """
 
 from __future__ import annotations
@@ -77,7 +79,8 @@ def stretches(texts: list[str] | None, world: str, route: str) -> list[Any]:
 
 def run(args: argparse.Namespace) -> int:
     from commands.harness.evaluation import StartNoise, evaluate, plot_trajectories
-    from commands.progress import Progress, step_callback
+    from commands.harness.pool import TrialPool
+    from commands.progress import Progress, trial_callback
     from commands.report_trials import write_trials
 
     fsm = Path(args.fsm)
@@ -97,30 +100,34 @@ def run(args: argparse.Namespace) -> int:
     stretch = stretches(args.stretch, args.world, args.route)
     out = Path(args.out) if args.out else fsm.parent
     results = []
-    for policy, oracle in runs:
-        label = "odometry-oracle" if oracle else policy
-        bar = Progress(args.trials, f"evaluate {label}", sys.stderr, quiet=args.json, unit="trial")
-        with bar:
-            result = evaluate(
-                args.world,
-                args.route,
-                fsm,
-                trials=args.trials,
-                seed=args.seed,
-                policy=policy,
-                lighting=args.lighting,
-                people=not args.no_people,
-                slip=args.slip,
-                start_noise=noise,
-                progress=step_callback(bar),
-                robot=args.robot,
-                stretch=stretch,
-                oracle_start=oracle,
-                start_state=args.start_state,
+    with TrialPool(args.workers, args.scheduler) as pool:
+        for policy, oracle in runs:
+            label = "odometry-oracle" if oracle else policy
+            bar = Progress(
+                args.trials, f"evaluate {label}", sys.stderr, quiet=args.json, unit="trial"
             )
-        print(result.table())
-        print()
-        results.append(result)
+            with bar:
+                result = evaluate(
+                    args.world,
+                    args.route,
+                    fsm,
+                    trials=args.trials,
+                    seed=args.seed,
+                    policy=policy,
+                    lighting=args.lighting,
+                    people=not args.no_people,
+                    slip=args.slip,
+                    start_noise=noise,
+                    progress=trial_callback(bar),
+                    robot=args.robot,
+                    stretch=stretch,
+                    oracle_start=oracle,
+                    start_state=args.start_state,
+                    pool=pool,
+                )
+            print(result.table())
+            print()
+            results.append(result)
     tag = f"{Path(args.world).stem}_{args.route}" + (f"_slip{args.slip:g}" if args.slip else "")
     tag += "_stretched" if stretch else ""
     plot = plot_trajectories(results, out / f"trajectories_{tag}_{args.policy}.png")
@@ -185,6 +192,17 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--heading-error", type=float, default=12.0, help="+/- degrees at the start")
     p.add_argument("--lateral", type=float, default=0.1, help="sd across the path at the start, m")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="trials in parallel on a local Dask cluster of this many processes (1: serially)",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        help="run the trials on an existing Dask cluster (tcp://HOST:8786) instead",
+    )
     p.add_argument("--json", action="store_true", help="the summary as JSON on the last line")
     p.add_argument("--out", default=None, help="folder for the plot (default: the model folder)")
     p.set_defaults(func=run)

@@ -101,13 +101,13 @@ def fraction_callback(progress: Progress) -> Callable[[str, float], None]:
     return on_step
 
 
-def step_callback(progress: Progress) -> Callable[[str], None]:
-    """An evaluation's ``progress(text)``, called as each trial starts: the trials before it
-    are done."""
-    started = [0]
+def trial_callback(progress: Progress) -> Callable[[str], None]:
+    """An evaluation's ``progress(text)``, called as each trial finishes (in whatever order a
+    pool of workers finishes them): one more done."""
+    done = [0]
 
-    def on_start(text: str) -> None:
-        progress.set(started[0], text)
-        started[0] += 1
+    def on_done(text: str) -> None:
+        done[0] += 1
+        progress.set(done[0], text)
 
-    return on_start
+    return on_done

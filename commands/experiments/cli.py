@@ -61,10 +61,18 @@ def parse_only(text: str | None, known: list[str]) -> list[str]:
     return names
 
 
-def run_thesis(out: Path, only: str | None = None, quick: bool = False) -> dict[str, Any]:
-    """Run the chosen experiments into ``out``; returns their result dicts by name."""
+def run_thesis(
+    out: Path,
+    only: str | None = None,
+    quick: bool = False,
+    workers: int = 1,
+    scheduler: str | None = None,
+) -> dict[str, Any]:
+    """Run the chosen experiments into ``out``, their evaluation trials on ``workers`` local
+    processes (or the Dask cluster at ``scheduler``); returns their result dicts by name."""
     from commands.experiments.report import write
     from commands.experiments.workspace import Workspace
+    from commands.harness.pool import TrialPool
     from commands.progress import Progress
 
     table = experiments()
@@ -72,7 +80,11 @@ def run_thesis(out: Path, only: str | None = None, quick: bool = False) -> dict[
     ws = Workspace(Path(out), quick=quick)
     results: dict[str, Any] = _previous(Path(out), list(table))
     t0 = time.monotonic()
-    with Progress(len(names), "experiments", ws.stream, unit="experiment") as bar:
+    with (
+        TrialPool(workers, scheduler) as pool,
+        Progress(len(names), "experiments", ws.stream, unit="experiment") as bar,
+    ):
+        ws.pool = pool
         ws.on_line = bar.write
         for i, name in enumerate(names, start=1):
             bar.note(name)
@@ -109,7 +121,7 @@ def _header(quick: bool, seconds: float) -> str:
 
 
 def _run(args: argparse.Namespace) -> int:
-    run_thesis(Path(args.out), args.only, args.quick)
+    run_thesis(Path(args.out), args.only, args.quick, args.workers, args.scheduler)
     return 0
 
 
@@ -128,4 +140,13 @@ def register(subparsers: Any) -> None:
         "attention,routes,comparison",
     )
     p.add_argument("--quick", action="store_true", help="shrink trial counts for a smoke test")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="evaluation trials in parallel on a local Dask cluster of this many processes",
+    )
+    p.add_argument(
+        "--scheduler", default=None, help="run the trials on an existing Dask cluster instead"
+    )
     p.set_defaults(func=_run)

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from commands.harness.evaluation import EvaluationResult, evaluate
+from commands.harness.pool import TrialPool
 from commands.teach import TeachPlan, teach
 from sequencer.learn.demonstration import read_exemplar
 from sequencer.learn.model import write_model
@@ -58,6 +59,7 @@ class Workspace:
     _models: dict[str, Model] = field(default_factory=dict)
     _t0: float = field(default_factory=time.monotonic)
     on_line: Callable[[str], None] | None = None  # a progress bar's writer, while one is up
+    pool: TrialPool | None = None  # where the evaluation trials run (serially when None)
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
@@ -190,6 +192,7 @@ class Workspace:
                 lighting=lighting,
                 people=people,
                 progress=say,
+                pool=self.pool,
                 **options,
             )
         cache.parent.mkdir(parents=True, exist_ok=True)

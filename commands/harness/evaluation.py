@@ -35,13 +35,13 @@ from typing import Any
 
 import numpy as np
 
+from commands.harness.pool import TrialPool
 from commands.harness.trial import (
     SUCCESS_RADIUS,
     Ending,
     Policy,
     TrialRun,
     TrialSpec,
-    run_trial,
 )
 from ima.errors import ImaError
 from ima.geometry import arclength
@@ -405,6 +405,7 @@ def evaluate(
     oracle_start: bool = False,
     start_state: str | None = None,
     sim: dict[str, Any] | None = None,
+    pool: TrialPool | None = None,
 ) -> EvaluationResult:
     """Run ``trials`` evaluation trials of ``policy`` on ``world``/``route``; see the module doc.
 
@@ -415,16 +416,19 @@ def evaluate(
     seeded start, the same for every policy. ``start_state`` is where the learned FSM begins
     (``initial`` when every start is on the first state, ``auto`` otherwise); the odometry
     baseline localises itself the same way, or with ``oracle_start`` is told the true start.
-    ``sim`` adds simulator parameters (``boxes``, ``walkers``)."""
+    ``sim`` adds simulator parameters (``boxes``, ``walkers``). The trials run on ``pool``
+    (serially when it is None); ``progress(text)`` is called as each one finishes."""
     plan = plan_evaluation(
         world, route, fsm_path, trials, seed, policy, lighting, people, slip, start_noise,
         robot, stretch, oracle_start, start_state, sim,
     )  # fmt: skip
-    outcomes = []
-    for i, spec in enumerate(plan.specs):
+
+    def finished(done: int, total: int) -> None:
         if progress is not None:
-            progress(f"{plan.policy} trial {i + 1}/{trials}")
-        outcomes.append(score(i, run_trial(spec), plan.path))
+            progress(f"{plan.policy} trial {done}/{total} done")
+
+    runs = (pool or TrialPool()).map(plan.specs, finished)
+    outcomes = [score(i, run, plan.path) for i, run in enumerate(runs)]
     where = plan.specs[0].world
     return EvaluationResult(
         plan.world, route, plan.policy, plan.conditions, plan.target, plan.path, outcomes, where

@@ -70,3 +70,21 @@ def test_a_scheduler_that_is_not_there_is_a_clear_error() -> None:
         TrialPool(scheduler="tcp://127.0.0.1:9"),
     ):
         pass
+
+
+def test_an_evaluation_on_two_workers_scores_as_one_run_serially(model: Path) -> None:
+    from commands.harness.evaluation import evaluate
+
+    fsm = model / "fsm.yaml"
+    serial = evaluate("fgh3", "route1", fsm, trials=3, policy="replay", people=False)
+    lines: list[str] = []
+    with TrialPool(2) as pool:
+        parallel = evaluate(
+            "fgh3", "route1", fsm, trials=3, policy="replay", people=False,
+            progress=lines.append, pool=pool,
+        )  # fmt: skip
+    assert [t.final_error for t in parallel.trials] == [t.final_error for t in serial.trials]
+    assert [t.success for t in parallel.trials] == [t.success for t in serial.trials]
+    for a, b in zip(serial.trials, parallel.trials, strict=True):
+        assert np.array_equal(a.trajectory, b.trajectory)
+    assert lines[-1] == "replay trial 3/3 done" and len(lines) == 3

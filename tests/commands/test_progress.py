@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 
-from commands.progress import Progress, fraction_callback, is_live, step_callback
+from commands.progress import Progress, fraction_callback, is_live, trial_callback
 
 
 class Terminal(io.StringIO):
@@ -28,10 +28,10 @@ def test_silent_off_a_terminal_and_under_json():
 def test_a_terminal_gets_a_bar_with_a_time_estimate_and_the_lines_above_it():
     term = Terminal()
     with Progress(4, "evaluate learned", term, unit="trial") as bar:
-        on_start = step_callback(bar)
-        on_start("learned trial 1/4")
-        on_start("learned trial 2/4")
-        assert bar.done == 1  # the first trial is done once the second starts
+        on_done = trial_callback(bar)
+        on_done("learned trial 1/4 done")
+        on_done("learned trial 2/4 done")
+        assert bar.done == 2
         bar.write("a result line")
     text = term.getvalue()
     assert "evaluate learned" in text and "1/4" in text and "<" in text  # elapsed<remaining
