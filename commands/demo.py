@@ -126,9 +126,9 @@ def run_demo(
         "",
     ]
     (out / "report.md").write_text("\n".join(report))
-    doc = {s["policy"]: s for s in summaries}
-    (out / "results.json").write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
-    return doc
+    text = json.dumps({s["policy"]: s for s in summaries}, indent=1, sort_keys=True)
+    (out / "results.json").write_text(text + "\n")
+    return dict(json.loads(text))  # what the file says, to the last digit
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -27,8 +27,8 @@ def wrap_positive(angle: A, period: float = TAU) -> A:
     """An angle in [0, period) (a tiny negative one maps to 0, never to the period itself)."""
     out = angle % period
     if isinstance(out, np.ndarray):
-        return np.where(out >= period, 0.0, out)  # type: ignore[return-value]
-    return out if out < period else 0.0 * out  # type: ignore[return-value]
+        return np.where(out >= period, 0.0, out)
+    return out if out < period else 0.0 * out
 
 
 def wrap_degrees(degrees: A) -> A:

@@ -372,7 +372,7 @@ class Launcher:
     def _restore_signals(self, previous: dict[int, Any] | None) -> None:
         if previous:
             for sig, handler in previous.items():
-                signal.signal(sig, handler)  # type: ignore[arg-type]
+                signal.signal(sig, handler)
 
 
 def _local_agents(graph: Graph, as_host: str | None) -> list[str]:

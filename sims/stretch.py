@@ -124,12 +124,12 @@ def route_stretches(
     spans: dict[str, list[tuple[float, float]]] = {a: [] for a in AXES}
     last = len(pts) - 2
     for i, (p, q) in enumerate(itertools.pairwise(pts)):
-        axis = 0 if abs(q[0] - p[0]) >= abs(q[1] - p[1]) else 1
-        lo_end, hi_end = sorted(((p[axis], i > 0), (q[axis], i < last)))
+        k = 0 if abs(q[0] - p[0]) >= abs(q[1] - p[1]) else 1
+        lo_end, hi_end = sorted(((p[k], i > 0), (q[k], i < last)))
         lo = lo_end[0] + (margin if lo_end[1] else 0.0)
         hi = hi_end[0] - (margin if hi_end[1] else 0.0)
         if hi - lo > 0.5:
-            spans[AXES[axis]].append((float(lo), float(hi)))
+            spans[AXES[k]].append((float(lo), float(hi)))
     out: list[Stretch] = []
     for axis in AXES:
         merged: list[list[float]] = []

@@ -64,6 +64,7 @@ class MotorSchemaAgent(Agent):
         "state": Input(StateEvent, policy="queue", depth=16),  # every change, the last counts
     }
     outputs: ClassVar[dict[str, type[Message]]] = {"cmd": Twist}
+    _sonar: np.ndarray | None  # the debounced ranges, once a scan has come
 
     def on_sonar(self, msg: RangeArray) -> None:
         self._sonar = self._debounce(msg.ranges)
@@ -104,7 +105,7 @@ class MotorSchemaAgent(Agent):
         self._last_tick: float | None = None
         self._warned = False
         self._debounce = SonarDebounce(self.params.sonar_confirm)
-        self._sonar: np.ndarray | None = None
+        self._sonar = None
         robot = load_robot(self.params.robot)
         self.mounts = Mounts.of(robot)
         body = robot.base.footprint
@@ -150,7 +151,7 @@ class MotorSchemaAgent(Agent):
                     self.log.warning("a goal in frame '%s' waits for the '%s' input", frame, need)
                 return None
             params = FieldParams(goal_x=goal.x, goal_y=goal.y, **fp)
-            odom = where
+            odom: tuple[float, float, float] | None = where
         else:
             bearing = desired.omega / fp.get("k_omega", 1.5)  # what omega asks for right now
             avoiding = self._avoiding(where, fp)

@@ -10,6 +10,7 @@ failed and why, from the sequencer's transitions: a boundary's guard fired early
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 
@@ -114,7 +115,7 @@ def diagnose(result: EvaluationResult, outcome: TrialOutcome, offsets: tuple[int
     return f"episode {index}: {'; '.join(why)}"
 
 
-def failures(result: EvaluationResult, offsets: tuple[int, ...]) -> list[dict[str, object]]:
+def failures(result: EvaluationResult, offsets: tuple[int, ...]) -> list[dict[str, Any]]:
     """One row per failed trial: index, seed, the episode it failed in and why."""
     rows = []
     for t in result.trials:

@@ -78,7 +78,9 @@ def model_of(ws: Workspace, case: Case) -> Model:
 def run(ws: Workspace) -> dict[str, Any]:
     n = ws.n(10, 1)
     policies: dict[str, dict[str, dict[str, int]]] = {p: {} for p in POLICIES}
-    rows, notes, figures = [], [], []
+    rows: list[list[str]] = []
+    notes: list[str] = []
+    figures: list[str] = []
     salient: dict[str, int] = {}
     for case in cases():
         model = model_of(ws, case)

@@ -19,7 +19,7 @@ from typing import Any
 from commands.experiments.analysis import salient_lines
 from commands.experiments.routes import route_model
 from commands.experiments.workspace import Workspace
-from commands.harness.evaluation import plot_trajectories
+from commands.harness.evaluation import EvaluationResult, plot_trajectories
 from sims.operator_styles import OPERATOR_STYLES
 
 WORLD, ROUTE = "fgh3", "route1"
@@ -43,7 +43,10 @@ def _pairs(result: Any) -> set[tuple[int, str]]:
 
 def run(ws: Workspace) -> dict[str, Any]:
     n = ws.n(10, 1)
-    rows, notes, summary, results = [], [], {}, []
+    rows: list[list[str]] = []
+    notes: list[str] = []
+    summary: dict[str, Any] = {}
+    results: list[EvaluationResult] = []
     models = {style: route_model(ws, WORLD, ROUTE, style) for style in OPERATOR_STYLES}
     reference = _pairs(models["careful"].result)
     for style, model in models.items():

@@ -27,7 +27,10 @@ def route_model(ws: Workspace, world: str, route: str, operator: str = "careful"
 
 def run(ws: Workspace) -> dict[str, Any]:
     n, n_base = ws.n(10, 1), ws.n(5, 0)
-    rows, figures, summary, notes = [], [], {}, []
+    rows: list[list[str]] = []
+    figures: list[str] = []
+    summary: dict[str, Any] = {}
+    notes: list[str] = []
     learned = []
     plan = [(w, r, w, r) for w, r in INDOOR] + [("fgh3", "route1", *SIMILAR_FLOOR)]
     for taught_w, taught_r, world, route in plan:

@@ -427,7 +427,7 @@ def evaluate(
         if progress is not None:
             progress(f"{plan.policy} trial {done}/{total} done")
 
-    runs = (pool or TrialPool()).map(plan.specs, finished)
+    runs: list[TrialRun] = (pool or TrialPool()).map(plan.specs, finished)
     outcomes = [score(i, run, plan.path) for i, run in enumerate(runs)]
     where = plan.specs[0].world
     return EvaluationResult(

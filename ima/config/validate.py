@@ -85,7 +85,7 @@ def to_plain(obj: Any) -> dict[str, Any]:
 def fields_of(cls: type) -> dict[str, Any]:
     """Field name -> resolved type of a dataclass."""
     hints = typing.get_type_hints(cls, include_extras=True)
-    return {f.name: hints[f.name] for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    return {f.name: hints[f.name] for f in dataclasses.fields(cls)}
 
 
 def _plain(v: Any) -> Any:

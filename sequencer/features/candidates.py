@@ -404,7 +404,7 @@ def _camera(src: Sources) -> dict[str, np.ndarray]:
             gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
             ax = cv2.convertScaleAbs(cv2.Sobel(gray, cv2.CV_16S, 1, 0, ksize=3))
             ay = cv2.convertScaleAbs(cv2.Sobel(gray, cv2.CV_16S, 0, 1, ksize=3))
-            strong = cv2.compare(cv2.add(ax, ay), thr, cv2.CMP_GT)
+            strong = cv2.compare(cv2.add(ax, ay), np.full_like(ax, thr), cv2.CMP_GT)
             strong = cv2.bitwise_and(strong, _inner(h, w, n))  # rows across frames: no edges
             vertical = cv2.bitwise_and(strong, cv2.compare(ax, ay, cv2.CMP_GT))
             nv = np.count_nonzero(vertical.reshape(n, -1), axis=1)

@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Collection, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
@@ -122,6 +122,7 @@ class _Model:
     """The object ``transitions`` decorates (``state``, ``trigger``); nothing else lives here."""
 
     state: str
+    trigger: Callable[..., bool]  # added by ``transitions``' Machine
 
 
 def _check_guard(g: DetectorSpec, where: str) -> None:
@@ -467,7 +468,7 @@ class FsmRuntime:
         for link in self._links[self.state]:
             link.armed = False
         self._end_armed = False
-        self._end_seen: float | None = None
+        self._end_seen = None
         dets = [d for link in self._links[self.state] for d in link.detectors]
         if self.state == self.spec.end.state:
             dets += self._end

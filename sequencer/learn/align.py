@@ -21,6 +21,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -64,7 +65,7 @@ def consensus(sequences: Sequence[tuple[str, ...]]) -> tuple[str, ...]:
 def _remove(episodes: list[tuple[int, int, str]], j: int) -> list[tuple[int, int, str]]:
     """Give episode j to its neighbours and join neighbours that now share a label."""
     a, b, _ = episodes[j]
-    out = [list(e) for e in episodes]
+    out: list[list[Any]] = [list(e) for e in episodes]
     if j == 0:
         out[1][0] = a
     elif j == len(out) - 1:

@@ -109,6 +109,7 @@ def exemplar_path(result: LearnResult) -> ExemplarPath:
                 hint="record the odometry (and in simulation the ground-truth pose)",
             )
         if pose is None:  # a real robot: the odometry put down at the recorded start
+            assert odom is not None  # one of the two is there (checked above)
             start = trial.metadata.get("start") or trial.metadata.get("route_start")
             if start is None:
                 raise ImaError(

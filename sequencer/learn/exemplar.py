@@ -20,7 +20,7 @@ def wrapped_difference(a: np.ndarray, b: np.ndarray, periods: np.ndarray) -> np.
     d = np.asarray(a, dtype=np.float64) - b
     p = np.broadcast_to(np.asarray(periods, dtype=float), d.shape)
     circ = np.isfinite(p)
-    d[circ] = wrap(d[circ], p[circ])  # type: ignore[arg-type]
+    d[circ] = wrap(d[circ], p[circ])
     return d
 
 

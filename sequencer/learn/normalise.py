@@ -42,7 +42,7 @@ def wrap_columns(x: np.ndarray, periods: np.ndarray) -> np.ndarray:
     p = np.broadcast_to(periods, x.shape)
     circ = np.isfinite(p)
     out = np.array(x, dtype=np.float64, copy=True)
-    out[circ] = wrap_positive(out[circ], p[circ])  # type: ignore[arg-type]
+    out[circ] = wrap_positive(out[circ], p[circ])
     return out
 
 

@@ -158,10 +158,10 @@ def feature_tables(trials: Sequence[Trial], config: LearnConfig, notes: list[str
         for t in trials
     }
     bad: dict[str, list[str]] = {}
-    for t, tab in tables.items():
+    for tname, tab in tables.items():
         for n in wanted:
             if not np.all(np.isfinite(tab[n])):
-                bad.setdefault(n, []).append(t)
+                bad.setdefault(n, []).append(tname)
     for n, ts in bad.items():
         if config.features is not None:
             raise ImaError(

@@ -113,7 +113,8 @@ def check(
         spans.append((name, start, guard, bk, min(end, bk + half)))
     forms = ("change",) if relative else FORMS
     spec, sep = fit_detector(feature, pre, post, entries, period, smoothing, confirm, weight, forms)
-    false_fires, delays = [], []
+    false_fires: list[str] = []
+    delays: list[int | None] = []
     hits = 0
     for (name, start, guard, b, stop), entry in zip(spans, entries, strict=True):
         x = np.asarray(series[name], dtype=np.float64)
