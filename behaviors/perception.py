@@ -220,11 +220,12 @@ def _echoes(
     ranges: np.ndarray, angles: np.ndarray, min_range: float, max_range: float, origin: object
 ) -> np.ndarray:
     """Echo points; an untrustworthy reading (NaN, negative, below the minimum) is an obstacle
-    at the minimum range, a reading at or past the maximum no echo at all."""
+    at the minimum range, a reading at or past the maximum no echo at all, and a beam of no
+    known bearing (a scan whose angles are NaN) nowhere: the drive refuses such a scan."""
     with np.errstate(invalid="ignore"):
         bad = ~np.isfinite(ranges) | (ranges < min_range)
         bad &= ~(ranges == np.inf)  # +inf is the REP 117 spelling of "nothing in range"
-        ok = bad | (ranges < max_range)
+        ok = (bad | (ranges < max_range)) & np.isfinite(angles)
     r = np.where(bad, max(min_range, _NEAREST), ranges)[ok]
     a = angles[ok]
     pts = np.column_stack([r * np.cos(a), r * np.sin(a)])

@@ -22,8 +22,10 @@ before the field gets it past.
 
 A non-positive ``desired.v`` (stop, turn on the spot, back up) is the upper layer's explicit
 intent and passes through unchanged; the drive's emergency stop still guards it. When
-``desired`` is stale (older than ``timeout`` on the graph clock) the agent publishes nothing:
-the drive's deadman then stops the base, so avoidance never keeps a robot moving on its own.
+``desired`` goes stale (older than ``timeout`` on the graph clock) the agent sends one stop
+and then nothing, so the base stops at once rather than a deadman later (the two timeouts in a
+row would be the layer above's silence plus the drive's), and the drive's deadman holds it:
+avoidance never keeps a robot moving on its own.
 """
 
 from __future__ import annotations
@@ -106,6 +108,7 @@ class MotorSchemaAgent(Agent):
         self._warned = False
         self._debounce = SonarDebounce(self.params.sonar_confirm)
         self._sonar = None
+        self._driving = False  # a fresh ``desired`` was passed on at the last tick
         robot = load_robot(self.params.robot)
         self.mounts = Mounts.of(robot)
         body = robot.base.footprint
@@ -119,7 +122,11 @@ class MotorSchemaAgent(Agent):
         desired = self.latest.get("desired")
         if not isinstance(desired, Twist) or now - desired.header.stamp > self.params.timeout:
             self.reference = None  # the next command starts a new reference
+            if self._driving:  # the layer above fell silent: say stop once, then nothing
+                self._driving = False
+                self.publish("cmd", Twist(v=0.0, omega=0.0))
             return
+        self._driving = True
         if not (math.isfinite(desired.v) and math.isfinite(desired.omega)):
             # let the drive refuse it with its source named: forwarding keeps the evidence
             self.publish("cmd", Twist(v=desired.v, omega=desired.omega))
@@ -158,6 +165,7 @@ class MotorSchemaAgent(Agent):
             if avoiding:  # the behaviour's corrections now answer the obstacle too: hold on
                 bearing = 0.0
             if where is None:  # blind to the heading: the bearing alone, robot frame
+                self.reference = None  # and a new reference once the heading is back
                 params = FieldParams(goal_heading=bearing, **fp)
             else:
                 heading = where[2]
@@ -193,14 +201,17 @@ class MotorSchemaAgent(Agent):
         return bool(np.any((pts[:, 0] > 0.0) & (np.abs(pts[:, 1]) < half) & near))
 
     def _where(self, frame: str) -> tuple[float, float, float] | None:
-        if frame == "world":
-            pose = self.latest.get("pose")
-            return None if not isinstance(pose, Pose2D) else (pose.x, pose.y, pose.theta)
-        odom = self.latest.get("odom")
+        """The robot's pose in ``frame``; None when unknown or not a number (a broken odometry
+        must not poison the integrated reference: the schema steers blind until it is back)."""
+        odom = self.latest.get("odom") if frame != "world" else None
         if isinstance(odom, Odometry):
-            return odom.x, odom.y, odom.theta
-        pose = self.latest.get("pose")
-        return None if not isinstance(pose, Pose2D) else (pose.x, pose.y, pose.theta)
+            where = (odom.x, odom.y, odom.theta)
+        else:
+            pose = self.latest.get("pose")
+            if not isinstance(pose, Pose2D):
+                return None
+            where = (pose.x, pose.y, pose.theta)
+        return where if all(math.isfinite(v) for v in where) else None
 
     def _perception(self, odom: tuple[float, float, float] | None) -> Perception:
         scan, sonar = self.latest.get("laser"), self.latest.get("sonar")

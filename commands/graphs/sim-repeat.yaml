@@ -62,6 +62,7 @@ agents:
     params:
       robot: scooter               # the body and where the range sensors sit
       hold_while_avoiding: true    # a straight's corrections wait while passing an obstacle
+      timeout: 0.25                # 2.5 of the sequencer's periods: then one stop, then silence
     inputs:
       desired: sequencer/cmd       # what the behaviour asks for; a baseline's in its place
       state: sequencer/state       # which behaviour that is

@@ -1,6 +1,7 @@
 # Repeating a taught route on a real robot: the learned FSM drives it over a ROS 2 link on Zenoh.
 # link (the robot's sensors from zenoh-bridge-ros2dds, its base's twist back) -> features ->
-# sequencer (the FSM) -> drive (auto layer under teleop; deadman and emergency stop) -> link.
+# sequencer (the FSM) -> motor schema (potential-field avoidance under every behaviour) ->
+# drive (auto layer under teleop; deadman and emergency stop) -> link.
 # The robot's time is the graph's: a wall clock, no lockstep. `ima run --link zenoh` loads it:
 #   ima run --fsm models/route1/fsm.yaml --link zenoh --connect tcp/192.0.2.7:7447
 #   ima launch zenoh-repeat --set link.connect=[tcp/192.0.2.7:7447] --set sequencer.fsm=...
@@ -42,6 +43,19 @@ agents:
       dmu: link/dmu
       compass: link/compass
       odom: link/odom
+  schema:
+    kind: motor-schema
+    rate: 10
+    params:
+      robot: scooter
+      hold_while_avoiding: true    # a straight's corrections wait while passing an obstacle
+      timeout: 0.25                # 2.5 of the sequencer's periods: then one stop, then silence
+    inputs:
+      desired: sequencer/cmd
+      state: sequencer/state
+      laser: link/laser
+      sonar: link/sonar
+      odom: link/odom
   drive:
     kind: drive
     rate: 20
@@ -51,6 +65,6 @@ agents:
       timeout: 0.5
       stop_distance: 0.5
     inputs:
-      auto: sequencer/cmd
+      auto: schema/cmd
       laser: link/laser
       sonar: link/sonar

@@ -103,13 +103,35 @@ def test_with_nothing_near_the_desired_command_passes_through() -> None:
     assert port.on("cmd")[-1].omega == pytest.approx(0.3 + 1.5 * 0.3 * 0.1, abs=1e-9)  # type: ignore[attr-defined]
 
 
-def test_a_stale_desired_command_sends_nothing_so_the_deadman_stops_the_base() -> None:
+def test_a_stale_desired_command_sends_one_stop_then_nothing() -> None:
     agent, port = schema(timeout=0.5)
     agent._deliver("odom", Odometry())
-    agent._deliver("desired", Twist(Header(0.0, 0, "seq"), 0.4, 0.0))
     port.t = 0.6
     agent.tick()
-    assert port.on("cmd") == []
+    assert port.on("cmd") == []  # never driving: nothing to stop
+    agent._deliver("desired", Twist(Header(0.6, 0, "seq"), 0.4, 0.0))
+    agent.tick()
+    assert port.on("cmd")[-1].v == pytest.approx(0.4)  # type: ignore[attr-defined]
+    for t in (1.2, 1.3, 1.4):  # the layer above fell silent
+        port.t = t
+        agent.tick()
+    sent = port.on("cmd")
+    assert len(sent) == 2 and (sent[-1].v, sent[-1].omega) == (0.0, 0.0)  # type: ignore[attr-defined]
+
+
+def test_a_broken_odometry_steers_blind_and_the_heading_comes_back_after_it() -> None:
+    import numpy as np
+
+    agent, port = schema()
+    agent._deliver("laser", laser_scan(load_robot("scooter").sensors.laser, np.full(181, 8.0)))
+    for i, theta in enumerate([0.0, math.nan, math.nan, 0.2]):
+        port.t = 0.1 * i
+        agent._deliver("odom", Odometry(x=0.1 * i, y=0.0, theta=theta))
+        agent._deliver("desired", Twist(Header(port.t, i, "seq"), 0.4, 0.0))
+        agent.tick()
+    omegas = [c.omega for c in port.on("cmd")]  # type: ignore[attr-defined]
+    assert len(omegas) == 4 and all(math.isfinite(w) for w in omegas)
+    assert omegas[-1] == pytest.approx(0.0, abs=1e-9)  # a fresh reference where it points now
 
 
 def test_backing_up_and_turning_on_the_spot_pass_through_unchanged() -> None:
