@@ -471,9 +471,17 @@ def laser_longest_segment(src: Sources) -> np.ndarray:
     ranges = np.atleast_2d(src.signal("laser"))
     beyond = np.nan_to_num(ranges, nan=0.0, posinf=np.inf) > src.params.laser_threshold
     if not src.layout.laser_circular:
-        return longest_run(beyond)
-    n = beyond.shape[1]  # all round: a run may wrap past the last beam to the first
-    return np.minimum(longest_run(np.concatenate([beyond, beyond], axis=1)), float(n))
+        runs = longest_run(beyond)
+    else:
+        n = beyond.shape[1]  # all round: a run may wrap past the last beam to the first
+        runs = np.minimum(longest_run(np.concatenate([beyond, beyond], axis=1)), float(n))
+    return np.where(_blind(ranges), np.nan, runs)
+
+
+def _blind(ranges: np.ndarray) -> np.ndarray:
+    """Rows of a scan with no beam known (every range NaN, REP 117's erroneous reading): a
+    feature there is unknown, never a value a guard could fire on."""
+    return np.all(np.isnan(ranges), axis=1)
 
 
 def _bearings(src: Sources, n: int) -> np.ndarray:
@@ -488,7 +496,8 @@ def _bearings(src: Sources, n: int) -> np.ndarray:
 
 
 def _sector(src: Sources, centre_deg: float) -> np.ndarray:
-    """Median range of the beams within ``laser_sector`` degrees of bearing ``centre_deg``."""
+    """Median range of the known beams within ``laser_sector`` degrees of bearing
+    ``centre_deg``; NaN where none of them is known."""
     ranges = np.atleast_2d(src.signal("laser"))
     bearings = _bearings(src, ranges.shape[1])
 
@@ -500,8 +509,11 @@ def _sector(src: Sources, centre_deg: float) -> np.ndarray:
     cap = min(src.params.laser_max, src.layout.laser_range_max)
     if cols.shape[1] == 0:  # no beam looks that way
         return np.full(ranges.shape[0], np.nan)
-    cols = np.minimum(np.nan_to_num(cols, nan=cap), cap)
-    return np.median(cols, axis=1)
+    cols = np.minimum(cols, cap)  # +inf (nothing in range) is the cap; NaN stays unknown
+    out = np.full(cols.shape[0], np.nan)
+    known = ~_blind(cols)
+    out[known] = np.nanmedian(cols[known], axis=1)  # over the sector's known beams
+    return out
 
 
 def _sees(centre_deg: float) -> Callable[[SensorLayout], bool]:
