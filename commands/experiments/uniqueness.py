@@ -59,6 +59,7 @@ def any_trigger(chain: Chain) -> Chain:
     for link in out.links:
         link.guards = [replace(g, weight=1.0) for g in link.guards]
         link.vote = any_vote(len(link.guards))
+        link.agree = 1
     return out
 
 

@@ -406,7 +406,7 @@ class FsmRuntime:
             most, longest = link.spec.max_distance, link.spec.max_duration
             by_time = self._bounded and longest is not None and spent >= longest
             forced = by_time or (most is not None and travelled >= most + slack)
-            ev = self._evidence(link.detectors, link.spec.vote, source)
+            ev = self._evidence(link.detectors, link.spec.vote, source, link.spec.agree)
             early = not link.armed
             if early:
                 ev["strength"] = round(_strong_score(link.detectors), 6)
@@ -444,7 +444,7 @@ class FsmRuntime:
             return True
         if not link.armed:  # short of the window: only strong evidence
             return bool(link.detectors) and _strong_score(link.detectors) >= self.strong - 1e-9
-        return _score(link.detectors) >= link.spec.vote - 1e-9
+        return _score(link.detectors, link.spec.agree) >= link.spec.vote - 1e-9
 
     def _refresh(self, dets: list[Detector]) -> None:
         """Detectors that fired on the way but are no longer across their level start over, so
@@ -485,7 +485,7 @@ class FsmRuntime:
         if most is None:
             most = spec.distance_mean + spec.distance_tolerance
         if self._end_seen is None and self._end:
-            if self._end_armed and _score(self._end) >= spec.vote - 1e-9:
+            if self._end_armed and _score(self._end, spec.agree) >= spec.vote - 1e-9:
                 self._end_seen = travelled
             elif not self._end_armed and _strong_score(self._end) >= self.strong - 1e-9:
                 self._end_seen = travelled  # before the window, on strong evidence
@@ -497,7 +497,7 @@ class FsmRuntime:
             kind = Fired.END_DISTANCE  # the guards were silent: the demonstrations' distance
         else:
             return None
-        ev = self._evidence(self._end, spec.vote, source)
+        ev = self._evidence(self._end, spec.vote, source, spec.agree)
         ev["distance_mean"] = spec.distance_mean
         ev["distance_tolerance"] = spec.distance_tolerance
         if self._end:
@@ -526,12 +526,15 @@ class FsmRuntime:
             self.state, reason + " without its guards firing", self.time, dt, dd, _guards(dets)
         )
 
-    def _evidence(self, dets: list[Detector], vote: float, state: str) -> dict[str, Any]:
+    def _evidence(
+        self, dets: list[Detector], vote: float, state: str, agree: int = 1
+    ) -> dict[str, Any]:
         dt, dd = self.elapsed
         return {
             "state": state,
-            "score": round(_score(dets), 6),
+            "score": round(_score(dets), 6),  # the weighted vote, however many agree
             "vote": vote,
+            "agree": agree,
             "elapsed": round(dt, 4),
             "distance": round(dd, 4),
             "guards": _guards(dets),
@@ -571,10 +574,12 @@ def _strong_score(dets: list[Detector]) -> float:
     return sum(d.spec.weight * _strength(d) for d in dets) / total
 
 
-def _score(dets: list[Detector]) -> float:
-    """The weighted vote of the fired guards, as a share of all the guards' weight."""
+def _score(dets: list[Detector], agree: int = 1) -> float:
+    """The weighted vote of the fired guards, as a share of all the guards' weight; 0 while
+    fewer than ``agree`` have fired (of a link with that many guards), so one sensor that a
+    passer-by fools never decides alone, however heavy its weight."""
     total = sum(d.spec.weight for d in dets)
-    if total <= 0:
+    if total <= 0 or sum(d.fired for d in dets) < min(agree, len(dets)):
         return 0.0
     return sum(d.spec.weight for d in dets if d.fired) / total
 

@@ -19,15 +19,18 @@ Schema, version 1 (every key required unless marked optional; no other keys allo
                   features: {<candidate feature>: [<value at each fraction>, ...]}}
     transitions:                  # delta: one per boundary
       - {source: <state>, dest: <state>, boundary: <int >= 1>, vote: <(0, 1]>, guards: [<guard>],
-         arm_distance: <m >= 0, optional>, max_distance: <m > 0, optional>,
-         max_duration: <s > 0, optional>}
+         agree: <int >= 1, optional, 1>, arm_distance: <m >= 0, optional>,
+         max_distance: <m > 0, optional>, max_duration: <s > 0, optional>}
     end: {state: <state>, guards: [<guard>], vote: <(0, 1], optional, 0.5>, lead: <m, optional>,
+          agree: <int >= 1, optional, 1>,
           distance: {mean: <m>, tolerance: <m>, arm: <m, optional>, max: <m, optional>}}
 
     guard: {feature: <candidate feature>, form: level|change, level: <float>,
             direction: rising|falling, before: <float>, after: <float>, tolerance: <float >= 0>,
             smoothing: <int >= 1>, confirm: <int >= 1>, weight: <float >= 0>}
 
+``agree``: how many guards must have fired for the vote to count (of a link with that many
+guards), so that one heavily weighted feature a passer-by fools does not decide alone.
 ``arm_distance``: the guards are fed only once the robot has travelled that far in the source
 state (when it was entered by a transition); ``max_distance``: the transition fires on distance
 alone if its guards have not fired by then; ``max_duration``: likewise on time (a ``stop``
@@ -114,6 +117,7 @@ class TransitionSpec:
     arm_distance: float = 0.0
     max_distance: float | None = None
     max_duration: float | None = None
+    agree: int = 1
 
 
 @dataclass(frozen=True)
@@ -126,6 +130,7 @@ class EndSpec:
     arm_distance: float | None = None
     max_distance: float | None = None
     lead: float = 0.0
+    agree: int = 1
 
 
 @dataclass(frozen=True)
@@ -209,6 +214,7 @@ class _Transition:
     arm_distance: Distance = 0.0
     max_distance: PositiveDistance | None = None
     max_duration: PositiveSeconds | None = None
+    agree: PositiveCount = 1
 
 
 @dataclass
@@ -226,6 +232,7 @@ class _End:
     distance: _EndDistance
     vote: Annotated[float, Field(gt=0.0, le=1.0)] = 0.5
     lead: Distance = 0.0
+    agree: PositiveCount = 1
 
 
 @dataclass
@@ -277,6 +284,12 @@ def _build(doc: Located) -> FsmSpec:
     transitions = []
     for i, tr in enumerate(raw.transitions):
         path: KeyPath = ("transitions", i)
+        if tr.agree > max(1, len(tr.guards)):
+            raise doc.error(
+                f"agree {tr.agree} is more than the transition's {len(tr.guards)} guard(s)",
+                (*path, "agree"),
+                hint="agree counts how many of the guards must have fired",
+            )
         if tr.max_distance is not None and tr.max_distance <= tr.arm_distance:
             raise doc.error(
                 f"max_distance {tr.max_distance} is not beyond arm_distance {tr.arm_distance}",
@@ -293,6 +306,7 @@ def _build(doc: Located) -> FsmSpec:
                 tr.arm_distance,
                 tr.max_distance,
                 tr.max_duration,
+                tr.agree,
             )
         )
     spec = FsmSpec(
@@ -312,6 +326,7 @@ def _build(doc: Located) -> FsmSpec:
             raw.end.distance.arm,
             raw.end.distance.max,
             raw.end.lead,
+            raw.end.agree,
         ),
     )
     d = raw.end.distance

@@ -137,6 +137,10 @@ class Link:
     arm_distance: float = 0.0
     max_distance: float | None = None
     max_duration: float | None = None
+    agree: int = 1  # guards that must have fired for the vote to count
+
+
+AGREE = 2  # a learned vote needs two of its guards (where it has two): see FsmRuntime
 
 
 def distance_bounds(d: Stats, beyond: float = MAX_FRACTION) -> tuple[float, float]:
@@ -158,6 +162,7 @@ class Chain:
     end_guards: list[DetectorSpec] = field(default_factory=list)
     end_vote: float = 0.5
     end_lead: float = 0.0
+    end_agree: int = 1
 
 
 def _relative(name: str) -> bool:
@@ -189,9 +194,10 @@ def end_lead(
     names: Sequence[str],
     guards: Sequence[DetectorSpec],
     vote: float,
+    agree: int = 1,
 ) -> float:
-    """Median over the trials of the distance from where the end guards' vote passes in the
-    final episode to the stop (0 when it passes in none)."""
+    """Median over the trials of the distance from where the end guards' vote passes (with
+    ``agree`` of them fired) in the final episode to the stop (0 when it passes in none)."""
     if not guards:
         return 0.0
     total = sum(g.weight for g in guards) or 1.0
@@ -206,7 +212,10 @@ def end_lead(
         for i in range(a, b):
             for det, j in zip(dets, cols, strict=True):
                 det.update(float(x[i, j]))
-            if sum(d.spec.weight for d in dets if d.fired) / total >= vote - 1e-9:
+            fired = [d for d in dets if d.fired]
+            if len(fired) < min(agree, len(dets)):
+                continue
+            if sum(d.spec.weight for d in fired) / total >= vote - 1e-9:
                 leads.append(travelled(trials[t], i, b))
                 break
     return float(np.median(leads)) if leads else 0.0
@@ -262,12 +271,13 @@ def build_chain(
         total = sum(u.spec.weight for u in trig) or 1.0
         guards = [replace(u.spec, weight=round(u.spec.weight / total, 4)) for u in trig]
         source = nodes[k - 1]
+        agree = min(AGREE, len(guards)) or 1
         if source.behavior == "stop":  # standing: no distance accrues, the pause is timed
-            link = Link(k, source.name, nodes[k].name, guards, vote, 0.0, None)
+            link = Link(k, source.name, nodes[k].name, guards, vote, 0.0, None, agree=agree)
             link.max_duration = max(source.duration.mean, 1e-3)
         else:
             arm, most = distance_bounds(source.distance)
-            link = Link(k, source.name, nodes[k].name, guards, vote, arm, most)
+            link = Link(k, source.name, nodes[k].name, guards, vote, arm, most, agree=agree)
         links.append(link)
         nodes[k].precursors = [g.feature for g in guards]
         nodes[k - 1].ends_on = [g.feature for g in guards]
@@ -279,8 +289,9 @@ def build_chain(
     end = [replace(u.spec, weight=round(u.spec.weight / total, 4)) for u in selection.end]
     last.ends_on = [g.feature for g in end]
     lead = 0.0
+    end_agree = min(AGREE, len(end)) or 1
     if features is not None:
-        lead = end_lead(trials, episodes, features, nz.names, end, vote)
+        lead = end_lead(trials, episodes, features, nz.names, end, vote, end_agree)
     return Chain(
         world=str(first.metadata.get("world", "")),
         route=str(first.metadata.get("route", "")),
@@ -291,4 +302,5 @@ def build_chain(
         end_guards=end,
         end_vote=vote,
         end_lead=round(lead, 4),
+        end_agree=end_agree,
     )

@@ -91,6 +91,7 @@ def compile_chain(chain: Chain) -> dict[str, Any]:
                 "dest": ln.dest,
                 "boundary": ln.boundary,
                 "vote": _r(ln.vote),
+                **({"agree": ln.agree} if ln.agree > 1 else {}),
                 "guards": [_guard(g) for g in ln.guards],
                 "arm_distance": _r(ln.arm_distance),
                 **({"max_distance": _r(ln.max_distance)} if ln.max_distance is not None else {}),
@@ -102,6 +103,7 @@ def compile_chain(chain: Chain) -> dict[str, Any]:
             "state": last.name,
             "guards": [_guard(g) for g in chain.end_guards],
             "vote": _r(chain.end_vote),
+            **({"agree": chain.end_agree} if chain.end_agree > 1 else {}),
             **({"lead": _r(chain.end_lead)} if chain.end_guards else {}),
             "distance": {
                 "mean": _r(chain.end_distance.mean),

@@ -38,6 +38,9 @@ def test_round_trip(data, tmp_path):
     assert profile is not None
     assert profile.at == pytest.approx([(2 * i + 1) / 16 for i in range(8)], abs=0.02)
     assert set(profile.features) == set(spec.states[0].signature)
+    # a learned vote needs two of its guards wherever it has two
+    assert [t.agree for t in spec.transitions] == [min(2, len(t.guards)) for t in spec.transitions]
+    assert spec.end.agree == max(1, min(2, len(spec.end.guards)))
     assert all(len(v) == len(profile.at) for v in profile.features.values())
 
 
@@ -97,6 +100,8 @@ CASES = [
     (("states", 0, "profile", "features"), {"os.system": [1.0]}, "unknown feature", None),
     (("states", 0, "profile", "features"), {"laser.front": [1.0]}, "1 values for", None),
     (("states", 0, "profile", "features"), {}, "must not be empty", "states[0].profile.features"),
+    (("transitions", 0, "agree"), 99, "more than the transition's", "transitions[0].agree"),
+    (("transitions", 0, "agree"), 0, "greater than or equal to 1", "transitions[0].agree"),
 ]
 
 

@@ -135,6 +135,23 @@ def test_one_guard_alone_does_not_carry_the_vote():
     assert rt.state == "e1"
 
 
+def test_a_heavy_guard_alone_fires_nothing_where_two_must_agree():
+    """One sonar a passer-by fools must not end the route, however heavy its weight."""
+    heavy = (replace(FRONT, weight=0.8), replace(_three_guards()[2], weight=0.2))
+    before, alone = {"laser.front": 8.0, "sonar.6": 4.0}, {"laser.front": 2.0, "sonar.6": 4.0}
+
+    def agreeing(n: int) -> FsmRuntime:
+        spec = fsm(guards=heavy)
+        return FsmRuntime(replace(spec, transitions=(replace(spec.transitions[0], agree=n),)))
+
+    assert [(i, t.dest) for i, t in run(agreeing(1), [before] * 5 + [alone] * 10)] == [(7, "e2")]
+    assert run(agreeing(2), [before] * 5 + [alone] * 10) == []
+    both = {"laser.front": 2.0, "sonar.6": 1.0}
+    fired = run(agreeing(2), [before] * 5 + [both] * 5)
+    assert [(i, t.dest) for i, t in fired] == [(7, "e2")]
+    assert fired[0][1].evidence["agree"] == 2
+
+
 def test_change_guard_measures_from_the_entry_value_across_the_wrap():
     yaw = DetectorSpec("dmu.yaw", "change", 1.4, "rising", 0.0, 1.57, 0.05, 1, 2, 1.0, 2 * math.pi)
     rt = FsmRuntime(fsm(guards=(yaw,)))
