@@ -74,6 +74,12 @@ def validate(
     except pydantic.ValidationError as exc:
         where, what = _describe(exc, cls, value)
         raise _error(doc, (*path, *where), file, what) from None
+    except ImaError as exc:  # a check that reads another file (a robot by name): place it here
+        if exc.file is not None:
+            raise
+        where = (exc.key,) if exc.key else ()
+        err = _error(doc, (*path, *where), file, exc.what)
+        raise ImaError(err.what, file=err.file, line=err.line, key=err.key, hint=exc.hint) from None
 
 
 def to_plain(obj: Any) -> dict[str, Any]:

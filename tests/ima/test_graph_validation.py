@@ -188,3 +188,21 @@ def test_grace_and_hosts_survive_the_round_trip_to_the_workers(tmp_path: Path) -
     again = Graph.from_dict(g.to_dict())
     assert again.agents["t"].grace == 7.5 and again.agents["t"].host == "robot"
     assert again.security == g.security and again.hosts == g.hosts
+
+
+def test_an_unknown_robot_in_an_agents_params_names_the_graph_file_and_line(
+    tmp_path: Path,
+) -> None:
+    text = """\
+        graph: g
+        agents:
+          drive:
+            kind: drive
+            params:
+              robot: ${HOME}
+              layers: [auto]
+        """
+    err = error_of(tmp_path, text)
+    assert "no built-in robot '${HOME}'" in err.what and err.hint and "turtlebot3" in err.hint
+    assert err.file == str(tmp_path / "graph.yaml")
+    assert err.key == "agents.drive.params" and err.line == 5
