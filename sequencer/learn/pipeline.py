@@ -34,7 +34,7 @@ from sequencer.learn.normalise import Normalised, normalise
 from sequencer.learn.scoring import Scores, score
 from sequencer.learn.segment import Segmentation, segment
 from sequencer.learn.select import Selection, SelectionConfig, select
-from sequencer.learn.trial import Trial
+from sequencer.learn.trial import Trial, odometer
 
 Progress = Callable[[str, float], None]
 
@@ -243,7 +243,13 @@ def learn(
     scores = score(ex, config.window, config.max_lag, config.norm)
     say("select", 0.8)
     selection = select(
-        scores, {t: mats[t] for t in kept}, kept, config.selection, config.smoothing, config.confirm
+        scores,
+        {t: mats[t] for t in kept},
+        kept,
+        config.selection,
+        config.smoothing,
+        config.confirm,
+        {t: odometer(by_name[t]) for t in kept},
     )
     chain = build_chain(
         {t: by_name[t] for t in kept}, kept, ex, selection, config.vote, {t: mats[t] for t in kept}

@@ -25,7 +25,9 @@ response, and which is not relative, is also fitted on its approach to the bound
 ``approach_separation`` it becomes a precursor too (listed in ``Selection.approach``). At 3 Hz
 and a careful operator's 0.25 m/s a side corridor or the wall ahead changes slowly against a
 motor step, so the lagged correlation over ten samples is won by the fast change the turn
-itself causes; the approach is what the robot can see *before* it turns.
+itself causes; the approach is what the robot can see *before* it turns. Its span is at least
+``approach_distance`` (0.5 m) of path in each trial (given the trials' odometers), ten samples
+otherwise: a slow robot's ten samples are too short a stretch for what it sees to change.
 
 A trigger's weight in its boundary's vote is the consistency of its detector across trials, the
 separation of :func:`~sequencer.features.detectors.fit_detector` (scale-free, unlike CI, whose norm
@@ -79,7 +81,7 @@ from ima.errors import ImaError
 from ima.messages import DMU_COMPONENTS
 from sequencer.features.candidates import is_candidate, is_relative
 from sequencer.learn.scoring import QUARTER_TURN, BoundaryScores, Scores
-from sequencer.learn.uniqueness import UniquenessResult, check
+from sequencer.learn.uniqueness import UniquenessResult, approach_spans, check
 
 PRECURSOR, RESPONSE = "precursor", "response"
 MAX_WEIGHT = 100.0  # a guard's raw weight: its separation, capped (zero spread gives infinity)
@@ -103,6 +105,7 @@ class SelectionConfig:
     trial_rho: float = 0.75
     approach: bool = True
     approach_separation: float = 3.0
+    approach_distance: float = 0.5
     uniqueness: bool = True
     criterion: str = "ranked"
     min_strength: float = 0.4
@@ -196,15 +199,34 @@ def select(
     cfg: SelectionConfig | None = None,
     smoothing: int = 3,
     confirm: int = 2,
+    odometers: Mapping[str, np.ndarray] | None = None,
 ) -> Selection:
     """Salient features per boundary, their roles, and the uniqueness of every precursor.
 
-    ``raw`` maps each trial to its (T, F) feature matrix in ``scores.names`` order.
+    ``raw`` maps each trial to its (T, F) feature matrix in ``scores.names`` order;
+    ``odometers`` to its distance travelled at each sample (the approach spans at least
+    ``approach_distance``; without them, the window alone).
     """
     cfg = cfg or SelectionConfig()
+    spans = _spans(scores, episodes, cfg, odometers)
     if cfg.criterion == "thesis":
-        return _select_thesis(scores, raw, episodes, cfg, smoothing, confirm)
-    return _select_ranked(scores, raw, episodes, cfg, smoothing, confirm)
+        return _select_thesis(scores, raw, episodes, cfg, smoothing, confirm, spans)
+    return _select_ranked(scores, raw, episodes, cfg, smoothing, confirm, spans)
+
+
+def _spans(
+    scores: Scores,
+    episodes: Mapping[str, Sequence[tuple[int, int]]],
+    cfg: SelectionConfig,
+    odometers: Mapping[str, np.ndarray] | None,
+) -> dict[int, dict[str, int]]:
+    """Per boundary, each trial's approach span in samples (``approach_distance`` of path)."""
+    if odometers is None or cfg.approach_distance <= 0:
+        return {}
+    return {
+        bs.k: approach_spans(odometers, episodes, bs.k, cfg.approach_distance)
+        for bs in scores.boundaries
+    }
 
 
 def feature_ranges(raw: Mapping[str, np.ndarray], periods: np.ndarray) -> np.ndarray:
@@ -228,6 +250,7 @@ def _select_ranked(
     cfg: SelectionConfig,
     smoothing: int,
     confirm: int,
+    spans: Mapping[int, Mapping[str, int]],
 ) -> Selection:
     out = Selection(require_unique=cfg.uniqueness, max_guards=cfg.max_guards)
     ranges = feature_ranges(raw, scores.periods)
@@ -249,6 +272,7 @@ def _select_ranked(
             relative=relative,
             approach=approach,
             max_false=cfg.max_false,
+            spans=spans.get(k) if approach else None,
         )
 
     def weighted(u: UniquenessResult) -> UniquenessResult:
@@ -359,6 +383,7 @@ def _select_thesis(
     cfg: SelectionConfig | None = None,
     smoothing: int = 3,
     confirm: int = 2,
+    spans: Mapping[int, Mapping[str, int]] | None = None,
 ) -> Selection:
     """The thesis's criterion (CI, correlation; with this project's per-trial correlation,
     separation, uniqueness and approach, each switchable)."""
@@ -388,6 +413,7 @@ def _select_thesis(
                     confirm,
                     relative=False,
                     approach=True,
+                    spans=(spans or {}).get(bs.k),
                 )
                 if not (u.unique and u.separation >= cfg.approach_separation):
                     continue

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from ima.errors import ImaError
+from ima.geometry import arclength
 
 MOTOR_SIGNAL = "cmd"
 MOTOR_COMPONENTS = ("v", "omega")
@@ -86,6 +87,18 @@ class Trial:
         return Trial(
             self.name, self.tau, signals, frames, dict(self.metadata), self.t0 + start * self.tau
         )
+
+
+def odometer(trial: Trial) -> np.ndarray:
+    """(T,): the distance travelled from the trial's first sample to each sample, along the
+    ``odom`` [x, y] path (``pose`` without odometry, the integral of |v| without either)."""
+    for name in ("odom", "pose"):
+        if name in trial.signals:
+            xy = np.asarray(trial.signals[name], dtype=float)[:, :2]
+            if np.all(np.isfinite(xy)):
+                return arclength(xy)
+    v = np.abs(np.asarray(trial.motor, dtype=float)[:, 0]) * trial.tau
+    return np.concatenate([[0.0], np.cumsum(v[:-1])]) if len(v) else np.zeros(0)
 
 
 def stack(signals: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:

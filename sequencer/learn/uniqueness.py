@@ -18,7 +18,12 @@ already half changed. A ``relative`` feature is fitted in the ``change`` form on
 b - width)`` and ``after`` = the last ``APPROACH`` samples before ``b``, nothing after the motor
 change, and a fire earlier than ``b - width`` is a false one. The approach looks further back
 than the window: at 3 Hz and 0.25 m/s ten samples are 0.8 m, about how far before the turn a
-side corridor opens, so the closed side must be looked for before that.
+side corridor opens, so the closed side must be looked for before that. What the robot sees
+changes with where it is, not with the time, so the span is also held to a distance
+(``spans``, from :func:`approach_spans`): a TurtleBot crawling up to its corner at 0.07 m/s
+covers a quarter of a metre in ten samples, over which the camera's view of the wall ahead
+barely moves, and a level it crosses half a metre short of the turn would count as a false
+fire.
 
 ``k`` one past the last boundary (the number of episodes) is the route's end: the stop that
 ends the final episode is its event, and only its approach can be fitted (nothing is recorded
@@ -83,15 +88,18 @@ def check(
     relative: bool = False,
     approach: bool = False,
     max_false: float = 0.0,
+    spans: Mapping[str, int] | None = None,
 ) -> UniquenessResult:
     """Fit the detector of ``feature`` at boundary ``k`` (1-based) and test it in every trial.
 
     ``series`` maps each trial to the feature's raw (T,) values; ``episodes`` to its aligned
     episodes. It is unique when it fires early in at most ``max_false`` of the trials (a
-    share, rounded down: 0, the thesis's future-work item as stated, by default).
+    share, rounded down: 0, the thesis's future-work item as stated, by default). ``spans``:
+    per trial, the approach's width in samples in place of ``width`` (see
+    :func:`approach_spans`).
     """
     half = width // 2
-    pre, post, entries, spans = [], [], [], []
+    pre, post, entries, where = [], [], [], []
     for name, eps in episodes.items():
         x = np.asarray(series[name], dtype=np.float64)
         if k >= len(eps):  # the end of the route: the final episode's stop
@@ -100,9 +108,10 @@ def check(
         else:
             start, end, bk = eps[k - 1][0], eps[k][1], eps[k][0]
         if approach:
+            w = width if spans is None else max(width, int(spans.get(name, width)))
             e = max(bk - APPROACH, start + 2)
-            guard = max(start + 1, bk - width)
-            pre.append(x[max(start, min(bk - 2 * width, guard - 1)) : guard])
+            guard = max(start + 1, bk - w)
+            pre.append(x[max(start, min(bk - 2 * w, guard - 1)) : guard])
             post.append(x[e : max(e + 1, bk)])
         else:
             e = min(max(bk + min(0, int(lag)), start + 2), end - 1)
@@ -110,13 +119,13 @@ def check(
             pre.append(x[max(start, min(e - width, guard - 1)) : guard])
             post.append(x[e : max(e + 1, min(end, e + half))])
         entries.append(float(x[start]))
-        spans.append((name, start, guard, bk, min(end, bk + half)))
+        where.append((name, start, guard, bk, min(end, bk + half)))
     forms = ("change",) if relative else FORMS
     spec, sep = fit_detector(feature, pre, post, entries, period, smoothing, confirm, weight, forms)
     false_fires: list[str] = []
     delays: list[int | None] = []
     hits = 0
-    for (name, start, guard, b, stop), entry in zip(spans, entries, strict=True):
+    for (name, start, guard, b, stop), entry in zip(where, entries, strict=True):
         x = np.asarray(series[name], dtype=np.float64)
         i = first_fire(spec, x[start:stop], entry)
         if i is not None and start + i < guard:
@@ -130,7 +139,7 @@ def check(
     sides = [
         [_side(v, spec, e) for v, e in zip(part, entries, strict=True)] for part in (pre, post)
     ]
-    unique = len(false_fires) <= int(np.floor(max_false * len(spans) + 1e-9))
+    unique = len(false_fires) <= int(np.floor(max_false * len(where) + 1e-9))
     return UniquenessResult(
         feature,
         k,
@@ -138,10 +147,32 @@ def check(
         sep,
         unique,
         false_fires,
-        hits / max(1, len(spans)),
+        hits / max(1, len(where)),
         delays,
         robust_separation(*sides),
     )
+
+
+def approach_spans(
+    odometers: Mapping[str, np.ndarray],
+    episodes: Mapping[str, Sequence[tuple[int, int]]],
+    k: int,
+    distance: float,
+) -> dict[str, int]:
+    """Per trial, how many samples before boundary ``k`` (the final stop when ``k`` is the
+    number of episodes) the robot was ``distance`` metres short of it (the whole of episode k's
+    source when it never was): a span of the approach in place rather than in time. ``odometers``:
+    each trial's distance travelled at each sample (:func:`~sequencer.learn.trial.odometer`)."""
+    out = {}
+    for name, eps in episodes.items():
+        d = np.asarray(odometers[name], dtype=float)
+        if k >= len(eps):
+            start, bk = eps[-1][0], eps[-1][1] - 1
+        else:
+            start, bk = eps[k - 1][0], eps[k][0]
+        short = np.flatnonzero(d[start : bk + 1] <= d[bk] - distance)
+        out[name] = int(bk - (start + short[-1])) if len(short) else int(bk - start)
+    return out
 
 
 def _side(values: np.ndarray, spec: DetectorSpec, entry: float) -> float:
