@@ -30,7 +30,8 @@ across its level starts over. At ``max_distance`` the link fires on distance alo
 :attr:`Fired.TIME`). The state the run *started* in has the window (from the place its profile
 found, :meth:`FsmRuntime.locate`) and fires on distance alone only ``LOCATE_SLACK`` of its mean
 distance beyond it: where it was put down is an estimate; unless ``bound_started`` (the
-distance chain, which has nothing else and takes the estimate as it is). Started
+distance chain, which has nothing else and takes the estimate as it is), or the link has no
+guards (nothing would come to correct the estimate by waiting). Started
 anywhere, a state with a profile is also credited with the distance and time the profile places
 the robot at, so the final state ends at the target, not a whole episode on. The end is the
 same: the end guards' vote within ``[end.arm, end.max]``, strong evidence before it, then
@@ -401,10 +402,11 @@ class FsmRuntime:
                 det.update(self._value(det.spec.feature))
         source = self.state
         spent, _ = self.elapsed
-        slack = 0.0 if self._bounded else LOCATE_SLACK * self.spec.state(source).distance["mean"]
+        located = 0.0 if self._bounded else LOCATE_SLACK * self.spec.state(source).distance["mean"]
         for link in self._links[source]:
             most, longest = link.spec.max_distance, link.spec.max_duration
             by_time = self._bounded and longest is not None and spent >= longest
+            slack = located if link.detectors else 0.0
             forced = by_time or (most is not None and travelled >= most + slack)
             ev = self._evidence(link.detectors, link.spec.vote, source)
             early = not link.armed

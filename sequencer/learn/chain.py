@@ -35,7 +35,9 @@ that measures it live over-reads by a sixth on slipping wheels, and the corridor
 or shorter than where it was taught. A guard whose learned level is met in a lighting it was not
 taught in can then fire early only if it is met outright; one that never comes no longer stops
 the route. A ``stop`` episode (the robot stands; no distance accrues) is left on its mean
-duration instead (``max_duration``).
+duration instead (``max_duration``). A boundary that has no guards has nothing to wait for: it
+fires at the mean distance (``arm_distance`` 0, ``max_distance`` the mean), as the end does
+without guards and as the distance chain does at every boundary.
 
 The route's end is learned like the boundaries: the precursors of the final stop
 (:func:`~sequencer.learn.select.end_precursors`) are the end guards, voting by weight, with the
@@ -265,6 +267,9 @@ def build_chain(
         if source.behavior == "stop":  # standing: no distance accrues, the pause is timed
             link = Link(k, source.name, nodes[k].name, guards, vote, 0.0, None)
             link.max_duration = max(source.duration.mean, 1e-3)
+        elif not guards:  # nothing to wait for: the demonstrations' mean
+            most = max(source.distance.mean, 1e-3)
+            link = Link(k, source.name, nodes[k].name, guards, vote, 0.0, most)
         else:
             arm, most = distance_bounds(source.distance)
             link = Link(k, source.name, nodes[k].name, guards, vote, arm, most)

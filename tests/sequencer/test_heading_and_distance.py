@@ -157,6 +157,14 @@ def test_the_state_a_run_starts_in_ends_on_distance_only_well_beyond_its_window(
     assert _drive(rt, [8.0] * 80) == [(70, "e2", "distance")]
 
 
+def test_a_started_state_without_guards_leaves_on_its_distance_without_the_slack():
+    spec = _spec(arm=0.0, most=4.0)
+    spec = replace(spec, transitions=(spec.transitions[0], replace(spec.transitions[1], guards=())))
+    rt = FsmRuntime(spec)
+    rt.start("e2", progress=0.5)  # half of e2's 4 m behind: 2 m to go, nothing to wait for
+    assert _drive(rt, [8.0] * 40) == [(20, "e2", "distance")]
+
+
 def test_runtime_heading_setpoint_only_where_learned():
     rt = FsmRuntime(_spec(0.0, None, heading={"compass": 90.0, "spread": 1.0}))
     assert rt.heading_setpoint(0.0, 80.0) == pytest.approx(math.radians(-10.0))

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from copy import copy
+
 import numpy as np
 import pytest
 from synthetic import make_trials
 
 from sequencer.fsm.spec import read_fsm
+from sequencer.learn.chain import build_chain
 from sequencer.learn.compile import write_fsm
 from sequencer.learn.pipeline import LearnConfig, learn
 from sequencer.learn.scores_table import to_csv
@@ -104,6 +107,18 @@ def test_chain_and_fsm_file(result, tmp_path):
     assert spec.initial == "e1" and spec.accepting == ("e3",)
     assert spec.transitions[0].guards[0].feature == chain.links[0].guards[0].feature
     assert spec.end.distance_mean == pytest.approx(chain.nodes[2].distance.mean, rel=1e-4)
+
+
+def test_a_boundary_without_guards_fires_at_its_mean_distance(result):
+    sel = copy(result.selection)
+    sel.uniqueness = {key: u for key, u in sel.uniqueness.items() if key[0] != 1}
+    kept = result.alignment.episodes
+    trials = {t: result.trials[t] for t in kept}
+    chain = build_chain(trials, kept, result.exemplar, sel)
+    first, second = chain.links
+    assert first.guards == [] and first.arm_distance == 0.0
+    assert first.max_distance == pytest.approx(chain.nodes[0].distance.mean)
+    assert second.guards and second.max_distance > chain.nodes[1].distance.max  # the window
 
 
 def test_scores_table_has_every_feature_at_every_boundary(result):
