@@ -160,9 +160,11 @@ def approach_spans(
     distance: float,
 ) -> dict[str, int]:
     """Per trial, how many samples before boundary ``k`` (the final stop when ``k`` is the
-    number of episodes) the robot was ``distance`` metres short of it (the whole of episode k's
-    source when it never was): a span of the approach in place rather than in time. ``odometers``:
-    each trial's distance travelled at each sample (:func:`~sequencer.learn.trial.odometer`)."""
+    number of episodes) the robot was ``distance`` metres short of it: a span of the approach in
+    place rather than in time. 0 where the episode before it never covered that distance (a
+    robot standing or turning on the spot has no approach in place; the window in time stays).
+    ``odometers``: each trial's distance travelled at each sample
+    (:func:`~sequencer.learn.trial.odometer`)."""
     out = {}
     for name, eps in episodes.items():
         d = np.asarray(odometers[name], dtype=float)
@@ -171,7 +173,7 @@ def approach_spans(
         else:
             start, bk = eps[k - 1][0], eps[k][0]
         short = np.flatnonzero(d[start : bk + 1] <= d[bk] - distance)
-        out[name] = int(bk - (start + short[-1])) if len(short) else int(bk - start)
+        out[name] = int(bk - (start + short[-1])) if len(short) else 0
     return out
 
 

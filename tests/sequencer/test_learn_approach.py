@@ -46,9 +46,11 @@ def test_an_approach_span_is_the_samples_half_a_metre_takes(step, samples):
     assert set(spans.values()) == {samples}
     # the end: the last sample of the final episode, 0.5 m back
     assert set(approach_spans(odo, episodes, 3, 0.5).values()) == {samples}
-    # longer than the source episode: the whole of it
-    assert set(approach_spans(odo, episodes, 1, 50.0).values()) == {TURN}
-    assert set(approach_spans(odo, episodes, 2, 0.5).values()) == {10}
+    # farther than the episode before it went (here: a turn of 10 samples on the spot, or
+    # 50 m): no span in place, the window in time stays
+    assert set(approach_spans(odo, episodes, 1, 50.0).values()) == {0}
+    odo = {t: np.where(np.arange(300) > TURN, d[TURN], d) for t, d in odo.items()}
+    assert set(approach_spans(odo, episodes, 2, 0.5).values()) == {0}
 
 
 def test_a_slow_approach_is_fitted_over_half_a_metre_not_ten_samples():
