@@ -56,13 +56,13 @@ from itertools import pairwise
 
 import numpy as np
 
-from ima.geometry import circular_mean, path_length
+from ima.geometry import circular_mean
 from sequencer.features.candidates import is_candidate, is_relative
 from sequencer.features.detectors import Detector, DetectorSpec
 from sequencer.features.heading import LearnedHeading, learned_heading
 from sequencer.learn.exemplar import Exemplar
 from sequencer.learn.select import RESPONSE, Selection
-from sequencer.learn.trial import Trial
+from sequencer.learn.trial import Trial, odometer
 
 BEHAVIOR_OF = {"straight": "move_forward", "left": "turn", "right": "turn", "stop": "stop"}
 ARM_STD = 3.0  # demonstrations' s.d. of the distance in the state
@@ -172,12 +172,11 @@ def _relative(name: str) -> bool:
 
 
 def travelled(trial: Trial, start: int, stop: int) -> float:
-    for name in ("odom", "pose"):
-        if name in trial.signals:
-            xy = np.asarray(trial.signals[name], dtype=float)[start:stop, :2]
-            if np.all(np.isfinite(xy)):
-                return path_length(xy)
-    return float(np.abs(trial.motor[start:stop, 0]).sum() * trial.tau)
+    """The distance from sample ``start`` to sample ``stop - 1``, on the trial's odometer."""
+    if stop - 1 <= start:
+        return 0.0
+    d = odometer(trial)
+    return float(d[stop - 1] - d[start])
 
 
 def behavior_of(label: str, v: float, omega: float) -> tuple[str, dict[str, float]]:
