@@ -16,6 +16,8 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import pickle
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -93,6 +95,8 @@ def main() -> None:
           f"(cluster start-up {startup:.1f} s before that)")  # fmt: skip
     identical = same(serial, parallel)
     successes = sum(r.success for r in serial)
+    sent = statistics.median(len(pickle.dumps(spec)) for spec in todo)
+    back = statistics.median(len(pickle.dumps(run)) for run in serial)
     result = {
         "trials": a.trials,
         "workers": a.workers,
@@ -104,9 +108,12 @@ def main() -> None:
         "dask_trials_per_s": round(a.trials / dask_s, 3),
         "speedup": round(serial_s / dask_s, 2),
         "identical": identical,
+        "task_bytes": int(sent),  # what the scheduler ships per trial (the model is a path)
+        "result_bytes": int(back),  # what comes back: the trajectory, the state changes
     }
     print(f"speed-up {serial_s / dask_s:.2f}x; identical results: {identical}; "
-          f"{successes}/{a.trials} reached")  # fmt: skip
+          f"{successes}/{a.trials} reached; a task {sent:.0f} B out, {back / 1e3:.0f} kB back "
+          "(medians)")  # fmt: skip
     print(json.dumps(result))
 
 

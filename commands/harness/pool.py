@@ -8,12 +8,21 @@ Dask cluster of ``workers`` processes, or on an existing cluster at ``scheduler`
 summary is the same to the bit for any number of workers. A worker that dies mid-trial has its
 trial run again elsewhere (Dask reschedules the tasks of a lost worker); each result is kept
 once, by its index.
+
+A cluster's machines need not share a disk: on a scheduler, the files the trials read (each
+model's ``fsm.yaml`` and ``exemplar.npz``, a world or robot file given by path, a stretched
+world) go to every worker once, as a :class:`Bundle` of bytes; a task ships only its spec (a few
+hundred bytes) and a reference to the bundle, and runs from the worker's own copy.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import os
+import tempfile
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any, TypeVar
 
 from commands.harness.trial import TrialRun, TrialSpec, run_trial
@@ -95,10 +104,20 @@ class TrialPool:
             return out
         from dask.distributed import as_completed
 
-        futures = {
-            self._client.submit(task, spec, key=f"trial-{i}-{_token(spec)}", retries=2): i
-            for i, spec in enumerate(specs)
-        }
+        name = getattr(task, "__name__", "task")  # a key per task and trial: no mix-ups
+        if self.scheduler is not None:  # another machine's disk: ship the files once
+            files = self._client.scatter(Bundle.of(specs), broadcast=True, hash=False)
+            futures = {
+                self._client.submit(
+                    _shipped, task, spec, files, key=f"{name}-{i}-{_token(spec)}", retries=2
+                ): i
+                for i, spec in enumerate(specs)
+            }
+        else:
+            futures = {
+                self._client.submit(task, spec, key=f"{name}-{i}-{_token(spec)}", retries=2): i
+                for i, spec in enumerate(specs)
+            }
         results: dict[int, T] = {}
         for done, future in enumerate(as_completed(futures), start=1):
             results[futures[future]] = future.result()
@@ -107,10 +126,69 @@ class TrialPool:
         return [results[i] for i in range(total)]
 
 
+@dataclasses.dataclass(frozen=True)
+class Bundle:
+    """The files a batch of trials reads, by the path their specs name them with."""
+
+    files: dict[str, bytes]
+
+    @classmethod
+    def of(cls, specs: Sequence[TrialSpec]) -> Bundle:
+        wanted: set[Path] = set()
+        for spec in specs:
+            wanted |= {Path(spec.fsm), spec.model / "exemplar.npz"}
+            wanted |= {Path(p) for p in (spec.world, spec.robot) if Path(p).suffix in _FILES}
+        return cls({str(p): p.read_bytes() for p in sorted(wanted) if p.is_file()})
+
+    @property
+    def digest(self) -> str:
+        h = hashlib.sha1()
+        for name, data in sorted(self.files.items()):
+            h.update(name.encode() + b"\0" + hashlib.sha1(data).digest())
+        return h.hexdigest()[:16]
+
+    def unpack(self, root: Path | None = None) -> dict[str, str]:
+        """Write the files under ``root`` (once per bundle: a temporary folder named by its
+        digest), each folder of the originals kept together; original path -> local path."""
+        base = (root or Path(tempfile.gettempdir()) / "ima-trials") / self.digest
+        where = {}
+        for name, data in self.files.items():
+            p = Path(name)
+            local = base / hashlib.sha1(str(p.parent).encode()).hexdigest()[:12] / p.name
+            if not local.exists() or local.read_bytes() != data:
+                local.parent.mkdir(parents=True, exist_ok=True)
+                tmp = local.with_suffix(local.suffix + f".{os.getpid()}")
+                tmp.write_bytes(data)
+                tmp.replace(local)  # atomic: tasks on one worker may unpack side by side
+            where[name] = str(local)
+        return where
+
+    def localise(self, spec: TrialSpec, root: Path | None = None) -> TrialSpec:
+        """``spec`` reading this bundle's local copies."""
+        where = self.unpack(root)
+        return dataclasses.replace(
+            spec,
+            fsm=Path(where.get(str(Path(spec.fsm)), str(spec.fsm))),
+            world=where.get(spec.world, spec.world),
+            robot=where.get(spec.robot, spec.robot),
+        )
+
+
+_FILES = (".yaml", ".yml")
+
+
+def _shipped(task: Callable[[TrialSpec], T], spec: TrialSpec, files: Bundle) -> T:
+    """A task on a worker of a cluster: run from the bundle's copies, report the spec given."""
+    out = task(files.localise(spec))
+    if isinstance(out, TrialRun):
+        return dataclasses.replace(out, spec=spec)
+    return out
+
+
 def _token(spec: TrialSpec) -> str:
     from dask.base import tokenize
 
     return str(tokenize(repr(spec)))[:12]
 
 
-__all__ = ["TrialPool", "TrialRun"]
+__all__ = ["Bundle", "TrialPool", "TrialRun"]

@@ -47,6 +47,10 @@ def test_two_workers_give_the_results_of_one_to_the_bit(model: Path) -> None:
         assert [str(c) for c in a.changes] == [str(c) for c in b.changes]
 
 
+def _model_folder(spec: TrialSpec) -> str:
+    return str(spec.model)
+
+
 def _dies_once(spec: TrialSpec) -> object:
     """A trial whose first attempt kills the worker process running it."""
     marker = Path(spec.fsm).parent / f"died-{spec.seed}"
@@ -88,3 +92,24 @@ def test_an_evaluation_on_two_workers_scores_as_one_run_serially(model: Path) ->
     for a, b in zip(serial.trials, parallel.trials, strict=True):
         assert np.array_equal(a.trajectory, b.trajectory)
     assert lines[-1] == "replay trial 3/3 done" and len(lines) == 3
+
+
+def test_on_a_scheduler_the_files_travel_with_the_trials_and_the_results_are_the_same(
+    model: Path,
+) -> None:
+    from dask.distributed import LocalCluster
+
+    (model / "fsm.yaml").write_text("ima_fsm: 1\n")  # the replay reads only the exemplar
+    specs = _specs(model, 2)
+    serial = TrialPool(1).map(specs)
+    with (
+        LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None,
+                     host="127.0.0.1") as cluster,
+        TrialPool(scheduler=cluster.scheduler_address) as pool,
+    ):  # fmt: skip
+        remote = pool.map(specs)
+        read_from = pool.map(specs, task=_model_folder)
+    assert all("ima-trials" in f and f != str(model) for f in read_from), read_from
+    assert [r.spec for r in remote] == specs  # reported as planned, though run from copies
+    for a, b in zip(serial, remote, strict=True):
+        assert a.ending == b.ending and np.array_equal(a.trajectory, b.trajectory)
