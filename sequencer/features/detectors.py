@@ -79,6 +79,11 @@ class Detector:
         self.fired = False
         self.value: float | None = None
 
+    @property
+    def armed(self) -> bool:
+        """Whether it has seen the ``before`` side (a level guard must, before it can fire)."""
+        return self._armed
+
     def _value(self, x: float) -> float:
         s = self.spec
         if s.form == "change":

@@ -407,7 +407,13 @@ class FsmRuntime:
             most, longest = link.spec.max_distance, link.spec.max_duration
             by_time = self._bounded and longest is not None and spent >= longest
             slack = located if link.detectors else 0.0
-            forced = by_time or (most is not None and travelled >= most + slack)
+            longest_seen = self.spec.state(source).distance["max"]
+            forced = (
+                by_time
+                or (most is not None and travelled >= most + slack)
+                or (travelled >= longest_seen and _witnessed(link.detectors, link.spec.agree))
+                or (travelled >= longest_seen and _blind(link.detectors))
+            )
             ev = self._evidence(link.detectors, link.spec.vote, source, link.spec.agree)
             early = not link.armed
             if early:
@@ -497,6 +503,12 @@ class FsmRuntime:
             kind = Fired.END_DISTANCE
         elif self._end and travelled >= most:
             kind = Fired.END_DISTANCE  # the guards were silent: the demonstrations' distance
+        elif (
+            self._end
+            and travelled >= spec.distance_mean + spec.distance_tolerance
+            and _witnessed(self._end, spec.agree)
+        ):
+            kind = Fired.END_DISTANCE  # past the demonstrations with witnesses, short of weight
         else:
             return None
         ev = self._evidence(self._end, spec.vote, source, spec.agree)
@@ -574,6 +586,21 @@ def _strong_score(dets: list[Detector]) -> float:
     if total <= 0 or sum(d.fired for d in dets) < STRONG_GUARDS:
         return 0.0
     return sum(d.spec.weight * _strength(d) for d in dets) / total
+
+
+def _witnessed(dets: list[Detector], agree: int) -> bool:
+    """Whether ``agree`` guards (at least one) have fired and still see it, whatever their
+    weight: past the demonstrated distance that is enough. Far beyond it, a heavy guard that a
+    changed place never shows would otherwise hold the robot to the window's end; one that
+    fired on a passer-by and fell back is no witness."""
+    seeing = sum(d.fired and _across(d) for d in dets)
+    return bool(dets) and seeing >= max(1, min(agree, len(dets)))
+
+
+def _blind(dets: list[Detector]) -> bool:
+    """Whether none of the guards has even seen its ``before`` side: here they cannot fire, so
+    past the longest demonstration the distance decides rather than the window's end."""
+    return bool(dets) and not any(d.armed or d.fired for d in dets)
 
 
 def _score(dets: list[Detector], agree: int = 1) -> float:

@@ -152,6 +152,36 @@ def test_a_heavy_guard_alone_fires_nothing_where_two_must_agree():
     assert fired[0][1].evidence["agree"] == 2
 
 
+def test_past_the_demonstrations_two_light_guards_that_still_see_it_end_the_route():
+    """A heavy end guard that a changed place never shows must not hold the robot to the
+    window's end, when two others fired and still see the end; a passer-by's blip is no
+    witness."""
+    heavy = replace(FRONT, weight=0.8)
+    light = [DetectorSpec(f"sonar.{k}", "level", 2.0, "falling", 4.0, 1.0, 0.2, 3, 2, 0.1)
+             for k in (6, 7)]  # fmt: skip
+    spec = fsm(states=(state("e1", laser_front=8.0),), end_guards=(heavy, *light))
+    spec = replace(spec, end=replace(spec.end, arm_distance=1.0, max_distance=6.0, agree=2))
+
+    def ends(sonar: list[float]) -> tuple[int, str]:
+        stream = [{"laser.front": 8.0, "sonar.6": x, "sonar.7": x} for x in sonar]
+        [(i, t)] = run(FsmRuntime(spec), stream)  # 0.1 m a sample
+        return i, str(t.kind)
+
+    assert ends([4.0] * 20 + [1.0] * 60) == (33, "end-distance")  # the mean 3.0 m + 0.3
+    assert ends([4.0] * 80) == (61, "end-distance")  # silent: the first sample past 6.0 m
+    assert ends([4.0] * 20 + [1.0] * 6 + [4.0] * 54) == (61, "end-distance")  # a blip
+
+
+def test_a_guard_that_never_sees_its_before_side_leaves_it_to_the_longest_demonstration():
+    """Started past where its guard reads the far side, a state cannot be ended by it: at the
+    longest demonstrated distance (5 m) the distance decides, not the window's end."""
+    stream = [{"laser.front": 2.0}] * 80  # already below its level: never armed
+    [(i, t)] = run(FsmRuntime(fsm()), stream)
+    assert (i, t.dest, str(t.kind)) == (50, "e2", "distance")
+    seen = [{"laser.front": 8.0}] * 3 + [{"laser.front": 5.0}] * 77  # armed, and waiting
+    assert run(FsmRuntime(fsm()), seen) == []
+
+
 def test_change_guard_measures_from_the_entry_value_across_the_wrap():
     yaw = DetectorSpec("dmu.yaw", "change", 1.4, "rising", 0.0, 1.57, 0.05, 1, 2, 1.0, 2 * math.pi)
     rt = FsmRuntime(fsm(guards=(yaw,)))
