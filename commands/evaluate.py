@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from commands.harness.evaluation import POLICIES
+from commands.harness.evaluation import DEFAULT_SEQUENCER, POLICIES, SEQUENCERS
 
 
 def side_by_side(summaries: list[dict[str, Any]]) -> str:
@@ -124,6 +124,7 @@ def run(args: argparse.Namespace) -> int:
                     oracle_start=oracle,
                     start_state=args.start_state,
                     pool=pool,
+                    sequencer=args.sequencer,
                 )
             print(result.table())
             print()
@@ -155,6 +156,12 @@ def register(subparsers: Any) -> None:
     p.add_argument("--fsm", required=True, help="learned FSM file (exemplar.npz beside it)")
     p.add_argument("--trials", type=int, default=10)
     p.add_argument("--policy", choices=(*POLICIES, "all"), default="learned")
+    p.add_argument(
+        "--sequencer",
+        choices=SEQUENCERS,
+        default=DEFAULT_SEQUENCER,
+        help="run the learned FSM by its guards (fsm) or by a belief over its chain (filter)",
+    )
     p.add_argument("--seed", type=int, default=0, help="trial i: simulator seed + i, i-th start")
     p.add_argument("--slip", type=float, default=0.0, help="wheel slip fraction, [0, 0.5)")
     p.add_argument("--lighting", default=None, help="lighting condition (the route's if unset)")

@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, ClassVar
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import Field
 
@@ -57,6 +57,7 @@ from sequencer.fsm.events import (
     state_change,
     state_event,
 )
+from sequencer.fsm.filter import FilterRuntime
 from sequencer.fsm.runtime import WATCHDOG_FACTOR, Failure, FsmRuntime, Transition
 from sequencer.fsm.spec import distance_chain, read_fsm
 
@@ -86,7 +87,9 @@ class SequencerAgent(Agent):
         how many times its longest demonstration a state may last; ``stop_graph`` ends the
         graph at the end of the route or on a failure; ``guards: false`` runs the distance
         chain (:func:`~sequencer.fsm.spec.distance_chain`: the same states, every boundary
-        at its mean demonstrated distance), the ablation the learned guards are measured by."""
+        at its mean demonstrated distance), the ablation the learned guards are measured by;
+        ``sequencer``: ``filter`` runs the file by a belief over where the robot is along the
+        chain (:mod:`sequencer.fsm.filter`), ``fsm`` by its guards' votes and windows."""
 
         fsm: str = ""
         start: str = "initial"
@@ -94,6 +97,7 @@ class SequencerAgent(Agent):
         watchdog: Annotated[float, Field(gt=0, le=1000)] = WATCHDOG_FACTOR
         stop_graph: bool = True
         guards: bool = True
+        sequencer: Literal["fsm", "filter"] = "fsm"
 
         def __post_init__(self) -> None:
             if not self.fsm:
@@ -120,11 +124,15 @@ class SequencerAgent(Agent):
         self.fsm_path = str(Path(path))
         spec = read_fsm(path)
         guarded = self.params.guards
-        self.runtime = FsmRuntime(
-            spec if guarded else distance_chain(spec),
-            watchdog=self.params.watchdog,
-            bound_started=not guarded,
-        )
+        self.runtime: FsmRuntime | FilterRuntime
+        if guarded and self.params.sequencer == "filter":
+            self.runtime = FilterRuntime(spec, watchdog=self.params.watchdog)
+        else:
+            self.runtime = FsmRuntime(
+                spec if guarded else distance_chain(spec),
+                watchdog=self.params.watchdog,
+                bound_started=not guarded,
+            )
         if start not in ("initial", "auto") and start not in {s.name for s in spec.states}:
             raise ImaError(
                 f"start state '{start}' is not in the FSM",
@@ -186,10 +194,14 @@ class SequencerAgent(Agent):
         rt = self.runtime
         sample = self._sample()
         if sample is not None:
+            yaw = self._perception().heading
             if not self.started:
-                self._begin(sample)
+                self._begin(sample, yaw)
             before = rt.state
-            event = rt.update(sample, self._distance, self.now())
+            if isinstance(rt, FilterRuntime):
+                event = rt.update(sample, self._distance, self.now(), yaw=yaw)
+            else:
+                event = rt.update(sample, self._distance, self.now())
             if event is not None:
                 self._transition(event)
             elif rt.state != before:
@@ -211,12 +223,26 @@ class SequencerAgent(Agent):
         cmd, self._behavior_state = spec.step(perception, params, self._behavior_state)
         self.publish("cmd", Twist(v=cmd.v, omega=cmd.omega))
         dt, dd = rt.elapsed
-        heartbeat = {"elapsed": round(dt, 4), "distance": round(dd, 4), "behavior": spec.name}
+        heartbeat: dict[str, Any] = {
+            "elapsed": round(dt, 4),
+            "distance": round(dd, 4),
+            "behavior": spec.name,
+        }
+        if isinstance(rt, FilterRuntime):
+            heartbeat["belief"] = rt.summary()
         self.publish("state", StateEvent(state=rt.state, evidence=heartbeat))
 
-    def _begin(self, sample: dict[str, float]) -> None:
+    def _begin(self, sample: dict[str, float], yaw: float | None) -> None:
         rt = self.runtime
         start = "auto" if self.restarted else self.start  # a restart resumes mid-route
+        if isinstance(rt, FilterRuntime):
+            first, progress, evidence = rt.begin(sample, start, yaw)
+            self.started = True
+            evidence |= {"start": start, "fsm": self.fsm_path, "progress": round(progress, 4)}
+            if self.restarted:
+                evidence["restarted"] = True
+            self._announce(StateChange(self.now(), first, "", Trigger.START, evidence=evidence))
+            return
         if start == "auto":
             self.start_scores = rt.match_distances(sample)
             first, progress = rt.locate(sample)

@@ -52,6 +52,8 @@ from sims.world_file import load_world
 
 Progress = Callable[[str], None]
 POLICIES = tuple(p.value for p in Policy)
+SEQUENCERS = ("fsm", "filter")  # how the learned FSM is run: its guards, or its belief
+DEFAULT_SEQUENCER = "fsm"
 
 
 @dataclass(frozen=True)
@@ -324,8 +326,15 @@ def plan_evaluation(
     oracle_start: bool = False,
     start_state: str | None = None,
     sim: dict[str, Any] | None = None,
+    sequencer: str = "fsm",
 ) -> EvaluationPlan:
     """The trials of one evaluation (see :func:`evaluate` for the arguments)."""
+    if sequencer not in SEQUENCERS:
+        raise ImaError(
+            f"unknown sequencer '{sequencer}'",
+            key="--sequencer",
+            hint=f"use {', '.join(SEQUENCERS)}",
+        )
     if policy not in POLICIES:
         raise ImaError(
             f"unknown policy '{policy}'", key="--policy", hint=f"use {', '.join(POLICIES)}"
@@ -367,6 +376,7 @@ def plan_evaluation(
             slip=slip,
             sim=dict(sim or {}),
             oracle=(start.row, *start.offset) if oracle_start else None,
+            sequencer=sequencer,
         )
         for i, start in enumerate(starts)
     )
@@ -382,9 +392,12 @@ def plan_evaluation(
         "oracle_start": oracle_start,
         "model": str(fsm_path.parent),
         "taught_on": ex.world,
+        "sequencer": sequencer,
         **({"sim": dict(sim)} if sim else {}),
     }
     label = "odometry-oracle" if oracle_start else policy
+    if policy == Policy.LEARNED and sequencer != DEFAULT_SEQUENCER:
+        label = f"{policy}-{sequencer}"
     return EvaluationPlan(w.name, route, label, conditions, r.target, path, tuple(starts), specs)
 
 
@@ -406,6 +419,7 @@ def evaluate(
     start_state: str | None = None,
     sim: dict[str, Any] | None = None,
     pool: TrialPool | None = None,
+    sequencer: str = "fsm",
 ) -> EvaluationResult:
     """Run ``trials`` evaluation trials of ``policy`` on ``world``/``route``; see the module doc.
 
@@ -416,11 +430,13 @@ def evaluate(
     seeded start, the same for every policy. ``start_state`` is where the learned FSM begins
     (``initial`` when every start is on the first state, ``auto`` otherwise); the odometry
     baseline localises itself the same way, or with ``oracle_start`` is told the true start.
-    ``sim`` adds simulator parameters (``boxes``, ``walkers``). The trials run on ``pool``
+    ``sim`` adds simulator parameters (``boxes``, ``walkers``). ``sequencer`` runs the learned
+    FSM by its guards (``fsm``) or by the belief over its chain (``filter``; the result's
+    policy then reads ``learned-filter`` where that is not the default). The trials run on ``pool``
     (serially when it is None); ``progress(text)`` is called as each one finishes."""
     plan = plan_evaluation(
         world, route, fsm_path, trials, seed, policy, lighting, people, slip, start_noise,
-        robot, stretch, oracle_start, start_state, sim,
+        robot, stretch, oracle_start, start_state, sim, sequencer,
     )  # fmt: skip
 
     def finished(done: int, total: int) -> None:

@@ -123,6 +123,7 @@ class TrialSpec:
     connect: tuple[str, ...] = ()  # the link's endpoints (default: the graph's, loopback)
     truth: bool = False  # the robot publishes a ground-truth pose (else: odometry from start)
     foxglove: int | None = None  # serve the trial's topics to Foxglove on this port
+    sequencer: str = "fsm"  # the learned FSM run by its guards (fsm) or its belief (filter)
 
     @property
     def model(self) -> Path:
@@ -153,7 +154,10 @@ def trial_graph(spec: TrialSpec) -> Graph:
     if spec.policy in (Policy.LEARNED, Policy.DISTANCE_CHAIN):
         path = str(Path(spec.fsm).resolve())
         agents["sequencer"]["params"].update(
-            fsm=path, start=spec.start_state, guards=spec.policy is Policy.LEARNED
+            fsm=path,
+            start=spec.start_state,
+            guards=spec.policy is Policy.LEARNED,
+            sequencer=spec.sequencer,
         )
     else:
         _baseline(agents, spec)
@@ -196,7 +200,9 @@ def _link_graph(spec: TrialSpec) -> Graph:
     agents["features"]["rate"] = 1.0 / read_fsm(spec.fsm).tau
     agents["features"]["params"].pop("rate", None)
     path = str(Path(spec.fsm).resolve())
-    agents["sequencer"]["params"].update(fsm=path, start=spec.start_state)
+    agents["sequencer"]["params"].update(
+        fsm=path, start=spec.start_state, sequencer=spec.sequencer
+    )
     set_robot(agents, spec.robot)
     limit = spec.time_limit
     if limit is None:

@@ -548,6 +548,9 @@ def laser_right(src: Sources) -> np.ndarray:
 
 RELATIVE_ODOM = ("x", "y", "theta")
 RELATIVE_DMU = ("x", "y", "z", "roll", "pitch", "yaw")
+#: the DMU's velocities, accelerations and rates: the robot's own motion, what the motor command
+#: does, never what announces it (salient as responses, never guards, never evidence of place)
+SELF_MOTION = frozenset(f"dmu.{c}" for c in DMU_COMPONENTS if c not in RELATIVE_DMU)
 
 
 def _component(

@@ -143,6 +143,51 @@ def _check_guard(g: DetectorSpec, where: str) -> None:
         raise ImaError(f"{where}: guard numbers must be finite", key=where)
 
 
+def bind_behaviors(spec: FsmSpec) -> dict[str, tuple[BehaviorSpec, Any]]:
+    """Every state's behaviour from the registry with its typed parameters, the states' names,
+    signatures and profiles checked on the way (a spec built in code has not been through the
+    file reader).
+
+    Args:
+        spec: the FSM.
+
+    Returns:
+        State name -> (behaviour, parameters).
+
+    Raises:
+        ImaError: a state name that is not an identifier, an unknown behaviour or feature, a
+            profile of the wrong length, a reference to a state that does not exist.
+    """
+    out: dict[str, tuple[BehaviorSpec, Any]] = {}
+    names = [s.name for s in spec.states]
+    for i, s in enumerate(spec.states):
+        key = f"states[{i}]"
+        if not _STATE_NAME.match(s.name):
+            raise ImaError(
+                f"state name {s.name!r} is not a plain identifier",
+                key=f"{key}.name",
+                hint="letters, digits and '_', not starting with a digit",
+            )
+        b = get_behavior(s.behavior.name, path=("states", i, "behavior", "name"))
+        params = b.make_params(s.behavior.params, path=("states", i, "behavior", "params"))
+        out[s.name] = (b, params)
+        for f in s.signature:
+            if not is_candidate(f):
+                raise ImaError(f"{key}: unknown signature feature '{f}'", key=key)
+        if s.profile is not None:
+            for f, vs in s.profile.features.items():
+                if not is_candidate(f) or len(vs) != len(s.profile.at):
+                    raise ImaError(
+                        f"{key}: profile feature '{f}' is unknown or has {len(vs)} values "
+                        f"for {len(s.profile.at)} places",
+                        key=f"{key}.profile",
+                    )
+    for ref in (spec.initial, spec.end.state, *spec.accepting):
+        if ref not in names:
+            raise ImaError(f"unknown state '{ref}'", hint=f"states: {', '.join(names)}")
+    return out
+
+
 def _wrapped(d: Any, period: float | None) -> Any:
     return d if period is None else wrap(d, period)
 
@@ -172,33 +217,8 @@ class FsmRuntime:
         self._entries: dict[int, float | None] = {}
         self._end_armed = False
         self._end_seen: float | None = None
-        self._behaviors: dict[str, tuple[BehaviorSpec, Any]] = {}
+        self._behaviors = bind_behaviors(spec)
         names = [s.name for s in spec.states]
-        for i, s in enumerate(spec.states):
-            key = f"states[{i}]"
-            if not _STATE_NAME.match(s.name):
-                raise ImaError(
-                    f"state name {s.name!r} is not a plain identifier",
-                    key=f"{key}.name",
-                    hint="letters, digits and '_', not starting with a digit",
-                )
-            b = get_behavior(s.behavior.name, path=("states", i, "behavior", "name"))
-            params = b.make_params(s.behavior.params, path=("states", i, "behavior", "params"))
-            self._behaviors[s.name] = (b, params)
-            for f in s.signature:
-                if not is_candidate(f):
-                    raise ImaError(f"{key}: unknown signature feature '{f}'", key=key)
-            if s.profile is not None:
-                for f, vs in s.profile.features.items():
-                    if not is_candidate(f) or len(vs) != len(s.profile.at):
-                        raise ImaError(
-                            f"{key}: profile feature '{f}' is unknown or has {len(vs)} values "
-                            f"for {len(s.profile.at)} places",
-                            key=f"{key}.profile",
-                        )
-        for ref in (spec.initial, spec.end.state, *spec.accepting):
-            if ref not in names:
-                raise ImaError(f"unknown state '{ref}'", hint=f"states: {', '.join(names)}")
         self._links: dict[str, list[_Link]] = {n: [] for n in names}
         transitions: list[dict[str, Any]] = []
         for i, t in enumerate(spec.transitions):
@@ -627,4 +647,4 @@ def _guards(dets: list[Detector]) -> dict[str, dict[str, Any]]:
     }
 
 
-__all__ = ["Failure", "FsmRuntime", "Transition"]
+__all__ = ["Failure", "FsmRuntime", "Transition", "bind_behaviors"]

@@ -15,8 +15,11 @@ Schema, version 1 (every key required unless marked optional; no other keys allo
         distance: {mean: <m>, max: <m>, std: <m, optional>}
         signature: {<candidate feature>: <mean value over the episode>}
         heading: {compass: <deg [0, 360)>, spread: <deg >= 0>}   # optional: heading to hold
+        rotation: {mean: <rad>, std: <rad >= 0>}   # optional: the yaw turned over the episode
         profile: {at: [<fraction of the episode, ascending in [0, 1]>, ...],   # optional
-                  features: {<candidate feature>: [<value at each fraction>, ...]}}
+                  features: {<candidate feature>: [<value at each fraction>, ...]},
+                  spread: {<feature>: [<s.d. across trials at each fraction>, ...]},  # optional
+                  heading: [<rad, route frame, at each fraction>, ...]}               # optional
     transitions:                  # delta: one per boundary
       - {source: <state>, dest: <state>, boundary: <int >= 1>, vote: <(0, 1]>, guards: [<guard>],
          agree: <int >= 1, optional, 1>, arm_distance: <m >= 0, optional>,
@@ -36,8 +39,11 @@ state (when it was entered by a transition); ``max_distance``: the transition fi
 alone if its guards have not fired by then; ``max_duration``: likewise on time (a ``stop``
 state, where the robot stands and no distance accrues). ``profile``: the features along the
 episode, with which starting anywhere finds both the state and how far along it the robot is
-(without it, the signature gives the state alone). ``end``: the route ends ``lead`` metres after
-the end guards' vote reaches ``vote`` with the distance in the final state within ``[arm, max]``
+(without it, the signature gives the state alone); its ``spread`` (how far the trials stray
+from the exemplar there) and ``heading`` (the yaw the trials held there, relative to the
+route's first leg) are what the filter sequencer (:mod:`sequencer.fsm.filter`) weighs the live
+features and yaw by; ``rotation`` is how far a turn turned. ``end``: the route ends ``lead``
+metres after the end guards' vote reaches ``vote`` with the distance in the final state within ``[arm, max]``
 (before ``arm``, on strong evidence only), else at ``max`` on distance (without guards: at
 ``mean``; without ``arm``/``max``: from the start of the state to ``mean + tolerance``). See
 :mod:`sequencer.fsm.runtime`.
@@ -49,7 +55,7 @@ candidate registry. Errors name the file, the line and the dotted key.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from itertools import pairwise
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -99,12 +105,15 @@ class StateSpec:
     signature: dict[str, float]
     heading: dict[str, float] | None = None
     profile: ProfileSpec | None = None
+    rotation: dict[str, float] | None = None
 
 
 @dataclass(frozen=True)
 class ProfileSpec:
     at: tuple[float, ...]
     features: dict[str, tuple[float, ...]]
+    spread: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    heading: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -191,6 +200,14 @@ class _Heading:
 class _Profile:
     at: Annotated[list[Fraction], Field(min_length=1)]
     features: Annotated[dict[str, Annotated[list[float], Field(min_length=1)]], Field(min_length=1)]
+    spread: dict[str, list[NonNegative]] | None = None
+    heading: list[float] | None = None
+
+
+@dataclass
+class _Rotation:
+    mean: float
+    std: NonNegative
 
 
 @dataclass
@@ -202,6 +219,7 @@ class _State:
     signature: dict[str, float] | None
     heading: _Heading | None = None
     profile: _Profile | None = None
+    rotation: _Rotation | None = None
 
 
 @dataclass
@@ -451,6 +469,7 @@ def _state(doc: Located, s: _State, path: KeyPath) -> StateSpec:
         signature,
         heading,
         profile,
+        None if s.rotation is None else {"mean": s.rotation.mean, "std": s.rotation.std},
     )
 
 
@@ -465,7 +484,22 @@ def _profile(doc: Located, p: _Profile, path: KeyPath) -> ProfileSpec:
         if len(values) != len(at):
             raise doc.error(f"{len(values)} values for {len(at)} fractions in 'at'", where)
         out[name] = tuple(values)
-    return ProfileSpec(at, out)
+    spread = {}
+    for f, values in (p.spread or {}).items():
+        where = (*path, "spread", f)
+        if f not in out:
+            raise doc.error(f"a spread for '{f}', which the profile's features do not have", where)
+        if len(values) != len(at):
+            raise doc.error(f"{len(values)} values for {len(at)} fractions in 'at'", where)
+        spread[f] = tuple(values)
+    heading = None
+    if p.heading is not None:
+        if len(p.heading) != len(at):
+            raise doc.error(
+                f"{len(p.heading)} headings for {len(at)} fractions in 'at'", (*path, "heading")
+            )
+        heading = tuple(p.heading)
+    return ProfileSpec(at, out, spread, heading)
 
 
 __all__ = ["BEHAVIORS", "FsmFile", "FsmSpec", "distance_chain", "parse_fsm", "read_fsm"]

@@ -56,11 +56,12 @@ from itertools import pairwise
 
 import numpy as np
 
-from ima.geometry import circular_mean
+from ima.geometry import circular_mean, wrap
 from sequencer.features.candidates import is_candidate, is_relative
 from sequencer.features.detectors import Detector, DetectorSpec
 from sequencer.features.heading import LearnedHeading, learned_heading
 from sequencer.learn.exemplar import Exemplar
+from sequencer.learn.normalise import Normalised
 from sequencer.learn.select import RESPONSE, Selection
 from sequencer.learn.trial import Trial, odometer
 
@@ -71,6 +72,7 @@ MAX_FRACTION = 0.4  # of the mean distance in the state, beyond the longest demo
 END_FRACTION = 0.6  # the same for the end: where the final state began is a boundary's estimate
 ARM_MIN = 0.5  # m
 PROFILE_POINTS = 8  # places along an episode where its profile samples the exemplar
+TURNED = 0.35  # rad: a turn that turns this much is placed along by its angle, not its distance
 
 
 @dataclass(frozen=True)
@@ -101,32 +103,136 @@ class EpisodeNode:
     ends_on: list[str] = field(default_factory=list)
     heading: LearnedHeading | None = None
     profile: Profile | None = None
+    rotation: Stats | None = None
 
 
 @dataclass(frozen=True)
 class Profile:
     """The exemplar's features at fractions ``at`` of an episode (bin means, circular where the
-    feature is)."""
+    feature is); ``spread``: how far the trials stray from them there (the filter sequencer's
+    observation noise); ``heading``: the yaw the trials held there, in the route's frame."""
 
     at: tuple[float, ...]
     values: dict[str, tuple[float, ...]]
+    spread: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    heading: tuple[float, ...] | None = None
 
 
 def episode_profile(
-    mean: np.ndarray, periods: np.ndarray, columns: Mapping[str, int], points: int = PROFILE_POINTS
+    mean: np.ndarray,
+    periods: np.ndarray,
+    columns: Mapping[str, int],
+    points: int = PROFILE_POINTS,
+    trials: np.ndarray | None = None,
+    heading: np.ndarray | None = None,
+    place: np.ndarray | None = None,
 ) -> Profile:
     """The profile of one episode's exemplar ``mean`` (n, F): ``points`` equal bins (fewer when
-    the episode is shorter), each feature's mean over each bin."""
+    the episode is shorter), each feature's mean over each bin.
+
+    Args:
+        mean: the exemplar over the episode, (n, F).
+        periods: each column's circular period (NaN for a linear one).
+        columns: the profiled features and their columns.
+        points: how many bins at most.
+        trials: the normalised trials over the episode, (M, n, F): gives each bin's spread, the
+            RMS over trials and samples of their (wrapped) difference from the bin's mean.
+        heading: each trial's yaw over the episode in the route's frame, (M, n): its bin means.
+        place: how far along the episode each sample is, as a fraction of its progress (of the
+            distance driven, the angle turned): each bin's ``at`` is its mean, so that a live
+            place read off odometry finds the bin it is in however the speed varied. Without
+            it, the fraction of the samples.
+
+    Returns:
+        The profile, with ``spread`` and ``heading`` where their inputs were given.
+    """
     n = len(mean)
     k = max(1, min(points, n))
     edges = np.linspace(0, n, k + 1).round().astype(int)
+    spans = list(pairwise(edges))
+    if place is None:
+        at = [float((a + b) / 2 / n) for a, b in spans]
+    else:
+        at = [float(place[a:b].mean()) for a, b in spans]
+    if n >= 3:  # the episode's two ends too: what the robot sees as it crosses a boundary
+        spans = [(0, 1), *spans, (n - 1, n)]
+        at = [0.0, *(float(np.clip(a, 1e-3, 1 - 1e-3)) for a in at), 1.0]
+    for i in range(1, len(at)):  # strictly ascending, as the file requires
+        at[i] = max(at[i], at[i - 1] + 1e-4)
+    at = [min(a, 1.0 - 1e-4 * (len(at) - 1 - i)) for i, a in enumerate(at)]
     values: dict[str, tuple[float, ...]] = {}
+    spread: dict[str, tuple[float, ...]] = {}
     for f, j in columns.items():
         p = float(periods[j])
-        bins = [mean[a:b, j] for a, b in pairwise(edges)]
-        values[f] = tuple(float(circular_mean(x, p) if np.isfinite(p) else x.mean()) for x in bins)
-    at = tuple(float((a + b) / 2 / n) for a, b in pairwise(edges))
-    return Profile(at, values)
+        bins = [mean[a:b, j] for a, b in spans]
+        centre = [float(circular_mean(x, p) if np.isfinite(p) else x.mean()) for x in bins]
+        values[f] = tuple(centre)
+        if trials is not None:
+            sd = []
+            for (a, b), c in zip(spans, centre, strict=True):
+                d = trials[:, a:b, j] - c
+                if np.isfinite(p):
+                    d = wrap(d, p)
+                sd.append(float(np.sqrt(np.nanmean(d**2))) if np.isfinite(d).any() else 0.0)
+            spread[f] = tuple(sd)
+    track = None
+    if heading is not None:
+        track = tuple(
+            float(wrap(circular_mean(heading[:, a:b].ravel(), 2 * np.pi))) for a, b in spans
+        )
+    return Profile(tuple(at), values, spread, track)
+
+
+def progress_track(
+    trials: Mapping[str, Trial],
+    spans: Mapping[str, tuple[int, int]],
+    n: int,
+    turned: np.ndarray | None = None,
+) -> np.ndarray:
+    """How far along an episode each of its ``n`` normalised samples is, as a fraction: of the
+    distance driven (each trial's odometer over its span, resampled as the features are, then
+    averaged), or of the angle turned when ``turned`` (the trials' yaw tracks, (M, n)) is
+    given."""
+    fractions = []
+    if turned is not None:
+        for h in turned:
+            u = np.unwrap(h) - np.unwrap(h)[0]
+            total = u[-1]
+            fractions.append(u / total if abs(total) > 1e-6 else np.linspace(0.0, 1.0, n))
+    else:
+        for t, (a, b) in spans.items():
+            odo = odometer(trials[t])[a:b]
+            odo = odo - odo[0] if len(odo) else odo
+            if len(odo) < 2 or odo[-1] <= 1e-6:
+                fractions.append(np.linspace(0.0, 1.0, n))
+                continue
+            x = np.linspace(0.0, len(odo) - 1, n)
+            fractions.append(np.interp(x, np.arange(len(odo)), odo / odo[-1]))
+    return np.clip(np.mean(fractions, axis=0), 0.0, 1.0)
+
+
+HEADING_SIGNALS = ("odom.theta", "dmu.yaw")  # the yaw the heading track is read from
+
+
+def route_headings(nz: Normalised) -> np.ndarray | None:
+    """Each trial's yaw along the normalised route, (M, L), in the route's frame: 0 is the way
+    its first leg ran (the trial's circular mean yaw over the first episode), so that the
+    trials' own start headings cancel. None without odometry or DMU yaw."""
+    name = next((n for n in HEADING_SIGNALS if n in nz.names), None)
+    if name is None:
+        return None
+    yaw = nz.data[:, :, nz.column(name)]
+    if not np.isfinite(yaw).all():
+        return None
+    first = nz.lengths[0]
+    ref = circular_mean(yaw[:, :first], 2 * np.pi, axis=1)
+    return np.asarray(wrap(yaw - ref[:, None]), dtype=float)
+
+
+def rotation_of(headings: np.ndarray) -> Stats:
+    """How far the trials turned over an episode (rad, left positive): (M, n) yaw tracks."""
+    turned = [float(np.unwrap(h)[-1] - np.unwrap(h)[0]) if len(h) else 0.0 for h in headings]
+    return Stats.of(turned)
 
 
 @dataclass
@@ -234,6 +340,7 @@ def build_chain(
     first = next(iter(trials.values()))
     salient = sorted({n for names in selection.salient.values() for n in names})
     watched = [n for n in (salient or nz.names) if not _relative(n)]
+    headings = route_headings(nz)
     nodes: list[EpisodeNode] = []
     for k, (label, off, n) in enumerate(zip(nz.labels, nz.offsets, nz.lengths, strict=True)):
         motor = ex.motor[off : off + n]
@@ -252,6 +359,15 @@ def build_chain(
                 [trials[t].signals["compass"][slice(*eps[k])] for t, eps in episodes.items()]
             )
         columns = {f: nz.column(f) for f in watched}
+        track = None if headings is None else headings[:, off : off + n]
+        rotation = None if track is None else rotation_of(track)
+        spans = {t: eps[k] for t, eps in episodes.items()}
+        if behavior == "stop":
+            place = None  # standing: the fraction of the time
+        elif behavior == "turn" and rotation is not None and abs(rotation.mean) >= TURNED:
+            place = progress_track(trials, spans, n, turned=track)
+        else:
+            place = progress_track(trials, spans, n)
         nodes.append(
             EpisodeNode(
                 k + 1,
@@ -263,7 +379,15 @@ def build_chain(
                 Stats.of(distances),
                 sig,
                 heading=heading,
-                profile=episode_profile(ex.mean[off : off + n], nz.periods, columns),
+                profile=episode_profile(
+                    ex.mean[off : off + n],
+                    nz.periods,
+                    columns,
+                    trials=nz.data[:, off : off + n],
+                    heading=track,
+                    place=place,
+                ),
+                rotation=rotation,
             )
         )
     links = []

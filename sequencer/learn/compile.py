@@ -13,7 +13,7 @@ import yaml
 
 from sequencer.features.detectors import DetectorSpec
 from sequencer.fsm.spec import VERSION
-from sequencer.learn.chain import END_FRACTION, Chain, distance_bounds
+from sequencer.learn.chain import END_FRACTION, Chain, Profile, distance_bounds
 
 
 def _r(x: float) -> float:
@@ -33,6 +33,18 @@ def _guard(g: DetectorSpec) -> dict[str, Any]:
         "confirm": int(g.confirm),
         "weight": _r(g.weight),
     }
+
+
+def _profile(p: Profile) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "at": [_r(a) for a in p.at],
+        "features": {f: [_r(v) for v in vs] for f, vs in p.values.items()},
+    }
+    if p.spread:
+        out["spread"] = {f: [_r(v) for v in vs] for f, vs in p.spread.items()}
+    if p.heading is not None:
+        out["heading"] = [_r(h) for h in p.heading]
+    return out
 
 
 def _window(chain: Chain) -> dict[str, float]:
@@ -71,17 +83,11 @@ def compile_chain(chain: Chain) -> dict[str, Any]:
                     else {}
                 ),
                 **(
-                    {
-                        "profile": {
-                            "at": [_r(a) for a in n.profile.at],
-                            "features": {
-                                f: [_r(v) for v in vs] for f, vs in n.profile.values.items()
-                            },
-                        }
-                    }
-                    if n.profile is not None
+                    {"rotation": {"mean": _r(n.rotation.mean), "std": _r(n.rotation.std)}}
+                    if n.rotation is not None
                     else {}
                 ),
+                **({"profile": _profile(n.profile)} if n.profile is not None else {}),
             }
             for n in chain.nodes
         ],

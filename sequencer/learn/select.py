@@ -78,19 +78,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ima.errors import ImaError
-from ima.messages import DMU_COMPONENTS
-from sequencer.features.candidates import is_candidate, is_relative
+from sequencer.features.candidates import SELF_MOTION, is_candidate, is_relative
 from sequencer.learn.scoring import QUARTER_TURN, BoundaryScores, Scores
 from sequencer.learn.uniqueness import UniquenessResult, approach_spans, check
 
 PRECURSOR, RESPONSE = "precursor", "response"
 MAX_WEIGHT = 100.0  # a guard's raw weight: its separation, capped (zero spread gives infinity)
 CRITERIA = ("ranked", "thesis")
-#: the DMU's velocities, accelerations and rates: the robot's own motion, what the motor command
-#: does, never what announces it (salient as responses, never guards)
-SELF_MOTION = frozenset(
-    f"dmu.{c}" for c in DMU_COMPONENTS if c not in ("x", "y", "z", "roll", "pitch", "yaw")
-)
 
 
 @dataclass(frozen=True)
