@@ -4,6 +4,7 @@ lanes of a corridor apart, and a corner the behaviour turned early is recovered.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -64,7 +65,7 @@ def chain(*states: StateSpec) -> FsmSpec:
         states=states,
         transitions=tuple(
             TransitionSpec(a.name, b.name, i + 1, 0.5, ())
-            for i, (a, b) in enumerate(zip(states, states[1:], strict=False))
+            for i, (a, b) in enumerate(itertools.pairwise(states))
         ),
         end=EndSpec(states[-1].name, (), states[-1].distance["mean"], 0.3),
     )
