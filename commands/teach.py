@@ -8,7 +8,8 @@ and starts at the route's start moved by a small seeded perturbation, so the tri
 graph inline paced to the wall clock, so a person drives from this terminal.
 
 A scripted operator never gives up, so every trial has a time limit (3x the route's length at
-the operator's cruise speed, or ``--time-limit``); a trial that hits it is reported, not hidden.
+the trial's cruise speed, a fraction of the robot's own top speed, or ``--time-limit``); a trial
+that hits it is reported, not hidden.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from agents.environment.foxglove import attach_foxglove
-from agents.sequence.operator import route_time_limit
+from agents.sequence.operator import robot_operator, teach_time_limit
 from commands.harness.trial import SUCCESS_RADIUS, set_robot, world_ref
 from commands.live_flags import add_live_flags
 from commands.progress import Progress
@@ -38,7 +39,6 @@ from ima.inline import InlineRunner
 from ima.messages import Message, Pose2D
 from ima.robot import load_robot
 from sims.operator_styles import OPERATOR_STYLES
-from sims.operators import ScriptedOperator
 from sims.world import Route, World
 from sims.world_file import load_world
 
@@ -160,9 +160,9 @@ def trial_graph(
         },
     }
     if not keyboard:
-        habits = ScriptedOperator(route.waypoints, route.target, plan.operator, seed).habits
-        limit = plan.time_limit or route_time_limit(route.length, float(habits["cruise_speed"]))  # type: ignore[arg-type]
-        meta["operator_habits"] = habits
+        operator = robot_operator(route, plan.operator, seed, plan.robot)
+        limit = plan.time_limit or teach_time_limit(route, operator)
+        meta["operator_habits"] = operator.habits
         meta["time_limit"] = limit
         overrides["operator"] = {
             "world": plan.world,

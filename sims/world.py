@@ -18,6 +18,8 @@ import numpy as np
 from ima.geometry import path_length
 from sims.lighting import Lighting, LightZone
 
+LOOP_GAP = 3.0  # m: target this close to the start: a robot 1.5 m from both stood still
+
 
 @dataclass(frozen=True)
 class Material:
@@ -120,6 +122,19 @@ class Route:
     @property
     def length(self) -> float:
         return path_length(self.waypoints)
+
+    @property
+    def checkpoint(self) -> tuple[float, float] | None:
+        """The waypoint a run must pass on a route that ends where it started (its target
+        within :data:`LOOP_GAP` of its start): the inner one farthest from the target, so
+        that standing still at the start is not arriving. ``None`` on any other route."""
+        start = np.asarray(self.start[:2], dtype=float)
+        target = np.asarray(self.target, dtype=float)
+        inner = self.waypoints[1:-1]
+        if float(np.hypot(*(target - start))) > LOOP_GAP or not len(inner):
+            return None
+        far = inner[int(np.argmax(np.hypot(*(inner - target).T)))]
+        return float(far[0]), float(far[1])
 
 
 @dataclass

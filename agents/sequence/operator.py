@@ -24,6 +24,7 @@ from ima.errors import ImaError
 from ima.messages import Message, Pose2D, Twist
 from ima.robot import load_robot
 from sims.operators import ScriptedOperator
+from sims.world import Route
 from sims.world_file import load_world
 
 Outcome = Literal["driving", "stopped", "timed out"]
@@ -32,6 +33,31 @@ Outcome = Literal["driving", "stopped", "timed out"]
 def route_time_limit(length: float, cruise_speed: float, factor: float = 3.0) -> float:
     """How long a trial may take before it counts as lost: ``factor`` x length / speed."""
     return factor * length / max(cruise_speed, 1e-3) + 10.0
+
+
+def robot_operator(route: Route, style: str, seed: int, robot: str) -> ScriptedOperator:
+    """The scripted operator of one trial, its keys scaled to the robot's own speed limits
+    (a TurtleBot's 0.22 m/s, not Scooter's 0.5), as teleop_twist_keyboard is set up per robot.
+
+    Args:
+        route: the route the operator drives.
+        style: the operator style's name.
+        seed: the trial's seed (the operator's habits are drawn from it).
+        robot: a built-in robot's name or a robot description file.
+
+    Returns:
+        The operator, not yet driving.
+    """
+    base = load_robot(robot).base
+    return ScriptedOperator(
+        route.waypoints, route.target, style, seed, max_v=base.max_v, max_omega=base.max_omega
+    )
+
+
+def teach_time_limit(route: Route, operator: ScriptedOperator) -> float:
+    """The time limit of a scripted trial: 3x the route's length at this trial's own cruise
+    speed (so from the robot the operator drives), plus 10 s."""
+    return route_time_limit(route.length, float(operator.habits["cruise_speed"]))  # type: ignore[arg-type]
 
 
 class ScriptedOperatorAgent(Agent):
@@ -50,7 +76,7 @@ class ScriptedOperatorAgent(Agent):
         rate: float = 10.0
         robot: str = "scooter"  # whose speed limits the operator drives within
         linger: float = 1.0  # s of stop sent after the operator stopped, before the graph ends
-        time_limit: float = 0.0  # s; 0: 3x the route's length at the style's cruise speed
+        time_limit: float = 0.0  # s; 0: 3x the route's length at the trial's cruise speed
 
     def setup(self) -> None:
         p = self.params
@@ -64,17 +90,8 @@ class ScriptedOperatorAgent(Agent):
                 hint=f"routes: {', '.join(world.routes)}",
             )
         self.route = route
-        base = load_robot(p.robot).base
-        self.operator = ScriptedOperator(
-            route.waypoints,
-            route.target,
-            p.style,
-            p.seed,
-            max_v=base.max_v,
-            max_omega=base.max_omega,
-        )
-        cruise = float(self.operator.habits["cruise_speed"])  # type: ignore[arg-type]
-        self.time_limit = p.time_limit or route_time_limit(route.length, cruise)
+        self.operator = robot_operator(route, p.style, p.seed, p.robot)
+        self.time_limit = p.time_limit or teach_time_limit(route, self.operator)
         self.outcome: Outcome = "driving"
         self._start: float | None = None
         self._stopped_at: float | None = None

@@ -2,9 +2,12 @@
 
 Each case is a taught model and an evaluation: fgh3 routes 1-4, route 1's model on the second
 floor (fgh2), the campus sidewalk, fgh3 route 1 with 15 % wheel slip, fgh3 route 1 with every
-leg 30 % longer than taught (changed geometry, :mod:`sims.stretch`), and fgh3 route 1 taught by
-the hasty and by the jerky operator. Every policy of :class:`~commands.harness.trial.Policy`
-runs from the same seeded starts, under the same drive, motor schema and reflexes:
+leg 30 % longer than taught (changed geometry, :mod:`sims.stretch`), fgh3 route 1 taught by
+the hasty and by the jerky operator, and the routes unlike those corridor corners
+(:data:`NEW_KINDS`: three turns, a U-turn at a dead end, a turn marked only by a panel, a park
+path with walkers, the TurtleBot's 1 m maze and a loop), each taught with five careful trials.
+Every policy of :class:`~commands.harness.trial.Policy` runs from the same seeded starts, under
+the same drive, motor schema and reflexes:
 
 * ``learned``: the learned FSM;
 * ``odometry``: the mean path on odometry, laid where the FSM's start matching finds the robot
@@ -47,6 +50,20 @@ class Case:
     operator: str = "careful"
     lighting: str | None = None
     options: dict[str, Any] = field(default_factory=dict)
+    robot: str = "scooter"
+    quick: bool = True  # run under ``--quick`` too
+
+
+#: Routes unlike the built-in corridor corners (issue 23), each taught and driven on its own
+#: world: (case, world, route, robot). Under ``--quick`` only the first runs.
+NEW_KINDS = (
+    ("threeturn", "threeturn", "three_turns", "scooter"),
+    ("deadend", "deadend", "u_turn", "scooter"),
+    ("panel", "panel", "into_hall", "scooter"),
+    ("park", "park", "hedge_path", "scooter"),
+    ("maze", "maze", "left_right", "turtlebot3"),
+    ("loop", "loop", "round_the_block", "scooter"),
+)
 
 
 def cases() -> list[Case]:
@@ -64,6 +81,10 @@ def cases() -> list[Case]:
         ),
         Case("hasty", r1, *r1, operator="hasty"),
         Case("jerky", r1, *r1, operator="jerky"),
+        *(
+            Case(name, (world, route), world, route, robot=robot, quick=i == 0)
+            for i, (name, world, route, robot) in enumerate(NEW_KINDS)
+        ),
     ]
 
 
@@ -72,7 +93,7 @@ def model_of(ws: Workspace, case: Case) -> Model:
         from commands.experiments.outdoor import campus_model
 
         return campus_model(ws)
-    return route_model(ws, *case.taught, operator=case.operator)
+    return route_model(ws, *case.taught, operator=case.operator, robot=case.robot)
 
 
 def run(ws: Workspace) -> dict[str, Any]:
@@ -83,6 +104,8 @@ def run(ws: Workspace) -> dict[str, Any]:
     figures: list[str] = []
     salient: dict[str, int] = {}
     for case in cases():
+        if ws.quick and not case.quick:
+            continue
         model = model_of(ws, case)
         results = []
         for policy in POLICIES:
@@ -96,6 +119,7 @@ def run(ws: Workspace) -> dict[str, Any]:
                 policy="odometry" if oracle else policy,
                 lighting=case.lighting,
                 oracle_start=oracle,
+                robot=case.robot,
                 **case.options,
             )
             r.policy = policy

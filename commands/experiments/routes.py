@@ -19,10 +19,13 @@ SIMILAR_FLOOR = ("fgh2", "route1")
 BASELINES = ("replay", "odometry")
 
 
-def route_model(ws: Workspace, world: str, route: str, operator: str = "careful") -> Model:
+def route_model(
+    ws: Workspace, world: str, route: str, operator: str = "careful", robot: str = "scooter"
+) -> Model:
     """Five teach trials of a route (three under ``--quick``), learned; shared by name."""
-    trials = ws.trials(world, route, ws.n(5, 3), operator=operator)
-    return ws.learn(f"{world}_{route}_{operator}", trials)
+    trials = ws.trials(world, route, ws.n(5, 3), operator=operator, robot=robot)
+    name = f"{world}_{route}_{operator}" + ("" if robot == "scooter" else f"_{robot}")
+    return ws.learn(name, trials)
 
 
 def run(ws: Workspace) -> dict[str, Any]:

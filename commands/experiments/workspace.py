@@ -81,9 +81,17 @@ class Workspace:
     # --- teach -----------------------------------------------------------------------------
 
     def data_folder(
-        self, world: str, route: str, operator: str, seed: int, lighting: str | None
+        self,
+        world: str,
+        route: str,
+        operator: str,
+        seed: int,
+        lighting: str | None,
+        robot: str = "scooter",
     ) -> Path:
         tag = f"{world}_{route}_{operator}_{lighting or 'default'}_s{seed}"
+        if robot != "scooter":
+            tag += f"_{Path(robot).stem}"
         return self.out / "data" / f"{tag}_{world_digest(world)}"
 
     def trials(
@@ -94,15 +102,17 @@ class Workspace:
         operator: str = "careful",
         seed: int = 0,
         lighting: str | None = None,
+        robot: str = "scooter",
     ) -> list[Trial]:
         """The first ``n`` scripted teach trials of a recipe (seeds ``seed .. seed + n - 1``),
-        taught now unless the folder already holds them."""
+        taught now with ``robot`` unless the folder already holds them."""
         from sequencer.learn.dataset import load_trials
 
-        folder = self.data_folder(world, route, operator, seed, lighting)
+        folder = self.data_folder(world, route, operator, seed, lighting, robot)
         have = sorted(folder.glob("trial_*.mcap")) if folder.is_dir() else []
         if len(have) < n:
-            self.say(f"teach {world}/{route}: {n} trial(s), {operator}, seeds {seed}..")
+            who = operator if robot == "scooter" else f"{operator}, {robot}"
+            self.say(f"teach {world}/{route}: {n} trial(s), {who}, seeds {seed}..")
             log = io.StringIO()
             plan = TeachPlan(
                 world=world,
@@ -113,6 +123,7 @@ class Workspace:
                 seed=seed,
                 lighting=lighting,
                 overwrite=True,
+                robot=robot,
             )
             results = teach(plan, log)
             (folder / "teach.log").write_text(log.getvalue())

@@ -327,6 +327,7 @@ class TrialRun:
     time: float  # simulated s
     wall_seconds: float
     target: tuple[float, float]
+    checkpoint: tuple[float, float] | None = None  # a loop's point to pass (Route.checkpoint)
 
     @property
     def final(self) -> Pose | None:
@@ -342,8 +343,20 @@ class TrialRun:
 
     @property
     def success(self) -> bool:
-        """Within :data:`SUCCESS_RADIUS` of the route's target when the run ended."""
-        return self.final_error <= SUCCESS_RADIUS
+        """Within :data:`SUCCESS_RADIUS` of the route's target when the run ended (and, on a
+        route that ends where it started, having passed within it of the route's checkpoint)."""
+        return self.final_error <= SUCCESS_RADIUS and self.passed_checkpoint
+
+    @property
+    def passed_checkpoint(self) -> bool:
+        """Whether the run came within :data:`SUCCESS_RADIUS` of the route's checkpoint (true
+        on a route that has none)."""
+        if self.checkpoint is None:
+            return True
+        if not len(self.trajectory):
+            return False
+        gaps = np.hypot(*(self.trajectory[:, :2] - np.asarray(self.checkpoint)).T)
+        return bool(gaps.min() <= SUCCESS_RADIUS)
 
     @property
     def end_state(self) -> str:
@@ -391,6 +404,7 @@ def run_trial(
         time=duration,
         wall_seconds=time.monotonic() - wall0,
         target=route.target,
+        checkpoint=route.checkpoint,
     )
 
 

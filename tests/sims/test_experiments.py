@@ -256,7 +256,32 @@ def test_the_comparison_covers_every_case_and_policy_the_goal_names():
     assert names == [
         "fgh3_route1", "fgh3_route2", "fgh3_route3", "fgh3_route4", "fgh2", "campus",
         "slip", "changed_geometry", "hasty", "jerky",
+        "threeturn", "deadend", "panel", "park", "maze", "loop",
     ]  # fmt: skip
     assert set(POLICIES) == {"learned", "replay", "odometry", "odometry-oracle", "distance-chain"}
     longer = next(c for c in cases() if c.name == "changed_geometry")
     assert [s.factor for s in longer.options["stretch"]] == [1.3, 1.3]
+
+
+def test_the_routes_unlike_the_corridor_corners_are_cases_on_their_own_worlds():
+    from commands.experiments.comparison import cases
+    from sims.world_file import load_world
+
+    new = {c.name: c for c in cases()[10:]}
+    for case in new.values():
+        assert case.taught == (case.world, case.route) and case.operator == "careful"
+        assert case.route in load_world(case.world).routes
+        assert not case.options and case.lighting is None  # the route's own lighting
+    assert {n: c.robot for n, c in new.items() if c.robot != "scooter"} == {"maze": "turtlebot3"}
+    # --quick keeps one of them, so a smoke run stays short; the full run has every one
+    assert [c.name for c in cases() if c.quick][10:] == ["threeturn"]
+    assert all(c.quick for c in cases()[:10])
+
+
+def test_the_workspace_keeps_another_robots_trials_apart(tmp_path):
+    from commands.experiments.workspace import Workspace
+
+    ws = Workspace(tmp_path)
+    scooter = ws.data_folder("maze", "left_right", "careful", 0, None)
+    turtle = ws.data_folder("maze", "left_right", "careful", 0, None, robot="turtlebot3")
+    assert scooter != turtle and "turtlebot3" in turtle.name and "turtlebot3" not in scooter.name
