@@ -200,9 +200,7 @@ def _link_graph(spec: TrialSpec) -> Graph:
     agents["features"]["rate"] = 1.0 / read_fsm(spec.fsm).tau
     agents["features"]["params"].pop("rate", None)
     path = str(Path(spec.fsm).resolve())
-    agents["sequencer"]["params"].update(
-        fsm=path, start=spec.start_state, sequencer=spec.sequencer
-    )
+    agents["sequencer"]["params"].update(fsm=path, start=spec.start_state, sequencer=spec.sequencer)
     set_robot(agents, spec.robot)
     limit = spec.time_limit
     if limit is None:

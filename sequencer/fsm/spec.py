@@ -44,8 +44,9 @@ from the exemplar there) and ``heading`` (the yaw the trials held there, relativ
 route's first leg) are what the filter sequencer (:mod:`sequencer.fsm.filter`) weighs the live
 features and yaw by; ``rotation`` is how far a turn turned. ``end``: the route ends ``lead``
 metres after the end guards' vote reaches ``vote`` with the distance in the final state within
-``[arm, max]`` (before ``arm``, on strong evidence only), else at ``max`` on distance (without guards: at
-``mean``; without ``arm``/``max``: from the start of the state to ``mean + tolerance``). See
+``[arm, max]`` (before ``arm``, on strong evidence only), else at ``max`` on distance (without
+guards: at ``mean``; without ``arm``/``max``: from the start of the state to ``mean +
+tolerance``). See
 :mod:`sequencer.fsm.runtime`.
 
 Names are looked up in registries, never imported: a behaviour must be in
