@@ -16,7 +16,9 @@ corridor axis angle in the robot frame. Linearised about the centre line this is
 overshoot. Where one side is open (a door, a side corridor) the centre line
 is unknown, so the robot holds the corridor heading it last measured; until it has measured one
 (at the start of a straight, put down or just out of a turn, beside an open side, its own
-heading may be well off the corridor's), it keeps parallel to the one wall it sees.
+heading may be well off the corridor's), it keeps parallel to the one wall it sees. Once it
+holds a heading (measured, or given by the sequencer), a wall whose line leaves that heading by
+more than ``axis_tolerance`` is not taken for the corridor's side.
 """
 
 from __future__ import annotations
@@ -50,8 +52,11 @@ class MoveForwardParams:
     side_max: float = 2.5
     min_points: int = 5
     min_span: float = 0.8
+    axis_tolerance: float = 0.3
 
     def __post_init__(self) -> None:
+        if not 0.0 < self.axis_tolerance <= math.pi:
+            raise ParamError("axis_tolerance must be in (0, pi] rad", "axis_tolerance")
         if not 0.0 <= self.look_min < self.look_max:
             raise ParamError("need 0 <= look_min < look_max", "look_min")
         if not 0.0 <= self.side_min < self.side_max:
@@ -124,6 +129,8 @@ def move_forward(
     if state is None:
         state = HeadingHold(heading, known=False)
     left, right = corridor_walls(perception, params)
+    if state.known and state.heading is not None and heading is not None:
+        left, right = (_along(w, heading, state.heading, params) for w in (left, right))
     one = left if right is None else right if left is None else None
     if left is not None and right is not None:
         y_centre = 0.5 * (left.offset + right.offset)
@@ -146,6 +153,19 @@ def move_forward(
         omega = 0.0
     omega = float(np.clip(omega, -params.max_omega, params.max_omega))
     return Command(params.v, omega), state
+
+
+def _along(
+    wall: Wall | None, heading: float, axis: float, params: MoveForwardParams
+) -> Wall | None:
+    """The wall if it runs along the heading held (within ``axis_tolerance``), else None: a
+    door frame, a room behind an opening, a hedge's end or a bend of a narrow corridor does not
+    pull a straight off the heading it was given."""
+    if wall is None:
+        return None
+    return (
+        wall if abs(wrap(heading + math.atan(wall.slope) - axis)) <= params.axis_tolerance else None
+    )
 
 
 # --- turn ------------------------------------------------------------------------------------

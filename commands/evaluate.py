@@ -19,7 +19,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from commands.harness.evaluation import DEFAULT_SEQUENCER, POLICIES, SEQUENCERS
+from commands.harness.evaluation import POLICIES
+from commands.harness.trial import DEFAULT_SEQUENCER, SEQUENCERS
 
 
 def side_by_side(summaries: list[dict[str, Any]]) -> str:

@@ -15,7 +15,14 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from commands.harness.trial import SUCCESS_RADIUS, Ending, TrialSpec, run_trial
+from commands.harness.trial import (
+    DEFAULT_SEQUENCER,
+    SEQUENCERS,
+    SUCCESS_RADIUS,
+    Ending,
+    TrialSpec,
+    run_trial,
+)
 from commands.live_flags import add_live_flags
 from ima.errors import ImaError
 from sequencer.fsm.events import StateChange, describe
@@ -46,6 +53,7 @@ def _run(args: argparse.Namespace) -> int:
         connect=tuple(args.connect),
         truth=args.truth,
         foxglove=args.foxglove,
+        sequencer=args.sequencer,
     )
     where = "inline" if args.inline else "as processes"
     if trial.link is not None:
@@ -92,6 +100,12 @@ def register(subparsers: Any) -> None:
         help="initial | auto (where the live features best match the learned ones) | a state name",
     )
     p.add_argument("--inline", action="store_true", help="all agents in one process")
+    p.add_argument(
+        "--sequencer",
+        choices=SEQUENCERS,
+        default=DEFAULT_SEQUENCER,
+        help="run the FSM by its guards (fsm) or by a belief over its chain (filter)",
+    )
     p.add_argument(
         "--time-limit", type=float, default=None, help="seconds at most (the robot's with --link)"
     )

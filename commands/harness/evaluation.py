@@ -37,6 +37,8 @@ import numpy as np
 
 from commands.harness.pool import TrialPool
 from commands.harness.trial import (
+    DEFAULT_SEQUENCER,
+    SEQUENCERS,
     SUCCESS_RADIUS,
     Ending,
     Policy,
@@ -52,8 +54,6 @@ from sims.world_file import load_world
 
 Progress = Callable[[str], None]
 POLICIES = tuple(p.value for p in Policy)
-SEQUENCERS = ("fsm", "filter")  # how the learned FSM is run: its guards, or its belief
-DEFAULT_SEQUENCER = "fsm"
 
 
 @dataclass(frozen=True)

@@ -92,6 +92,10 @@ def ending_of(stop: Stop) -> Ending:
     return Ending.INTERRUPTED
 
 
+SEQUENCERS = ("fsm", "filter")  # how the learned FSM is run: its guards, or its belief
+DEFAULT_SEQUENCER = "fsm"
+
+
 @dataclass(frozen=True)
 class TrialSpec:
     """One trial: the model (its ``fsm.yaml``, with ``exemplar.npz`` beside it), the policy, the
@@ -123,7 +127,7 @@ class TrialSpec:
     connect: tuple[str, ...] = ()  # the link's endpoints (default: the graph's, loopback)
     truth: bool = False  # the robot publishes a ground-truth pose (else: odometry from start)
     foxglove: int | None = None  # serve the trial's topics to Foxglove on this port
-    sequencer: str = "fsm"  # the learned FSM run by its guards (fsm) or its belief (filter)
+    sequencer: str = DEFAULT_SEQUENCER  # the FSM run by its guards (fsm) or its belief (filter)
 
     @property
     def model(self) -> Path:
