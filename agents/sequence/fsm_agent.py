@@ -17,6 +17,10 @@ file is loaded into the running graph with the ``load_fsm`` service (``Status`` 
 was restarted mid-route (``self.restarted``) starts as ``auto`` whatever ``start`` says: it
 resumes where the robot is, not from the route's beginning.
 
+A turn that the drive refuses (its status says ``turn_blocked``: the body's corners would swing
+onto an echo) is not crept along in silence: after a second of refusal the robot backs off and
+turns again (:mod:`behaviors.turn_recovery`); the heartbeat counts these vetoes.
+
 A straight state with a learned compass heading holds it: every tick the heading set point of
 ``move_forward`` is the learned heading seen from the live compass and yaw
 (:meth:`FsmRuntime.heading_setpoint`); walls on both sides still take precedence there.
@@ -33,6 +37,7 @@ from pydantic import Field
 
 from behaviors.basic import HeadingHold
 from behaviors.perception import Perception
+from behaviors.turn_recovery import RecoveryParams, TurnRecovery
 from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError
 from ima.config.types import Hz
@@ -73,6 +78,7 @@ class SequencerAgent(Agent):
         "dmu": Input(Dmu),
         "compass": Input(Compass),
         "odom": Input(Odometry),
+        "drive": Input(Status),
     }
     outputs: ClassVar[dict[str, type[Message]]] = {
         "cmd": Twist,
@@ -149,6 +155,7 @@ class SequencerAgent(Agent):
         self._distance = 0.0
         self._last_xy: tuple[float, float] | None = None
         self._ended = False
+        self.recovery = TurnRecovery(RecoveryParams())
 
     def load_fsm(self, msg: Message) -> Status:
         """Service: load another FSM file into the running graph and start its route."""
@@ -221,16 +228,27 @@ class SequencerAgent(Agent):
             if target is not None:  # a learned compass heading: hold it, not the entry heading
                 self._behavior_state = HeadingHold(target)
         cmd, self._behavior_state = spec.step(perception, params, self._behavior_state)
+        if spec.name == "turn":  # a turn the drive refuses: back off, then turn again
+            override = self.recovery.step(self.now(), self._turn_refused())
+            cmd = override if override is not None else cmd
+        else:
+            self.recovery.reset()
         self.publish("cmd", Twist(v=cmd.v, omega=cmd.omega))
         dt, dd = rt.elapsed
         heartbeat: dict[str, Any] = {
             "elapsed": round(dt, 4),
             "distance": round(dd, 4),
             "behavior": spec.name,
+            "vetoes": self.recovery.vetoes,
         }
         if isinstance(rt, FilterRuntime):
             heartbeat["belief"] = rt.summary()
         self.publish("state", StateEvent(state=rt.state, evidence=heartbeat))
+
+    def _turn_refused(self) -> bool:
+        """Whether the drive's last word was that it refused the commanded rotation."""
+        msg = self.latest.get("drive")
+        return isinstance(msg, Status) and bool(msg.data.get("turn_blocked"))
 
     def _begin(self, sample: dict[str, float], yaw: float | None) -> None:
         rt = self.runtime
@@ -282,7 +300,8 @@ class SequencerAgent(Agent):
     def _end(self, event: Transition) -> None:
         self._stop()
         reason = f"route done in {event.source} ({event.kind})"
-        self.publish("status", Status(level="info", text=reason, data={"done": event.evidence}))
+        data = {"done": event.evidence, "vetoes": self.recovery.vetoes}
+        self.publish("status", Status(level="info", text=reason, data=data))
         if self.params.stop_graph:
             self.stop_graph(reason, code=StopCode.ROUTE_DONE)
 

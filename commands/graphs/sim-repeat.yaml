@@ -56,6 +56,7 @@ agents:
       dmu: simulator/dmu
       compass: simulator/compass
       odom: simulator/odom
+      drive: drive/status          # a refused turn: back off, then turn again
   schema:
     kind: motor-schema
     rate: 10

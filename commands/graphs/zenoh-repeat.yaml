@@ -43,6 +43,7 @@ agents:
       dmu: link/dmu
       compass: link/compass
       odom: link/odom
+      drive: drive/status          # a refused turn: back off, then turn again
   schema:
     kind: motor-schema
     rate: 10
