@@ -17,6 +17,10 @@ file is loaded into the running graph with the ``load_fsm`` service (``Status`` 
 was restarted mid-route (``self.restarted``) starts as ``auto`` whatever ``start`` says: it
 resumes where the robot is, not from the route's beginning.
 
+While a person teleoperates (the drive's winner is its ``teleop`` layer) the sequencer holds
+its decisions; when the base is given back it locates the robot on the route again, as a
+restarted sequencer does. After the features agent restarts, its first samples are passed over.
+
 A turn that the drive refuses (its status says ``turn_blocked``: the body's corners would swing
 onto an echo) is not crept along in silence: after a second of refusal the robot backs off and
 turns again (:mod:`behaviors.turn_recovery`); the heartbeat counts these vetoes.
@@ -65,6 +69,8 @@ from sequencer.fsm.events import (
 from sequencer.fsm.filter import FilterRuntime
 from sequencer.fsm.runtime import WATCHDOG_FACTOR, Failure, FsmRuntime, Transition
 from sequencer.fsm.spec import distance_chain, read_fsm
+
+FRESH_AFTER_RESTART = 3  # features samples passed over after the features agent restarted
 
 
 class SequencerAgent(Agent):
@@ -152,6 +158,8 @@ class SequencerAgent(Agent):
         self.start_scores: dict[str, float] = {}
         self._behavior_state: Any = None
         self._last_features = -1
+        self._stale = 0  # samples still to pass over after the features agent restarted
+        self._teleop = False  # a person holds the base (the drive's winner is its teleop layer)
         self._distance = 0.0
         self._last_xy: tuple[float, float] | None = None
         self._ended = False
@@ -189,17 +197,41 @@ class SequencerAgent(Agent):
         )
 
     def _sample(self) -> dict[str, float] | None:
+        """The next features sample, or None. After the features agent restarted (its
+        sequence numbers start again) its first :data:`FRESH_AFTER_RESTART` samples are passed
+        over: they come from windows and frames it has not refilled, and deciding on them
+        would be deciding on none."""
         msg = self.latest.get("features")
         if not isinstance(msg, Features) or msg.header.seq == self._last_features:
             return None
+        if 0 <= msg.header.seq < self._last_features:
+            self._stale = FRESH_AFTER_RESTART
+            self.log.warning("the features restarted: waiting for %d fresh samples", self._stale)
         self._last_features = msg.header.seq
+        if self._stale > 0:
+            self._stale -= 1
+            return None
         return {n: float(v) for n, v in zip(msg.names, msg.values, strict=True)}
+
+    def _taken_over(self) -> bool:
+        """Whether a person holds the base; on giving it back the route is found again
+        (``auto``: the person may have driven it anywhere)."""
+        msg = self.latest.get("drive")
+        held = isinstance(msg, Status) and msg.data.get("winner") == "teleop"
+        if self._teleop and not held and self.started:
+            self.log.info("teleop gave the base back: locating the robot on the route again")
+            self.started = False
+            self.start = "auto"
+        self._teleop = held
+        return held
 
     def tick(self) -> None:
         if self._ended:
             return
         rt = self.runtime
         sample = self._sample()
+        if self._taken_over():
+            return  # the person drives; the route is picked up where they leave the robot
         if sample is not None:
             yaw = self._perception().heading
             if not self.started:
