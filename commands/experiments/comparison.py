@@ -9,7 +9,8 @@ path with walkers, the TurtleBot's 1 m maze and a loop), each taught with five c
 Every policy of :class:`~commands.harness.trial.Policy` runs from the same seeded starts, under
 the same drive, motor schema and reflexes:
 
-* ``learned``: the learned FSM;
+* ``learned``: the learned FSM, run by the default sequencer; ``learned-fsm`` or
+  ``learned-filter`` by the other one (its guards' votes, or the belief over its chain);
 * ``odometry``: the mean path on odometry, laid where the FSM's start matching finds the robot
   (the baseline a user would build, localised once at the start as the FSM is);
 * ``odometry-oracle``: the same path laid at the true start, the best that baseline can do;
@@ -31,11 +32,29 @@ from commands.experiments.analysis import failures
 from commands.experiments.routes import route_model
 from commands.experiments.workspace import Model, Workspace, read_exemplar
 from commands.harness.evaluation import plot_trajectories
+from commands.harness.trial import DEFAULT_SEQUENCER, SEQUENCERS
 from sims.stretch import route_stretches
 
 SLIP = 0.15
 STRETCH = 1.3
-POLICIES = ("learned", "odometry", "odometry-oracle", "distance-chain", "replay")
+OTHER = next(s for s in SEQUENCERS if s != DEFAULT_SEQUENCER)  # the sequencer not the default
+POLICIES = (
+    "learned",
+    f"learned-{OTHER}",
+    "odometry",
+    "odometry-oracle",
+    "distance-chain",
+    "replay",
+)
+#: a policy of the comparison as the evaluation knows it: (policy, sequencer, oracle start)
+EVALUATED = {
+    "learned": ("learned", DEFAULT_SEQUENCER, False),
+    f"learned-{OTHER}": ("learned", OTHER, False),
+    "odometry": ("odometry", "fsm", False),
+    "odometry-oracle": ("odometry", "fsm", True),
+    "distance-chain": ("distance-chain", "fsm", False),
+    "replay": ("replay", "fsm", False),
+}
 GOAL = 9  # of 10, the learned chain in every case
 
 
@@ -109,17 +128,18 @@ def run(ws: Workspace) -> dict[str, Any]:
         model = model_of(ws, case)
         results = []
         for policy in POLICIES:
-            oracle = policy == "odometry-oracle"
+            name, sequencer, oracle = EVALUATED[policy]
             r = ws.evaluate(
                 model.fsm,
                 case.world,
                 case.route,
                 n,
                 seed=0,
-                policy="odometry" if oracle else policy,
+                policy=name,
                 lighting=case.lighting,
                 oracle_start=oracle,
                 robot=case.robot,
+                sequencer=sequencer,
                 **case.options,
             )
             r.policy = policy
