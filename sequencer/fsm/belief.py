@@ -34,8 +34,8 @@ import numpy as np
 
 from ima.geometry import wrap
 
-FLOOR = 0.05  # a feature's likelihood floor: how much one outlying feature can cost, at most
-HEADING_FLOOR = 0.01  # the yaw's: it is the most reliable evidence of all
+FLOOR = 0.1  # a feature's likelihood floor: how much one outlying feature can cost, at most
+HEADING_FLOOR = 1e-4  # the yaw's: it is the most reliable evidence of all
 HEADING_NOISE = 0.35  # rad, the yaw's noise about the trials' mean (a wander, a heading error)
 TEMPER = 0.5  # successive samples are not independent: each counts for this much
 FEATURES_IN_FULL = 100  # beyond this many live features, their sum is scaled down to this many

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Collection, Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -49,7 +50,7 @@ from sequencer.fsm.runtime import (
     Transition,
     bind_behaviors,
 )
-from sequencer.fsm.spec import FsmSpec, StateSpec
+from sequencer.fsm.spec import FsmSpec, ProfileSpec, StateSpec
 
 TURN_ROTATION = 0.35  # rad: a turn that turns at least this much is measured by its rotation
 TURNED_ALREADY = 0.5  # of a turn: more than half turned when the belief reaches it, skipped
@@ -88,6 +89,26 @@ def _evidence_features(spec: FsmSpec) -> list[str]:
     return sorted(f for f in names if f not in SELF_MOTION and not is_relative(f))
 
 
+def _continued(p: ProfileSpec, before: ProfileSpec | None) -> ProfileSpec:
+    """``p`` beginning where the profile before it ends. At the instant of a boundary nothing
+    has changed yet: what a state's first recorded sample shows is already the response to its
+    behaviour (the first turn of the wheels brings an echo into a side sonar), and a robot that
+    has not begun the behaviour must not be read as not having reached the boundary."""
+    if before is None or not p.at or p.at[0] > 0.0:
+        return p
+    features = dict(p.features)
+    spread = dict(p.spread)
+    for f, vs in p.features.items():
+        if f in before.features:
+            features[f] = (before.features[f][-1], *vs[1:])
+            if f in spread and f in before.spread:
+                spread[f] = (max(spread[f][0], before.spread[f][-1]), *spread[f][1:])
+    heading = p.heading
+    if heading is not None and before.heading is not None:
+        heading = (before.heading[-1], *heading[1:])
+    return replace(p, features=features, spread=spread, heading=heading)
+
+
 def build_legs(spec: FsmSpec, names: list[str]) -> tuple[list[Leg], list[float]]:
     """Every state of ``spec`` on its grid, expecting ``names``; and each leg's direction."""
     ranges: dict[str, float] = {}
@@ -95,6 +116,7 @@ def build_legs(spec: FsmSpec, names: list[str]) -> tuple[list[Leg], list[float]]
         vals = [v for s in spec.states if s.profile for v in s.profile.features.get(f, ())]
         ranges[f] = max(float(np.ptp(vals)) if vals else 0.0, 1e-6)
     legs, directions = [], []
+    before: ProfileSpec | None = None
     for s in spec.states:
         unit, mean, sd, direction = _unit(s)
         cells = leg_grid(mean, unit)
@@ -104,7 +126,7 @@ def build_legs(spec: FsmSpec, names: list[str]) -> tuple[list[Leg], list[float]]
         noise = np.ones((len(cells), len(names)))
         heading = None
         if s.profile is not None:
-            p = s.profile
+            p = _continued(s.profile, before)
             for j, f in enumerate(names):
                 if f not in p.features:
                     continue
@@ -117,6 +139,7 @@ def build_legs(spec: FsmSpec, names: list[str]) -> tuple[list[Leg], list[float]]
                     noise[:, j] = DEFAULT_NOISE * ranges[f]
             if p.heading is not None:
                 heading = interpolate(p.at, p.heading, frac, 2 * math.pi)
+        before = s.profile
         legs.append(Leg(s.name, unit, mean, sd, cells, expected, noise, heading))
         directions.append(direction)
     return legs, directions

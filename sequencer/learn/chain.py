@@ -174,6 +174,8 @@ def episode_profile(
                 if np.isfinite(p):
                     d = wrap(d, p)
                 sd.append(float(np.sqrt(np.nanmean(d**2))) if np.isfinite(d).any() else 0.0)
+            if n >= 3 and len(sd) >= 3:  # an end is one sample: it strays as its bin does
+                sd[0], sd[-1] = max(sd[0], sd[1]), max(sd[-1], sd[-2])
             spread[f] = tuple(sd)
     track = None
     if heading is not None:
