@@ -57,7 +57,9 @@ def run(args: argparse.Namespace) -> int:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # the importer's own warnings are returned
-                result = import_recording(source, robot, target, overrides, {**given, "trial": i})
+                result = import_recording(
+                    source, robot, target, overrides, {**given, "trial": i}, args.clock
+                )
         except ImaError as exc:
             failed += 1
             print(f"error: {exc}", file=sys.stderr)
@@ -69,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
         kept = ", ".join(f"{s} {r.kept}" for s, r in result.streams.items())
         print(
             f"{target.name}  <- {source} ({result.kind}): {result.seconds:.1f} s recorded, "
-            f"{result.messages} messages ({kept}), {rate:,.0f} msg/s"
+            f"{result.messages} messages ({kept}), {rate:,.0f} msg/s; "
+            f"clock: {result.clock} ({result.clock_why})"
         )
     print(f"{len(results)}/{len(args.sources)} source(s) imported into {out}")
     if args.json:
@@ -91,6 +94,13 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--world", default=None, help="world the route was driven in (metadata)")
     p.add_argument("--route", default=None, help="name of the route driven (metadata)")
+    p.add_argument(
+        "--clock",
+        choices=("header", "log"),
+        default=None,
+        help="read every stamp from the messages' headers or from the log times "
+        "(default: the headers where they agree with the log times, else the log times)",
+    )
     p.add_argument("--overwrite", action="store_true", help="replace trials in --out")
     p.add_argument("--json", action="store_true", help="the results as JSON on the last line")
     p.set_defaults(func=run)

@@ -52,6 +52,7 @@ from ima.messages import (
     Image,
     LaserScan,
     Message,
+    Odometry,
     RangeArray,
     Twist,
 )
@@ -67,6 +68,73 @@ OFF = ("none", "")
 ANGLE_TOLERANCE = 1e-3  # rad: a scan's start and step against the description's
 _YAW = DMU_COMPONENTS.index("yaw")
 _CHECK = cv2.IMREAD_REDUCED_GRAYSCALE_8  # a frame decodes: checked at an eighth of its size
+
+
+CLOCKS = ("header", "log")
+CLOCK_TOLERANCE = 1.0  # s: header stamps this far from the log times are on another clock
+LONGEST = 86_400.0  # s: a trial longer than a day is streams on different clocks
+SHORTEST = 5.0  # s: a shorter recording is named: it holds hardly an episode
+
+
+@dataclass(frozen=True)
+class Clock:
+    """The one clock a trial's stamps are read on: ``header`` (each message's header stamp; a
+    message without one at its log time plus ``offset``) or ``log`` (when the recorder logged
+    it); ``offset`` is the median of header stamp minus log time, ``why`` how it was chosen."""
+
+    name: str
+    offset: float = 0.0
+    why: str = ""
+
+
+def choose_clock(
+    collected: Mapping[str, list[tuple[float, float, Any]]],
+    topics: Mapping[str, str],
+    wanted: str | None,
+    path: Path,
+    said: list[str],
+) -> Clock:
+    """The clock of a trial: ``wanted`` if given, else the header stamps where they agree with
+    the log times (within :data:`CLOCK_TOLERANCE`), else the log times, which every message has
+    (a robot with ``use_sim_time`` stamps in simulated time and its recorder logs wall time)."""
+    if wanted is not None and wanted not in CLOCKS:
+        raise ImaError(f"unknown clock '{wanted}'", key="--clock", hint="header or log")
+    offsets = [s - log for pairs in collected.values() for s, log, _ in pairs if s != log]
+    stamped = sorted(st for st, pairs in collected.items() if any(p[0] != p[1] for p in pairs))
+    offset = float(np.median(offsets)) if offsets else 0.0
+    apart = abs(offset) > CLOCK_TOLERANCE
+    unstamped = [st for st in topics if collected.get(st) and st not in stamped]
+    if not apart:
+        name = wanted or "header"
+        why = (
+            "header stamps and log times agree"
+            if offsets
+            else "no message has a header stamp: the log times"
+        )
+        return Clock(name, 0.0 if name == "log" else offset, why)
+    gap = f"header stamps are {_span(abs(offset))} {'ahead of' if offset > 0 else 'behind'} "
+    gap += "the log times (simulated time against the wall clock?)"
+    listed = ", ".join(f"'{topics[st]}'" for st in unstamped)
+    if wanted == "header":
+        moved = f"; {listed} ha{'s' if len(unstamped) == 1 else 've'} no header: put at log "
+        moved += "time plus that offset" if unstamped else ""
+        said.append(f"{gap}: read on the header clock as asked{moved if unstamped else ''}")
+        return Clock("header", offset, f"{gap}; --clock header")
+    said.append(
+        f"{gap}: every stream read on the log clock"
+        + (f" ({listed} carr{'ies' if len(unstamped) == 1 else 'y'} no header stamp)"
+           if unstamped else "")
+        + "; --clock header reads the header stamps instead"
+    )  # fmt: skip
+    return Clock("log", 0.0, f"{gap}; --clock log" if wanted else gap)
+
+
+def _span(seconds: float) -> str:
+    if seconds >= 2 * 365.25 * 86400:
+        return f"{seconds / (365.25 * 86400):.0f} years"
+    if seconds >= 2 * 86400:
+        return f"{seconds / 86400:.0f} days"
+    return f"{seconds:.1f} s"
 
 
 @dataclass
@@ -89,6 +157,8 @@ class ImportResult:
     written: int
     seconds: float  # recorded time span
     wall_seconds: float
+    clock: str = "header"
+    clock_why: str = ""
     streams: dict[str, StreamReport] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
 
@@ -117,9 +187,22 @@ def import_recording(
     out: str | Path,
     overrides: Mapping[str, str] | None = None,
     metadata: Mapping[str, Any] | None = None,
+    clock: str | None = None,
 ) -> ImportResult:
     """Read ``source`` (a rosbag2 folder or an MCAP file) as a recording of ``robot`` and
-    write it as the ima trial ``out``."""
+    write it as the ima trial ``out``.
+
+    Args:
+        source: a rosbag2 folder, a ROS 1 ``.bag`` or an MCAP file.
+        robot: the description that says which topic is which stream.
+        out: the trial file to write.
+        overrides: stream -> topic, over the description's (``none`` leaves one out).
+        metadata: written into the trial's metadata (world, route, ...).
+        clock: ``header`` or ``log``; None chooses (:func:`choose_clock`).
+
+    Returns:
+        What was read, written and said.
+    """
     wall0 = time.perf_counter()
     src = open_source(source)
     path = Path(source)
@@ -136,7 +219,7 @@ def import_recording(
                 f"(encoding '{ch.encoding}', schema '{ch.msgtype}')"
             )
     readers = {s: reader_for(s, src.channels[t].msgtype) for s, t in chosen.items()}
-    collected: dict[str, list[tuple[float, Any]]] = defaultdict(list)
+    collected: dict[str, list[tuple[float, float, Any]]] = defaultdict(list)
     failed: dict[str, list[float]] = defaultdict(list)
     reports = {s: StreamReport(t, src.channels[t].msgtype) for s, t in chosen.items()}
     count = 0
@@ -162,15 +245,24 @@ def import_recording(
         except (AttributeError, TypeError, ValueError, ImaError, struct.error):
             failed[stream].append(log_time)
             continue
-        collected[stream].append((msg.header.stamp, msg))
+        collected[stream].append((msg.header.stamp, log_time, msg))
     for stream, times in failed.items():
         said.append(
             f"{len(times)} message(s) on '{chosen[stream]}' do not convert to {stream} "
             f"(first at log time {min(times):.3f} s): dropped"
         )
+    clock = choose_clock(collected, chosen, clock, path, said)
     streams: dict[str, list[Message]] = {}
     for stream in chosen:
         pairs = collected.get(stream, [])
+        if clock.name == "log":
+            for _, log, m in pairs:
+                m.header.stamp = log
+            pairs = [(p[1], p[1], p[2]) for p in pairs]
+        elif clock.offset:  # header stamps: the unstamped messages moved onto their clock
+            pairs = [(s + clock.offset if s == log else s, log, m) for s, log, m in pairs]
+            for s_, _, m in pairs:
+                m.header.stamp = s_
         stamps = np.array([p[0] for p in pairs])
         back = int(np.sum(np.diff(stamps) < 0)) if len(stamps) > 1 else 0
         if back:
@@ -179,7 +271,7 @@ def import_recording(
                 "ahead of it in the file): sorted by stamp"
             )
         order = np.argsort(stamps, kind="stable") if back else range(len(pairs))
-        msgs = [pairs[i][1] for i in order]
+        msgs = [pairs[i][2] for i in order]
         reports[stream].read = len(msgs)
         streams[stream] = _check(stream, msgs, robot, chosen[stream], said)
         reports[stream].kept = len(streams[stream])
@@ -193,10 +285,33 @@ def import_recording(
     if "dmu" in streams:
         _unwrap_yaw(cast(list[Dmu], streams["dmu"]))
         robot = _imu_as_carried(robot, chosen["dmu"], said)
-    trial_meta = _metadata(src, robot, metadata, streams)
-    written = _write(Path(out), trial_meta, streams, robot)
+        robot = _imu_as_measured(robot, cast(list[Dmu], streams["dmu"]), chosen["dmu"], said)
+    if "odom" in streams:
+        _rejoin_odometry(cast(list[Odometry], streams["odom"]), robot, chosen["odom"], said)
     firsts = [m[0].header.stamp for m in streams.values() if m]
     lasts = [m[-1].header.stamp for m in streams.values() if m]
+    span = max(lasts) - min(firsts) if firsts else 0.0
+    if span > LONGEST:
+        ends = ", ".join(
+            f"'{chosen[st]}' {m[0].header.stamp:.1f} .. {m[-1].header.stamp:.1f} s"
+            for st, m in streams.items()
+            if m
+        )
+        raise ImaError(
+            f"the streams span {_span(span)} on the {clock.name} clock: they are on different "
+            f"clocks ({ends})",
+            file=path,
+            hint=f"import with --clock {'header' if clock.name == 'log' else 'log'}",
+        )
+    if 0 < span < SHORTEST:
+        said.append(
+            f"only {span:.1f} s recorded on '{chosen['cmd']}' and the sensors: a trial this "
+            "short holds hardly an episode; record the whole route, start to end"
+        )
+    trial_meta = _metadata(src, robot, metadata, streams)
+    trial_meta["clock"] = clock.name
+    trial_meta["clock_offset"] = clock.offset
+    written = _write(Path(out), trial_meta, streams, robot)
     return ImportResult(
         source=str(path),
         kind=src.kind,
@@ -204,8 +319,10 @@ def import_recording(
         robot=robot.name,
         messages=count,
         written=written,
-        seconds=max(lasts) - min(firsts) if firsts else 0.0,
+        seconds=span,
         wall_seconds=time.perf_counter() - wall0,
+        clock=clock.name,
+        clock_why=clock.why,
         streams=reports,
         warnings=said,
     )
@@ -387,6 +504,62 @@ def _imu_as_carried(robot: Robot, topic: str, said: list[str]) -> Robot:
     )
     sensors = dataclasses.replace(robot.sensors, dmu=dataclasses.replace(imu, components=keep))
     return dataclasses.replace(robot, sensors=sensors)
+
+
+def _imu_as_measured(robot: Robot, msgs: list[Dmu], topic: str, said: list[str]) -> Robot:
+    """The description without the IMU components no message measured: an orientation,
+    angular velocity or acceleration the unit marks unknown (REP 145: covariance[0] = -1) is
+    NaN in every reading, absent, not zero."""
+    imu = robot.sensors.dmu
+    assert imu is not None
+    values = np.array([m.values for m in msgs], dtype=float).reshape(len(msgs), -1)
+    index = {c: i for i, c in enumerate(DMU_COMPONENTS)}
+    unknown = [c for c in imu.components if not np.isfinite(values[:, index[c]]).any()]
+    if not unknown:
+        return robot
+    keep = [c for c in imu.components if c not in unknown]
+    said.append(
+        f"'{topic}': the IMU marks {', '.join(unknown)} unknown (REP 145: covariance[0] = -1) "
+        f"in every message: absent from the trial, which keeps {', '.join(keep) or 'none'}"
+    )
+    sensors = dataclasses.replace(robot.sensors, dmu=dataclasses.replace(imu, components=keep))
+    return dataclasses.replace(robot, sensors=sensors)
+
+
+def _rejoin_odometry(msgs: list[Odometry], robot: Robot, topic: str, said: list[str]) -> None:
+    """Odometry that jumps between two messages further than the base can drive (a reset of
+    the wheel odometry mid-trial) is made continuous: the part after each jump is laid on at
+    the pose before it, as if the robot stood still through the jump."""
+    if len(msgs) < 2:
+        return
+    xy = np.array([(m.x, m.y) for m in msgs])
+    th = np.array([m.theta for m in msgs])
+    t = np.array([m.header.stamp for m in msgs])
+    dt = np.diff(t)
+    step = np.hypot(*np.diff(xy, axis=0).T)
+    turn = np.abs(np.angle(np.exp(1j * np.diff(th))))
+    reach = 2.0 * robot.base.max_v * dt + 0.25
+    swing = 2.0 * robot.base.max_omega * dt + 0.5
+    jumps = np.flatnonzero((step > reach) | (turn > swing)) + 1
+    if not len(jumps):
+        return
+    for j in jumps:
+        before, after = msgs[j - 1], msgs[j]
+        c0, s0 = math.cos(before.theta - after.theta), math.sin(before.theta - after.theta)
+        for m in msgs[j:]:
+            dx, dy = m.x - after.x, m.y - after.y
+            m.x = before.x + c0 * dx - s0 * dy
+            m.y = before.y + s0 * dx + c0 * dy
+            m.theta = before.theta + (m.theta - after.theta)
+    first = int(jumps[0])
+    said.append(
+        f"'{topic}': the odometry jumps {step[first - 1]:.2f} m and "
+        f"{math.degrees(turn[first - 1]):.0f} deg at {t[first]:.2f} s"
+        + (f" ({len(jumps)} jumps)" if len(jumps) > 1 else "")
+        + ", further than the base drives (a reset mid-trial?): rejoined, the odometry after "
+        "each jump laid on at the pose before it; if the robot moved through it, record the "
+        "trial again"
+    )
 
 
 def _unwrap_yaw(msgs: list[Dmu]) -> None:

@@ -241,20 +241,34 @@ def _foxglove_laser(obj: Any, log_time: float) -> LaserScan:
 _IMU = {c: i for i, c in enumerate(DMU_COMPONENTS)}
 
 
+def _unknown(obj: Any, covariance: str) -> bool:
+    """REP 145: a covariance whose first element is -1 marks the quantity not measured."""
+    cov = getattr(obj, covariance, None)
+    if cov is None:
+        return False
+    try:
+        return len(cov) > 0 and float(cov[0]) == -1.0
+    except (TypeError, ValueError):
+        return False
+
+
 def _imu(obj: Any, log_time: float) -> Dmu:
+    """An IMU reading; what the unit marks unknown (REP 145), and an orientation that is no
+    rotation (an all-zero quaternion), is NaN: absent, not zero."""
     values = np.full(len(DMU_COMPONENTS), np.nan)
-    roll, pitch, yaw = euler_of(_get(obj, "orientation"))
-    got = {
-        "roll": roll,
-        "pitch": pitch,
-        "yaw": yaw,
-        "roll_rate": _get(obj, "angular_velocity", "x", default=0.0),
-        "pitch_rate": _get(obj, "angular_velocity", "y", default=0.0),
-        "yaw_rate": _get(obj, "angular_velocity", "z", default=0.0),
-        "ax": _get(obj, "linear_acceleration", "x", default=0.0),
-        "ay": _get(obj, "linear_acceleration", "y", default=0.0),
-        "az": _get(obj, "linear_acceleration", "z", default=0.0),
-    }
+    got: dict[str, Any] = {}
+    q = _get(obj, "orientation")
+    no_rotation = q is None or all(float(getattr(q, k, 0.0) or 0.0) == 0.0 for k in "xyzw")
+    if not (_unknown(obj, "orientation_covariance") or no_rotation):
+        got["roll"], got["pitch"], got["yaw"] = euler_of(q)
+    if not _unknown(obj, "angular_velocity_covariance"):
+        got["roll_rate"] = _get(obj, "angular_velocity", "x", default=0.0)
+        got["pitch_rate"] = _get(obj, "angular_velocity", "y", default=0.0)
+        got["yaw_rate"] = _get(obj, "angular_velocity", "z", default=0.0)
+    if not _unknown(obj, "linear_acceleration_covariance"):
+        got["ax"] = _get(obj, "linear_acceleration", "x", default=0.0)
+        got["ay"] = _get(obj, "linear_acceleration", "y", default=0.0)
+        got["az"] = _get(obj, "linear_acceleration", "z", default=0.0)
     for name, value in got.items():
         values[_IMU[name]] = float(value)
     return Dmu(header=_header(obj, log_time), values=values)

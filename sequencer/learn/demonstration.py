@@ -6,7 +6,10 @@ open-loop replay, odometry teach-and-repeat) follow it:
 
 * the **mean demonstrated path**: the teach trials' ground-truth poses, and their odometry
   relative to where each trial set off, time-normalised episode by episode like the features and
-  averaged (heading by the circular mean);
+  averaged (heading by the circular mean). A real robot has no ground truth: its path is its
+  odometry, in the odom frame (``frame: odom``), put down at the trial's recorded start when its
+  metadata has one (``frame: world``). The ground truth serves evaluation only; nothing learned
+  reads it;
 * the **mean motor commands** (v, omega) at the sample period, which an open-loop replay plays.
 """
 
@@ -32,7 +35,8 @@ _PERIODS = np.array([np.nan, np.nan, 2 * np.pi])  # x, y linear; theta circular
 
 @dataclass(frozen=True)
 class ExemplarPath:
-    """The mean demonstration: ``path`` (L, 3) world poses in the teach world, ``path_odom``
+    """The mean demonstration: ``path`` (L, 3) poses in ``frame`` (``world``: the teach world,
+    ``odom``: the first trial's odometry frame, when no trial knew where it was), ``path_odom``
     (L, 3) odometry relative to the start, ``motor`` (L, 2) commands, one row per ``tau``."""
 
     world: str
@@ -43,6 +47,7 @@ class ExemplarPath:
     path_odom: np.ndarray
     motor: np.ndarray
     offsets: tuple[int, ...]  # first row of each episode
+    frame: str = "world"
 
     @property
     def episodes(self) -> int:
@@ -98,6 +103,8 @@ def exemplar_path(result: LearnResult) -> ExemplarPath:
     norm = result.normalised
     lengths = norm.lengths
     poses, odoms = [], []
+    frame = "world"
+    odom_start: np.ndarray | None = None
     for name, eps in result.alignment.episodes.items():
         trial = result.trials[name]
         a0 = eps[0][0]
@@ -108,24 +115,30 @@ def exemplar_path(result: LearnResult) -> ExemplarPath:
                 f"trial '{name}' has neither 'odom' nor 'pose': no path to follow",
                 hint="record the odometry (and in simulation the ground-truth pose)",
             )
-        if pose is None:  # a real robot: the odometry put down at the recorded start
+        if pose is None:  # a real robot: the odometry, put down at the recorded start if any
             assert odom is not None  # one of the two is there (checked above)
             start = trial.metadata.get("start") or trial.metadata.get("route_start")
             if start is None:
-                raise ImaError(
-                    f"trial '{name}' has no 'pose' and no start in its metadata",
-                    hint="record where the trial started",
-                )
-            pose = compose(start, relative(odom[a0], odom))
+                frame = "odom"
+                pose = np.asarray(odom, dtype=float)
+            else:
+                pose = compose(start, relative(odom[a0], odom))
         src = np.asarray(odom if odom is not None else pose, dtype=float)
+        if odom_start is None:
+            odom_start = src[a0]
         rel = relative(src[a0], src)
         cut = [(a, b) for a, b in eps]
         poses.append(_normalised(np.asarray(pose, dtype=float), cut, lengths))
         odoms.append(_normalised(rel, cut, lengths))
     first = next(iter(result.alignment.episodes))
     meta = result.trials[first].metadata
-    route_start = meta.get("route_start")
-    path = _mean_poses(np.stack(poses))
+    route_start = meta.get("route_start") if frame == "world" else None
+    path_odom = _mean_poses(np.stack(odoms))
+    if frame == "odom":  # each trial from where it set off, laid in the first one's odom frame
+        assert odom_start is not None
+        path = compose(odom_start, path_odom)
+    else:
+        path = _mean_poses(np.stack(poses))
     if route_start is None:
         route_start = path[0]
     return ExemplarPath(
@@ -134,9 +147,10 @@ def exemplar_path(result: LearnResult) -> ExemplarPath:
         tau=float(result.trials[first].tau),
         route_start=tuple(float(v) for v in route_start),  # type: ignore[arg-type]
         path=path,
-        path_odom=_mean_poses(np.stack(odoms)),
+        path_odom=path_odom,
         motor=np.asarray(result.exemplar.motor, dtype=float),
         offsets=tuple(int(o) for o in norm.offsets),
+        frame=frame,
     )
 
 
@@ -160,6 +174,7 @@ def write_exemplar(folder: str | Path, ex: ExemplarPath) -> Path:
         path_odom=ex.path_odom,
         motor=ex.motor,
         offsets=np.asarray(ex.offsets, dtype=int),
+        frame=np.array(ex.frame),
     )
     return path
 
@@ -186,6 +201,7 @@ def read_exemplar(path: str | Path) -> ExemplarPath:
                 path_odom=np.asarray(z["path_odom"], dtype=float),
                 motor=np.asarray(z["motor"], dtype=float),
                 offsets=tuple(int(o) for o in z["offsets"]),
+                frame=str(z["frame"]) if "frame" in z.files else "world",
             )
     except (KeyError, ValueError, OSError) as exc:
         raise ImaError(f"damaged exemplar file: {exc}", file=path) from None
