@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from commands.harness.evaluation import POLICIES
+from ima.errors import ImaError
 
 
 def side_by_side(summaries: list[dict[str, Any]]) -> str:
@@ -82,8 +83,19 @@ def run(args: argparse.Namespace) -> int:
     from commands.harness.pool import TrialPool
     from commands.progress import Progress, trial_callback
     from commands.report_trials import write_trials
+    from sequencer.learn.learned_on import model_defaults
 
     fsm = Path(args.fsm)
+    args.robot, args.world, args.route = model_defaults(
+        fsm.parent, args.robot, args.world, args.route, ("scooter", "fgh3", "route1")
+    )
+    if not args.world:
+        raise ImaError(
+            "the model was learned on recordings of no known world",
+            file=fsm.parent,
+            key="--world",
+            hint="give the world to evaluate it in (--world NAME or FILE, --route NAME)",
+        )
     runs = [(p, False) for p in POLICIES] if args.policy == "all" else [(args.policy, False)]
     if args.oracle_start:
         if args.policy == "all":
@@ -149,9 +161,13 @@ def register(subparsers: Any) -> None:
         help="evaluate a learned route (or a baseline) from perturbed starts, as the thesis did",
         description=__doc__.split("\n\n")[0] if __doc__ else None,
     )
-    p.add_argument("--world", default="fgh3", help="world to drive in (built-in name or file)")
-    p.add_argument("--route", default="route1", help="the world's route: start and target")
-    p.add_argument("--robot", default="scooter", help="built-in robot or description file")
+    p.add_argument(
+        "--world", default=None, help="world to drive in (default: the model's, else fgh3)"
+    )
+    p.add_argument("--route", default=None, help="the world's route (default: the model's)")
+    p.add_argument(
+        "--robot", default=None, help="robot description (default: the one the model learned on)"
+    )
     p.add_argument("--fsm", required=True, help="learned FSM file (exemplar.npz beside it)")
     p.add_argument("--trials", type=int, default=10)
     p.add_argument("--policy", choices=(*POLICIES, "all"), default="learned")

@@ -49,7 +49,10 @@ def run(args: argparse.Namespace) -> int:
             file=out,
             hint="choose another --out, or pass --overwrite to replace them",
         )
-    given: dict[str, Any] = {k: v for k, v in (("world", args.world), ("route", args.route)) if v}
+    world = args.world
+    if world and Path(world).suffix in (".yaml", ".yml"):  # a file: found again from anywhere
+        world = str(Path(world).resolve())
+    given: dict[str, Any] = {k: v for k, v in (("world", world), ("route", args.route)) if v}
     results = []
     failed = 0
     for i, source in enumerate(args.sources):

@@ -25,7 +25,7 @@ def _round(rows: Any, digits: int = 3) -> list[list[float]]:
 def evaluation_data(results: Sequence[EvaluationResult]) -> dict[str, Any]:
     """The trials of ``results`` (one per policy, one world and route) as plain data."""
     first = results[0]
-    world = load_world(first.world)
+    world = load_world(first.world_file or first.world)  # a world file's name is no built-in
     policies = []
     for r in results:
         trials = []

@@ -31,13 +31,16 @@ def _parse_pose(text: str) -> tuple[float, float, float]:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from sequencer.learn.learned_on import model_defaults
+
     fsm = Path(args.fsm)
     spec = read_fsm(fsm)
+    robot, world, route = model_defaults(fsm.parent, args.robot, args.world, args.route)
     trial = TrialSpec(
         fsm=fsm,
-        world=args.world or spec.world,
-        route=args.route or spec.route,
-        robot=args.robot,
+        world=world or spec.world,
+        route=route or spec.route,
+        robot=robot,
         start=None if args.start is None else _parse_pose(args.start),
         start_state=args.start_state,
         seed=args.seed,
@@ -83,7 +86,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--fsm", required=True, help="FSM file written by `ima learn`")
     p.add_argument("--world", default=None, help="built-in world or world file (default: FSM's)")
     p.add_argument("--route", default=None, help="route whose start and target to use")
-    p.add_argument("--robot", default="scooter", help="built-in robot or description file")
+    p.add_argument(
+        "--robot", default=None, help="robot description (default: the one the model learned on)"
+    )
     p.add_argument("--seed", type=int, default=0, help="simulator seed")
     p.add_argument("--start", default=None, metavar="X,Y,THETA", help="start pose (m, m, rad)")
     p.add_argument(

@@ -73,7 +73,7 @@ _CHECK = cv2.IMREAD_REDUCED_GRAYSCALE_8  # a frame decodes: checked at an eighth
 CLOCKS = ("header", "log")
 CLOCK_TOLERANCE = 1.0  # s: header stamps this far from the log times are on another clock
 LONGEST = 86_400.0  # s: a trial longer than a day is streams on different clocks
-SHORTEST = 5.0  # s: a shorter recording is named: it holds hardly an episode
+SHORTEST = 2.5  # s: a shorter recording is named: it holds hardly an episode
 
 
 @dataclass(frozen=True)
@@ -204,6 +204,7 @@ def import_recording(
         What was read, written and said.
     """
     wall0 = time.perf_counter()
+    given_robot = robot
     src = open_source(source)
     path = Path(source)
     said: list[str] = []
@@ -221,6 +222,7 @@ def import_recording(
     readers = {s: reader_for(s, src.channels[t].msgtype) for s, t in chosen.items()}
     collected: dict[str, list[tuple[float, float, Any]]] = defaultdict(list)
     failed: dict[str, list[float]] = defaultdict(list)
+    why: dict[str, str] = {}
     reports = {s: StreamReport(t, src.channels[t].msgtype) for s, t in chosen.items()}
     count = 0
     fast = {  # plain CDR Twists, the commonest message, parsed without the generic decoder
@@ -242,25 +244,29 @@ def import_recording(
                 msg = obj
             else:
                 msg = readers[stream](_wrap(obj), log_time)
-        except (AttributeError, TypeError, ValueError, ImaError, struct.error):
+        except (AttributeError, TypeError, ValueError, ImaError, struct.error) as exc:
+            if stream not in failed:
+                why[stream] = str(exc) if not isinstance(exc, ImaError) else exc.what
+                if isinstance(exc, ImaError) and exc.hint:
+                    why[stream] += f"; {exc.hint}"
             failed[stream].append(log_time)
             continue
         collected[stream].append((msg.header.stamp, log_time, msg))
     for stream, times in failed.items():
         said.append(
             f"{len(times)} message(s) on '{chosen[stream]}' do not convert to {stream} "
-            f"(first at log time {min(times):.3f} s): dropped"
+            f"(first at log time {min(times):.3f} s: {why[stream]}): dropped"
         )
-    clock = choose_clock(collected, chosen, clock, path, said)
+    on = choose_clock(collected, chosen, clock, path, said)
     streams: dict[str, list[Message]] = {}
     for stream in chosen:
         pairs = collected.get(stream, [])
-        if clock.name == "log":
+        if on.name == "log":
             for _, log, m in pairs:
                 m.header.stamp = log
             pairs = [(p[1], p[1], p[2]) for p in pairs]
-        elif clock.offset:  # header stamps: the unstamped messages moved onto their clock
-            pairs = [(s + clock.offset if s == log else s, log, m) for s, log, m in pairs]
+        elif on.offset:  # header stamps: the unstamped messages moved onto their clock
+            pairs = [(s + on.offset if s == log else s, log, m) for s, log, m in pairs]
             for s_, _, m in pairs:
                 m.header.stamp = s_
         stamps = np.array([p[0] for p in pairs])
@@ -298,10 +304,10 @@ def import_recording(
             if m
         )
         raise ImaError(
-            f"the streams span {_span(span)} on the {clock.name} clock: they are on different "
+            f"the streams span {_span(span)} on the {on.name} clock: they are on different "
             f"clocks ({ends})",
             file=path,
-            hint=f"import with --clock {'header' if clock.name == 'log' else 'log'}",
+            hint=f"import with --clock {'header' if on.name == 'log' else 'log'}",
         )
     if 0 < span < SHORTEST:
         said.append(
@@ -309,8 +315,9 @@ def import_recording(
             "short holds hardly an episode; record the whole route, start to end"
         )
     trial_meta = _metadata(src, robot, metadata, streams)
-    trial_meta["clock"] = clock.name
-    trial_meta["clock_offset"] = clock.offset
+    trial_meta["robot_given"] = to_plain(given_robot)
+    trial_meta["clock"] = on.name
+    trial_meta["clock_offset"] = on.offset
     written = _write(Path(out), trial_meta, streams, robot)
     return ImportResult(
         source=str(path),
@@ -321,8 +328,8 @@ def import_recording(
         written=written,
         seconds=span,
         wall_seconds=time.perf_counter() - wall0,
-        clock=clock.name,
-        clock_why=clock.why,
+        clock=on.name,
+        clock_why=on.why,
         streams=reports,
         warnings=said,
     )
@@ -354,21 +361,34 @@ def _choose(src: Source, robot: Robot, topics: dict[str, str], said: list[str]) 
     """Stream -> topic of the source for each stream there is; errors for what must be."""
     chosen: dict[str, str] = {}
     have = ", ".join(f"{c.topic} ({c.msgtype})" for c in src.channels.values()) or "none"
+    missing = [
+        (stream, topic)
+        for stream, topic in topics.items()
+        if stream not in OPTIONAL and topic not in src.channels
+    ]
+    if missing:
+        what = ", ".join(
+            f"its {'command' if s == 'cmd' else s + ' sensor'} on '{t}'" for s, t in missing
+        )
+        sensors = [s for s, _ in missing if s != "cmd"]
+        raise ImaError(
+            f"robot '{robot.name}' has {what}, and the recording has no "
+            + ", no ".join(f"'{t}'" for _, t in missing),
+            file=src.path,
+            key=missing[0][1],
+            hint=f"topics there: {have}; read a stream from another topic with "
+            + " ".join(f"--topic {s}=TOPIC" for s, _ in missing)
+            + (
+                f", or leave a sensor out with {' '.join(f'--topic {s}=none' for s in sensors)}"
+                if sensors
+                else ""
+            ),
+        )
     for stream, topic in topics.items():
         ch = src.channels.get(topic)
         required = stream not in OPTIONAL
         if ch is None:
-            if not required:
-                continue
-            what = "command" if stream == "cmd" else f"{stream} sensor"
-            raise ImaError(
-                f"robot '{robot.name}' has its {what} on '{topic}', and the recording has no "
-                f"'{topic}'",
-                file=src.path,
-                key=topic,
-                hint=f"topics there: {have}; read it from another with --topic {stream}=TOPIC"
-                + ("" if stream == "cmd" else f", or leave it out with --topic {stream}=none"),
-            )
+            continue
         problem = ""
         if not ch.readable:
             problem = f"'{topic}' ({ch.msgtype}, {ch.encoding}) cannot be decoded: {ch.why}"
@@ -544,13 +564,14 @@ def _rejoin_odometry(msgs: list[Odometry], robot: Robot, topic: str, said: list[
     if not len(jumps):
         return
     for j in jumps:
-        before, after = msgs[j - 1], msgs[j]
-        c0, s0 = math.cos(before.theta - after.theta), math.sin(before.theta - after.theta)
+        bx, by, bth = msgs[j - 1].x, msgs[j - 1].y, msgs[j - 1].theta
+        ax, ay, ath = msgs[j].x, msgs[j].y, msgs[j].theta
+        c0, s0 = math.cos(bth - ath), math.sin(bth - ath)
         for m in msgs[j:]:
-            dx, dy = m.x - after.x, m.y - after.y
-            m.x = before.x + c0 * dx - s0 * dy
-            m.y = before.y + s0 * dx + c0 * dy
-            m.theta = before.theta + (m.theta - after.theta)
+            dx, dy = m.x - ax, m.y - ay
+            m.x = bx + c0 * dx - s0 * dy
+            m.y = by + s0 * dx + c0 * dy
+            m.theta = bth + (m.theta - ath)
     first = int(jumps[0])
     said.append(
         f"'{topic}': the odometry jumps {step[first - 1]:.2f} m and "
@@ -588,7 +609,7 @@ def _metadata(
         from ima.recording.schemas import decode_metadata
 
         meta.update(decode_metadata(src.metadata[TRIAL_RECORD]))
-    for key in ("robot_description", "log_epoch", "format", "software"):
+    for key in ("robot_description", "robot_given", "log_epoch", "format", "software"):
         meta.pop(key, None)
     meta.update(given or {})
     meta.update(

@@ -8,8 +8,8 @@ twist.
 
 * ``geometry_msgs/msg/Twist`` / ``TwistStamped`` -> :class:`~ima.messages.Twist`;
 * ``nav_msgs/msg/Odometry``, ``foxglove.Odometry`` -> :class:`~ima.messages.Odometry` (or the
-  ground truth's :class:`~ima.messages.Pose2D`); ``geometry_msgs/msg/PoseStamped`` and
-  ``foxglove.PoseInFrame`` -> a pose;
+  ground truth's :class:`~ima.messages.Pose2D`); ``geometry_msgs/msg/PoseStamped``,
+  ``PoseWithCovarianceStamped`` (nav2's ``/amcl_pose``) and ``foxglove.PoseInFrame`` -> a pose;
 * ``sensor_msgs/msg/LaserScan``, ``foxglove.LaserScan`` -> :class:`~ima.messages.LaserScan`;
 * ``sensor_msgs/msg/Imu`` -> :class:`~ima.messages.Dmu` (attitude, rates, acceleration; the
   components an IMU message has not are NaN);
@@ -309,6 +309,11 @@ def _raw_image(obj: Any, log_time: float) -> Image:
 
 def _compressed(obj: Any, log_time: float) -> CompressedImage:
     fmt = str(getattr(obj, "format", "jpeg") or "jpeg").lower()
+    if not any(k in fmt for k in ("jpeg", "jpg", "png")):
+        raise ImaError(
+            f"compressed image format '{fmt}' is not read",
+            hint="jpeg and png are (image_transport's compressed, not theora or compressedDepth)",
+        )
     return CompressedImage(
         header=_header(obj, log_time),
         format="png" if "png" in fmt else "jpeg",
@@ -328,10 +333,12 @@ READERS: dict[str, dict[str, Convert]] = {
         "nav_msgs/msg/Odometry": _odometry,
         "foxglove.Odometry": _foxglove_odometry,
         "geometry_msgs/msg/PoseStamped": _pose_as_odometry,
+        "geometry_msgs/msg/PoseWithCovarianceStamped": _pose_as_odometry,
         "foxglove.PoseInFrame": _pose_as_odometry,
     },
     "pose": {
         "geometry_msgs/msg/PoseStamped": _pose_stamped,
+        "geometry_msgs/msg/PoseWithCovarianceStamped": _pose_stamped,
         "nav_msgs/msg/Odometry": _odometry_as_pose,
         "foxglove.Odometry": _foxglove_odometry,
         "foxglove.PoseInFrame": _pose_stamped,

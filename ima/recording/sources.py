@@ -2,6 +2,8 @@
 
 * a **rosbag2** folder (its ``metadata.yaml`` beside the storage files), sqlite3 or MCAP
   storage, read with the ``rosbags`` library;
+* a **ROS 1 bag** (``.bag``), read with ``rosbags``' ``AnyReader``, each message type as the
+  bag's own definition gives it;
 * an **MCAP** file, each channel in its own encoding: ROS 2 (``cdr``, its ``ros2msg`` schema
   parsed by ``rosbags``), protobuf (the Foxglove SDK's schemas, decoded by
   ``mcap-protobuf-support``) or JSON (Foxglove's JSON schemas, ROS-shaped objects, or an ima
@@ -75,11 +77,15 @@ def open_source(path: str | Path) -> Source:
             )
         return _rosbag2(p)
     if not p.is_file():
-        raise ImaError("no such recording", file=p, hint="give a rosbag2 folder or an .mcap file")
+        raise ImaError(
+            "no such recording", file=p, hint="give a rosbag2 folder, a ROS 1 .bag or an .mcap file"
+        )
     with p.open("rb") as f:
         head = f.read(len(MCAP_MAGIC))
     if head == MCAP_MAGIC:
         return _mcap(p)
+    if head.startswith(b"#ROSBAG"):
+        return _rosbag1(p)
     if p.suffix == ".db3" or head.startswith(b"SQLite format"):
         raise ImaError(
             "a rosbag2 storage file given without its folder",
@@ -177,6 +183,30 @@ def _rosbag2(path: Path) -> Source:
 
     metadata = {"custom_data": custom} if isinstance(custom, dict) else {}
     return Source(path, f"rosbag2 ({storage})", channels, metadata, iterate)
+
+
+def _rosbag1(path: Path) -> Source:
+    from rosbags.highlevel import AnyReader
+
+    try:
+        with AnyReader([path]) as reader:
+            channels: dict[str, Channel] = {}
+            for c in reader.connections:
+                ch = channels.get(c.topic)
+                if ch is None:
+                    channels[c.topic] = Channel(c.topic, c.msgtype, "ros1", c.msgcount)
+                else:
+                    ch.count += c.msgcount
+    except Exception as exc:
+        raise ImaError(f"ROS 1 bag cannot be opened: {exc}", file=path) from None
+
+    def iterate(topics: set[str], keep: set[str]) -> Iterator[tuple[str, int, Any]]:
+        with AnyReader([path]) as r:
+            conns = [c for c in r.connections if c.topic in topics]
+            for conn, timestamp, raw in r.messages(connections=conns):
+                yield conn.topic, timestamp, r.deserialize(raw, conn.msgtype)
+
+    return Source(path, "ROS 1 bag", channels, {}, iterate)
 
 
 # --- MCAP of any encoding --------------------------------------------------------------------

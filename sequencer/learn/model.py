@@ -5,6 +5,8 @@ experiments all leave the same folder behind:
 
 * ``fsm.yaml``: the chain as an FSM file (:mod:`sequencer.fsm.spec`), what the sequencer runs;
 * ``scores.csv``: every score of every candidate at every boundary;
+* ``learned_on.yaml`` (with ``robot.yaml``, and ``world.yaml`` for a world file): the robot,
+  topics, clock, world and route the trials were recorded with (:mod:`sequencer.learn.learned_on`);
 * ``exemplar.npz``: the mean demonstration (:mod:`sequencer.learn.demonstration`), the yardstick of
   evaluation and what the baselines follow;
 * ``report.md`` and ``figures/``: the thesis's figures, unless the report is skipped;
@@ -19,6 +21,7 @@ from typing import TYPE_CHECKING
 
 from sequencer.learn.compile import write_fsm
 from sequencer.learn.demonstration import exemplar_path, write_exemplar
+from sequencer.learn.learned_on import write_learned_on
 from sequencer.learn.report_html import write_report_html
 from sequencer.learn.scores_table import to_csv
 
@@ -36,6 +39,7 @@ def write_model(result: LearnResult, out: str | Path, *, report: bool = True) ->
     fsm = write_fsm(out / FSM_FILE, result.chain)
     to_csv(result, out / SCORES_FILE)
     write_exemplar(out, exemplar_path(result))
+    write_learned_on(out, list(result.trials.values()))
     if report:
         from sequencer.learn.report import write_report  # matplotlib only when a report is wanted
 
