@@ -21,6 +21,7 @@ import time
 from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, TextIO
 
 import zmq
@@ -61,6 +62,21 @@ class LaunchResult:
     def reason(self) -> str:
         """The launcher's line about the end, as printed by ``ima launch``."""
         return self.stop.sentence
+
+
+def worker_path() -> list[str]:
+    """The agent processes' ``PYTHONPATH``: the folder the framework was imported from first,
+    then this process's path and ``PYTHONPATH``, the working directory last. A user's project
+    folder holding ``robots/``, ``agents/``, ``commands/`` or ``sims/`` never hides the
+    installed packages, and a ``module:Class`` of the user's own is still found."""
+    here = str(Path(__file__).resolve().parents[1])
+    cwd = os.path.realpath(os.getcwd())
+    extra = (os.environ.get("PYTHONPATH") or "").split(os.pathsep)
+    out: list[str] = []
+    for p in [here, *sys.path, *extra]:
+        if p and p not in out and os.path.realpath(p) != cwd:
+            out.append(p)
+    return [*out, cwd]
 
 
 class _Worker:
@@ -121,14 +137,13 @@ class Launcher:
         self.control = self.ctx.socket(zmq.ROUTER)
         self.control.setsockopt(zmq.LINGER, 0)
         self.control.bind(self.ends[CONTROL])
-        paths = [p for p in sys.path if p]
-        extra = os.environ.get("PYTHONPATH")
-        self.env = dict(os.environ, PYTHONPATH=os.pathsep.join([*paths, *filter(None, [extra])]))
+        self.env = dict(os.environ, PYTHONPATH=os.pathsep.join(worker_path()))
         self.env["PYTHONUNBUFFERED"] = "1"
 
     # --- processes --------------------------------------------------------------------------
     def spawn(self, w: _Worker, restarted: bool = False) -> None:
-        cmd = [sys.executable, "-m", "ima.worker", str(self.spec_path), w.name]
+        # -P: the working directory is not put first on the worker's path (see worker_path)
+        cmd = [sys.executable, "-P", "-m", "ima.worker", str(self.spec_path), w.name]
         if restarted:
             cmd.append("--restarted")
         w.ready = False
