@@ -32,8 +32,9 @@ WORLD_FILE = "world.yaml"
 
 
 def robot_digest(robot: Robot) -> str:
-    """SHA-256 of a description's content (its values, not its file's spelling)."""
-    text = json.dumps(to_plain(robot), sort_keys=True, separators=(",", ":"))
+    """SHA-256 of a description's content (its values, not its file's spelling or place)."""
+    plain = {k: v for k, v in to_plain(robot).items() if k != "file"}
+    text = json.dumps(plain, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()
 
 

@@ -223,3 +223,39 @@ def test_an_image_encoding_not_read_is_named(tmp_path):
         import_recording(bag, TB3, tmp_path / "trial_000.mcap")
     text = str(err.value)
     assert "'theora'" in text and "/camera/image_raw/compressed" in text
+
+
+def test_the_model_folder_says_what_it_was_learned_on(bags, tmp_path):
+    from sequencer.learn.learned_on import (
+        model_defaults,
+        read_learned_on,
+        robot_digest,
+        write_learned_on,
+    )
+
+    world = tmp_path / "my_floor.yaml"
+    world.write_text("name: corridor\n")
+    data = tmp_path / "data"
+    for i, bag in enumerate(bags[:2]):
+        import_recording(bag, TB3, data / f"trial_{i:03d}.mcap", metadata={
+            "world": str(world), "route": "hall"})  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        trials = load_trials(data, frames=False)
+    model = tmp_path / "model"
+    model.mkdir()
+    write_learned_on(model, trials)
+    world.unlink()  # the model keeps its own copy
+    info = read_learned_on(model)
+    assert info is not None
+    assert info.robot == "turtlebot3" and info.robot_sha256 == robot_digest(TB3)
+    assert info.topics["laser"] == "/scan" and info.clock == "log" and info.route == "hall"
+    assert Path(info.world).read_text() == "name: corridor\n"
+    robot, w, route = model_defaults(model, None, None, None)
+    assert robot_digest(load_robot(robot)) == robot_digest(TB3)
+    assert (w, route) == (info.world, "hall")
+    assert model_defaults(model, "turtlebot3", "fgh2", "route1")[1:] == ("fgh2", "route1")
+    with pytest.raises(ImaError) as err:
+        model_defaults(model, "scooter", None, None)
+    assert "learned on robot 'turtlebot3'" in str(err.value)
+    assert "the robot given is 'scooter'" in str(err.value)
