@@ -128,7 +128,11 @@ def trial_graph(
     lighting = plan.lighting or route.lighting
     world.lighting(lighting)  # an unknown lighting fails here, naming the known ones
     path = plan.out / f"trial_{index:03d}.mcap"
-    rates = dict.fromkeys(load_robot(plan.robot).present, SENSOR_RATE)
+    robot = load_robot(plan.robot)
+    rates = dict.fromkeys(robot.present, SENSOR_RATE)
+    if plan.export == "rosbag2":  # a bag for ROS tools: each sensor at its description's rate
+        rates = {s: float(getattr(getattr(robot.sensors, s), "rate", SENSOR_RATE))
+                 for s in robot.present}  # fmt: skip
     rates["pose"] = EYE_RATE
     meta: dict[str, Any] = {
         "start": list(start),

@@ -12,7 +12,8 @@ twist.
   ``PoseWithCovarianceStamped`` (nav2's ``/amcl_pose``) and ``foxglove.PoseInFrame`` -> a pose;
 * ``sensor_msgs/msg/LaserScan``, ``foxglove.LaserScan`` -> :class:`~ima.messages.LaserScan`;
 * ``sensor_msgs/msg/Imu`` -> :class:`~ima.messages.Dmu` (attitude, rates, acceleration; the
-  components an IMU message has not are NaN);
+  components an IMU message has not, or marks unknown (REP 145), are NaN; gravity, which a ROS
+  IMU's z acceleration includes, taken off, as ima's DMU has it);
 * ``sensor_msgs/msg/MagneticField`` -> :class:`~ima.messages.Compass`: the heading of magnetic
   north in the body's x-y plane, degrees clockwise from it;
 * ``sensor_msgs/msg/Range`` -> one transducer's reading (:class:`RangeReading`), grouped into
@@ -48,6 +49,7 @@ from ima.messages import (
 from ima.recording.schemas import raw_pixels
 
 FIELD_T = 5e-5  # T: a magnetic field of the Earth's strength, for the compass written out
+GRAVITY = 9.80665  # m/s^2: in a ROS IMU's z acceleration (REP 145), not in ima's DMU
 
 
 class _Obj:
@@ -268,7 +270,7 @@ def _imu(obj: Any, log_time: float) -> Dmu:
     if not _unknown(obj, "linear_acceleration_covariance"):
         got["ax"] = _get(obj, "linear_acceleration", "x", default=0.0)
         got["ay"] = _get(obj, "linear_acceleration", "y", default=0.0)
-        got["az"] = _get(obj, "linear_acceleration", "z", default=0.0)
+        got["az"] = float(_get(obj, "linear_acceleration", "z", default=0.0)) - GRAVITY
     for name, value in got.items():
         values[_IMU[name]] = float(value)
     return Dmu(header=_header(obj, log_time), values=values)

@@ -5,7 +5,11 @@ it (the command as ``Twist`` or ``TwistStamped``, the scan as ``LaserScan``, eac
 transducer's reading as a ``Range`` in its own frame, odometry as ``nav_msgs/Odometry``, the
 IMU as ``Imu``, the compass as the ``MagneticField`` whose heading it read, the camera as
 ``Image`` or ``CompressedImage``), the ground truth as a ``PoseStamped`` on ``/pose``, and the
-transform tree on ``/tf`` and ``/tf_static``. Stamps and log times are the trial's wall-clock
+transform tree on ``/tf`` and ``/tf_static``, the ROS conventions kept: a beam that saw nothing
+is +inf (REP 117), the IMU's linear acceleration includes gravity (REP 145; ima's DMU has it
+removed, and the import takes it off again), ``/tf_static`` is offered transient-local so that
+``ros2 bag play`` latches it, and odometry names its child frame. Stamps and log times are the
+trial's wall-clock
 times (its ``log_epoch`` plus each simulated stamp). The trial's metadata travels in the bag's
 ``custom_data`` (``ima.trial``), so importing the bag gives the trial back with its world,
 route and start. Written with the ``rosbags`` writer, sqlite3 or MCAP storage.
@@ -37,7 +41,7 @@ from ima.messages import (
 )
 from ima.recording.images import decode_image
 from ima.recording.reader import read_recording
-from ima.recording.ros_messages import FIELD_T
+from ima.recording.ros_messages import FIELD_T, GRAVITY
 from ima.recording.schemas import FrameTransforms
 from ima.recording.transforms import TF_STATIC_TOPIC, TF_TOPIC, base_frame
 from ima.recording.writer import TRIAL_RECORD
@@ -89,9 +93,37 @@ def export_rosbag2(
         for ns, topic, msgtype, obj in entries:
             conn = conns.get(topic)
             if conn is None:
-                conn = conns[topic] = writer.add_connection(topic, msgtype, typestore=ts)
+                qos = [_latched()] if topic == TF_STATIC_TOPIC else []
+                conn = conns[topic] = writer.add_connection(
+                    topic, msgtype, typestore=ts, offered_qos_profiles=qos
+                )
             writer.write(conn, ns, ts.serialize_cdr(obj, msgtype))
     return out
+
+
+def _latched() -> Any:
+    """The QoS ``/tf_static`` is published with: reliable, transient local, keep last 1."""
+    from rosbags.interfaces import (
+        Qos,
+        QosDurability,
+        QosHistory,
+        QosLiveliness,
+        QosReliability,
+        QosTime,
+    )
+
+    never = QosTime(sec=0, nsec=0)
+    return Qos(
+        history=QosHistory.KEEP_LAST,
+        depth=1,
+        reliability=QosReliability.RELIABLE,
+        durability=QosDurability.TRANSIENT_LOCAL,
+        deadline=never,
+        lifespan=never,
+        liveliness=QosLiveliness.AUTOMATIC,
+        liveliness_lease_duration=never,
+        avoid_ros_namespace_conventions=False,
+    )
 
 
 class _Maker:
@@ -150,7 +182,7 @@ class _Maker:
                 scan_time=0.0 if spec is None else 1.0 / spec.rate,
                 range_min=m.range_min,
                 range_max=m.range_max,
-                ranges=np.asarray(m.ranges, dtype=np.float32),
+                ranges=_no_return_inf(m),
                 intensities=np.zeros(0, np.float32),
             )
             return [(topic, "sensor_msgs/msg/LaserScan", scan)]
@@ -201,7 +233,7 @@ class _Maker:
                     v[_I["roll_rate"]], v[_I["pitch_rate"]], v[_I["yaw_rate"]]
                 ),
                 angular_velocity_covariance=cov,
-                linear_acceleration=self.vec(v[_I["ax"]], v[_I["ay"]], v[_I["az"]]),
+                linear_acceleration=self.vec(v[_I["ax"]], v[_I["ay"]], v[_I["az"]] + GRAVITY),
                 linear_acceleration_covariance=cov,
             )
             return [(topic, "sensor_msgs/msg/Imu", imu)]
@@ -253,3 +285,11 @@ class _Maker:
             ]
             return [(topic, "tf2_msgs/msg/TFMessage", t["tf2_msgs/msg/TFMessage"](transforms=tfs))]
         return []  # contacts and the recorder's gap notes have no ROS message here
+
+
+def _no_return_inf(m: LaserScan) -> np.ndarray:
+    """The ranges with every beam at or past ``range_max`` (nothing returned) as +inf."""
+    ranges = np.asarray(m.ranges, dtype=np.float32).copy()
+    if m.range_max > 0:
+        ranges[ranges >= np.float32(m.range_max)] = np.inf
+    return ranges

@@ -150,11 +150,18 @@ def array_to_json(a: np.ndarray, name: str, meta: Json) -> Any:
         return base64.b64encode(np.ascontiguousarray(a).tobytes()).decode("ascii")
     if a.dtype.kind == "f" and a.size and not np.isfinite(a).all():
         flat = a.reshape(-1)
-        bad = np.flatnonzero(~np.isfinite(flat))
-        meta.setdefault("special", {})[name] = {str(int(i)): repr(float(flat[i])) for i in bad}
-        obj = a.astype(object)
-        obj[~np.isfinite(a)] = None
-        return obj.tolist()
+        bad = np.flatnonzero(~np.isfinite(flat)).tolist()
+        values = flat[bad].tolist()
+        special = dict(zip(map(str, bad), map(repr, values), strict=True))
+        meta.setdefault("special", {})[name] = special
+        if a.ndim != 1:
+            obj = a.astype(object)
+            obj[~np.isfinite(a)] = None
+            return obj.tolist()
+        out = flat.tolist()
+        for i in bad:
+            out[i] = None
+        return out
     return a.tolist()
 
 

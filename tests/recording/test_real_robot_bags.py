@@ -70,7 +70,8 @@ def test_an_unknown_imu_orientation_is_absent_not_zero(bags, tmp_path):
     assert trial.metadata["sensor_layout"].imu == (
         "ax", "ay", "az", "roll_rate", "pitch_rate", "yaw_rate"
     )  # fmt: skip
-    assert np.nanmax(values[:, DMU_COMPONENTS.index("az")]) == pytest.approx(tb.G, abs=1e-6)
+    az = values[:, DMU_COMPONENTS.index("az")]  # gravity off, as ima's DMU has it
+    assert np.abs(az).max() == pytest.approx(0.0, abs=1e-6)
 
 
 @pytest.mark.slow
