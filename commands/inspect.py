@@ -68,15 +68,24 @@ def summarize(path: Path, robot: Robot | None = None) -> TrialSummary:
         topics.append(
             TopicSummary(topic, len(t), (len(t) - 1) / span if span > 0 else 0.0, schema, enc)
         )
+    from ima.recording.importer import LONGEST
+
+    status, note = ("complete" if rec.complete else "incomplete"), rec.damage
+    if rec.duration > LONGEST:  # streams on two clocks (simulated and wall): never complete
+        status = "mixed clocks"
+        note = (
+            f"its streams span {rec.duration / 86400:.0f} days: some are stamped on another "
+            "clock; import the source again (ima import picks one clock, --clock header|log)"
+        )
     return TrialSummary(
         name=rec.name,
         path=str(path),
-        status="complete" if rec.complete else "incomplete",
+        status=status,
         duration=rec.duration,
         gaps=len(rec.gaps),
         lost=sum(g.missing for g in rec.gaps),
         topics=topics,
-        note=rec.damage,
+        note=note,
         robot=str(rec.metadata.get("robot", "")),
     )
 

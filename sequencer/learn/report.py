@@ -269,9 +269,11 @@ def paths_figure(result: LearnResult) -> Figure | None:
     fig = _figure(6.5, 6.5)
     ax = fig.subplots()
     drawn = False
+    frames = set()
     for name in result.alignment.included:
         sig = result.trials[name].signals
         xy = sig.get("pose", sig.get("odom"))
+        frames.add("world (ground truth)" if "pose" in sig else "odom")
         if xy is None:
             continue
         (line,) = ax.plot(xy[:, 0], xy[:, 1], lw=1.2, label=name)
@@ -280,7 +282,9 @@ def paths_figure(result: LearnResult) -> Figure | None:
     if not drawn:
         return None
     ax.plot([], [], marker="o", ms=5, color="0.3", ls="none", label="start")
-    ax.set(title="Demonstrated paths", xlabel="x (m)", ylabel="y (m)", aspect="equal")
+    frame = ", ".join(sorted(frames))
+    ax.set(title=f"Demonstrated paths ({frame} frame)", xlabel="x (m)", ylabel="y (m)",
+           aspect="equal")  # fmt: skip
     ax.legend(loc="best")
     return fig
 
