@@ -15,6 +15,7 @@ import argparse
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 from ima.errors import ImaError
 from ima.recording import GAPS_TOPIC, read_recording
@@ -100,10 +101,19 @@ def foreign(path: Path, robot: Robot | None) -> TrialSummary:
     except ImaError as exc:
         return TrialSummary(path.stem, str(path), "unreadable", note=exc.what)
     streams = {t: s for s, t in stream_topics(robot).items()} if robot is not None else {}
-    topics = [
-        TopicSummary(c.topic, c.count, 0.0, c.msgtype, c.encoding, streams.get(c.topic, ""))
-        for c in src.channels.values()
-    ]
+    spans = _log_spans(src)
+    topics = []
+    for c in src.channels.values():
+        first, last, n = spans.get(c.topic, (0.0, 0.0, 0))
+        rate = (n - 1) / (last - first) if n > 1 and last > first else 0.0
+        topics.append(
+            TopicSummary(
+                c.topic, n or c.count, rate, c.msgtype, c.encoding, streams.get(c.topic, "")
+            )
+        )
+    duration = 0.0
+    if spans:
+        duration = max(v[1] for v in spans.values()) - min(v[0] for v in spans.values())
     missing = []
     if robot is not None:
         missing = [f"{s} ({t})" for t, s in streams.items() if t not in src.channels]
@@ -115,11 +125,27 @@ def foreign(path: Path, robot: Robot | None) -> TrialSummary:
         path.name,
         str(path),
         FOREIGN,
+        duration=duration,
         topics=topics,
         note=f"{src.kind}: {hint}",
         robot=robot.name if robot is not None else "",
         missing=missing,
     )
+
+
+def _log_spans(src: Any) -> dict[str, tuple[float, float, int]]:
+    """Per topic: first and last log time (s) and the message count, read without decoding
+    where the storage allows; an unreadable stretch ends the count there."""
+    spans: dict[str, tuple[float, float, int]] = {}
+    readable = [c.topic for c in src.channels.values() if c.readable]
+    try:
+        for topic, log_ns, _ in src.messages(readable, raw=readable):
+            t = log_ns * 1e-9
+            first, last, n = spans.get(topic, (t, t, 0))
+            spans[topic] = (min(first, t), max(last, t), n + 1)
+    except ImaError:
+        pass
+    return spans
 
 
 def trial_paths(data: Path) -> list[Path]:

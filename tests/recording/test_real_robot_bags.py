@@ -260,3 +260,23 @@ def test_the_model_folder_says_what_it_was_learned_on(bags, tmp_path):
         model_defaults(model, "scooter", None, None)
     assert "learned on robot 'turtlebot3'" in str(err.value)
     assert "the robot given is 'scooter'" in str(err.value)
+
+
+def test_inspect_gives_a_bags_duration_and_rates_and_never_calls_years_complete(bags, tmp_path):
+    from commands.inspect import summarize
+    from ima.messages import Header, Odometry, Twist
+    from ima.recording import RecordingWriter
+
+    s = summarize(bags[0], TB3)
+    rates = {t.topic: t.rate_hz for t in s.topics}
+    assert s.duration == pytest.approx(len(tb.commands(tb.RUNS[0])) * 0.1, abs=0.3)
+    assert rates["/imu"] == pytest.approx(100.0, rel=0.02)
+    assert rates["/scan"] == pytest.approx(5.0, rel=0.02)
+    assert rates["/cmd_vel"] == pytest.approx(10.0, rel=0.02)
+    mixed = tmp_path / "trial_000.mcap"  # what an import that mixed two clocks wrote
+    with RecordingWriter(mixed, {"robot": "turtlebot3"}) as w:
+        for k in range(3):
+            w.write("/odom", Odometry(header=Header(stamp=tb.SIM0 + k, seq=k)))
+            w.write("/cmd_vel", Twist(header=Header(stamp=tb.WALL0 + k, seq=k)))
+    s = summarize(mixed)
+    assert s.status == "mixed clocks" and "--clock" in (s.note or "")
