@@ -106,11 +106,8 @@ def choose_clock(
     unstamped = [st for st in topics if collected.get(st) and st not in stamped]
     if not apart:
         name = wanted or "header"
-        why = (
-            "header stamps and log times agree"
-            if offsets
-            else "no message has a header stamp: the log times"
-        )
+        headed = offsets or any(collected.get(st) for st in topics if st not in ("cmd", "teleop"))
+        why = "header stamps and log times agree" if headed else "no message has a header stamp"
         return Clock(name, 0.0 if name == "log" else offset, why)
     gap = f"header stamps are {_span(abs(offset))} {'ahead of' if offset > 0 else 'behind'} "
     gap += "the log times (simulated time against the wall clock?)"
