@@ -52,6 +52,7 @@ from ima.messages import (
     Image,
     LaserScan,
     Message,
+    Odometry,
     RangeArray,
     Twist,
 )
@@ -67,6 +68,70 @@ OFF = ("none", "")
 ANGLE_TOLERANCE = 1e-3  # rad: a scan's start and step against the description's
 _YAW = DMU_COMPONENTS.index("yaw")
 _CHECK = cv2.IMREAD_REDUCED_GRAYSCALE_8  # a frame decodes: checked at an eighth of its size
+
+
+CLOCKS = ("header", "log")
+CLOCK_TOLERANCE = 1.0  # s: header stamps this far from the log times are on another clock
+LONGEST = 86_400.0  # s: a trial longer than a day is streams on different clocks
+SHORTEST = 2.5  # s: a shorter recording is named: it holds hardly an episode
+
+
+@dataclass(frozen=True)
+class Clock:
+    """The one clock a trial's stamps are read on: ``header`` (each message's header stamp; a
+    message without one at its log time plus ``offset``) or ``log`` (when the recorder logged
+    it); ``offset`` is the median of header stamp minus log time, ``why`` how it was chosen."""
+
+    name: str
+    offset: float = 0.0
+    why: str = ""
+
+
+def choose_clock(
+    collected: Mapping[str, list[tuple[float, float, Any]]],
+    topics: Mapping[str, str],
+    wanted: str | None,
+    path: Path,
+    said: list[str],
+) -> Clock:
+    """The clock of a trial: ``wanted`` if given, else the header stamps where they agree with
+    the log times (within :data:`CLOCK_TOLERANCE`), else the log times, which every message has
+    (a robot with ``use_sim_time`` stamps in simulated time and its recorder logs wall time)."""
+    if wanted is not None and wanted not in CLOCKS:
+        raise ImaError(f"unknown clock '{wanted}'", key="--clock", hint="header or log")
+    offsets = [s - log for pairs in collected.values() for s, log, _ in pairs if s != log]
+    stamped = sorted(st for st, pairs in collected.items() if any(p[0] != p[1] for p in pairs))
+    offset = float(np.median(offsets)) if offsets else 0.0
+    apart = abs(offset) > CLOCK_TOLERANCE
+    unstamped = [st for st in topics if collected.get(st) and st not in stamped]
+    if not apart:
+        name = wanted or "header"
+        headed = offsets or any(collected.get(st) for st in topics if st not in ("cmd", "teleop"))
+        why = "header stamps and log times agree" if headed else "no message has a header stamp"
+        return Clock(name, 0.0 if name == "log" else offset, why)
+    gap = f"header stamps are {_span(abs(offset))} {'ahead of' if offset > 0 else 'behind'} "
+    gap += "the log times (simulated time against the wall clock?)"
+    listed = ", ".join(f"'{topics[st]}'" for st in unstamped)
+    if wanted == "header":
+        moved = f"; {listed} ha{'s' if len(unstamped) == 1 else 've'} no header: put at log "
+        moved += "time plus that offset" if unstamped else ""
+        said.append(f"{gap}: read on the header clock as asked{moved if unstamped else ''}")
+        return Clock("header", offset, f"{gap}; --clock header")
+    said.append(
+        f"{gap}: every stream read on the log clock"
+        + (f" ({listed} carr{'ies' if len(unstamped) == 1 else 'y'} no header stamp)"
+           if unstamped else "")
+        + "; --clock header reads the header stamps instead"
+    )  # fmt: skip
+    return Clock("log", 0.0, f"{gap}; --clock log" if wanted else gap)
+
+
+def _span(seconds: float) -> str:
+    if seconds >= 2 * 365.25 * 86400:
+        return f"{seconds / (365.25 * 86400):.0f} years"
+    if seconds >= 2 * 86400:
+        return f"{seconds / 86400:.0f} days"
+    return f"{seconds:.1f} s"
 
 
 @dataclass
@@ -89,6 +154,8 @@ class ImportResult:
     written: int
     seconds: float  # recorded time span
     wall_seconds: float
+    clock: str = "header"
+    clock_why: str = ""
     streams: dict[str, StreamReport] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
 
@@ -117,10 +184,24 @@ def import_recording(
     out: str | Path,
     overrides: Mapping[str, str] | None = None,
     metadata: Mapping[str, Any] | None = None,
+    clock: str | None = None,
 ) -> ImportResult:
     """Read ``source`` (a rosbag2 folder or an MCAP file) as a recording of ``robot`` and
-    write it as the ima trial ``out``."""
+    write it as the ima trial ``out``.
+
+    Args:
+        source: a rosbag2 folder, a ROS 1 ``.bag`` or an MCAP file.
+        robot: the description that says which topic is which stream.
+        out: the trial file to write.
+        overrides: stream -> topic, over the description's (``none`` leaves one out).
+        metadata: written into the trial's metadata (world, route, ...).
+        clock: ``header`` or ``log``; None chooses (:func:`choose_clock`).
+
+    Returns:
+        What was read, written and said.
+    """
     wall0 = time.perf_counter()
+    given_robot = robot
     src = open_source(source)
     path = Path(source)
     said: list[str] = []
@@ -136,8 +217,9 @@ def import_recording(
                 f"(encoding '{ch.encoding}', schema '{ch.msgtype}')"
             )
     readers = {s: reader_for(s, src.channels[t].msgtype) for s, t in chosen.items()}
-    collected: dict[str, list[tuple[float, Any]]] = defaultdict(list)
+    collected: dict[str, list[tuple[float, float, Any]]] = defaultdict(list)
     failed: dict[str, list[float]] = defaultdict(list)
+    why: dict[str, str] = {}
     reports = {s: StreamReport(t, src.channels[t].msgtype) for s, t in chosen.items()}
     count = 0
     fast = {  # plain CDR Twists, the commonest message, parsed without the generic decoder
@@ -159,18 +241,31 @@ def import_recording(
                 msg = obj
             else:
                 msg = readers[stream](_wrap(obj), log_time)
-        except (AttributeError, TypeError, ValueError, ImaError, struct.error):
+        except (AttributeError, TypeError, ValueError, ImaError, struct.error) as exc:
+            if stream not in failed:
+                why[stream] = str(exc) if not isinstance(exc, ImaError) else exc.what
+                if isinstance(exc, ImaError) and exc.hint:
+                    why[stream] += f"; {exc.hint}"
             failed[stream].append(log_time)
             continue
-        collected[stream].append((msg.header.stamp, msg))
+        collected[stream].append((msg.header.stamp, log_time, msg))
     for stream, times in failed.items():
         said.append(
             f"{len(times)} message(s) on '{chosen[stream]}' do not convert to {stream} "
-            f"(first at log time {min(times):.3f} s): dropped"
+            f"(first at log time {min(times):.3f} s: {why[stream]}): dropped"
         )
+    on = choose_clock(collected, chosen, clock, path, said)
     streams: dict[str, list[Message]] = {}
     for stream in chosen:
         pairs = collected.get(stream, [])
+        if on.name == "log":
+            for _, log, m in pairs:
+                m.header.stamp = log
+            pairs = [(p[1], p[1], p[2]) for p in pairs]
+        elif on.offset:  # header stamps: the unstamped messages moved onto their clock
+            pairs = [(s + on.offset if s == log else s, log, m) for s, log, m in pairs]
+            for s_, _, m in pairs:
+                m.header.stamp = s_
         stamps = np.array([p[0] for p in pairs])
         back = int(np.sum(np.diff(stamps) < 0)) if len(stamps) > 1 else 0
         if back:
@@ -179,7 +274,7 @@ def import_recording(
                 "ahead of it in the file): sorted by stamp"
             )
         order = np.argsort(stamps, kind="stable") if back else range(len(pairs))
-        msgs = [pairs[i][1] for i in order]
+        msgs = [pairs[i][2] for i in order]
         reports[stream].read = len(msgs)
         streams[stream] = _check(stream, msgs, robot, chosen[stream], said)
         reports[stream].kept = len(streams[stream])
@@ -193,10 +288,34 @@ def import_recording(
     if "dmu" in streams:
         _unwrap_yaw(cast(list[Dmu], streams["dmu"]))
         robot = _imu_as_carried(robot, chosen["dmu"], said)
-    trial_meta = _metadata(src, robot, metadata, streams)
-    written = _write(Path(out), trial_meta, streams, robot)
+        robot = _imu_as_measured(robot, cast(list[Dmu], streams["dmu"]), chosen["dmu"], said)
+    if "odom" in streams:
+        _rejoin_odometry(cast(list[Odometry], streams["odom"]), robot, chosen["odom"], said)
     firsts = [m[0].header.stamp for m in streams.values() if m]
     lasts = [m[-1].header.stamp for m in streams.values() if m]
+    span = max(lasts) - min(firsts) if firsts else 0.0
+    if span > LONGEST:
+        ends = ", ".join(
+            f"'{chosen[st]}' {m[0].header.stamp:.1f} .. {m[-1].header.stamp:.1f} s"
+            for st, m in streams.items()
+            if m
+        )
+        raise ImaError(
+            f"the streams span {_span(span)} on the {on.name} clock: they are on different "
+            f"clocks ({ends})",
+            file=path,
+            hint=f"import with --clock {'header' if on.name == 'log' else 'log'}",
+        )
+    if 0 < span < SHORTEST:
+        said.append(
+            f"only {span:.1f} s recorded on '{chosen['cmd']}' and the sensors: a trial this "
+            "short holds hardly an episode; record the whole route, start to end"
+        )
+    trial_meta = _metadata(src, robot, metadata, streams)
+    trial_meta["robot_given"] = to_plain(given_robot)
+    trial_meta["clock"] = on.name
+    trial_meta["clock_offset"] = on.offset
+    written = _write(Path(out), trial_meta, streams, robot)
     return ImportResult(
         source=str(path),
         kind=src.kind,
@@ -204,8 +323,10 @@ def import_recording(
         robot=robot.name,
         messages=count,
         written=written,
-        seconds=max(lasts) - min(firsts) if firsts else 0.0,
+        seconds=span,
         wall_seconds=time.perf_counter() - wall0,
+        clock=on.name,
+        clock_why=on.why,
         streams=reports,
         warnings=said,
     )
@@ -237,21 +358,34 @@ def _choose(src: Source, robot: Robot, topics: dict[str, str], said: list[str]) 
     """Stream -> topic of the source for each stream there is; errors for what must be."""
     chosen: dict[str, str] = {}
     have = ", ".join(f"{c.topic} ({c.msgtype})" for c in src.channels.values()) or "none"
+    missing = [
+        (stream, topic)
+        for stream, topic in topics.items()
+        if stream not in OPTIONAL and topic not in src.channels
+    ]
+    if missing:
+        what = ", ".join(
+            f"its {'command' if s == 'cmd' else s + ' sensor'} on '{t}'" for s, t in missing
+        )
+        sensors = [s for s, _ in missing if s != "cmd"]
+        raise ImaError(
+            f"robot '{robot.name}' has {what}, and the recording has no "
+            + ", no ".join(f"'{t}'" for _, t in missing),
+            file=src.path,
+            key=missing[0][1],
+            hint=f"topics there: {have}; read a stream from another topic with "
+            + " ".join(f"--topic {s}=TOPIC" for s, _ in missing)
+            + (
+                f", or leave a sensor out with {' '.join(f'--topic {s}=none' for s in sensors)}"
+                if sensors
+                else ""
+            ),
+        )
     for stream, topic in topics.items():
         ch = src.channels.get(topic)
         required = stream not in OPTIONAL
         if ch is None:
-            if not required:
-                continue
-            what = "command" if stream == "cmd" else f"{stream} sensor"
-            raise ImaError(
-                f"robot '{robot.name}' has its {what} on '{topic}', and the recording has no "
-                f"'{topic}'",
-                file=src.path,
-                key=topic,
-                hint=f"topics there: {have}; read it from another with --topic {stream}=TOPIC"
-                + ("" if stream == "cmd" else f", or leave it out with --topic {stream}=none"),
-            )
+            continue
         problem = ""
         if not ch.readable:
             problem = f"'{topic}' ({ch.msgtype}, {ch.encoding}) cannot be decoded: {ch.why}"
@@ -389,6 +523,63 @@ def _imu_as_carried(robot: Robot, topic: str, said: list[str]) -> Robot:
     return dataclasses.replace(robot, sensors=sensors)
 
 
+def _imu_as_measured(robot: Robot, msgs: list[Dmu], topic: str, said: list[str]) -> Robot:
+    """The description without the IMU components no message measured: an orientation,
+    angular velocity or acceleration the unit marks unknown (REP 145: covariance[0] = -1) is
+    NaN in every reading, absent, not zero."""
+    imu = robot.sensors.dmu
+    assert imu is not None
+    values = np.array([m.values for m in msgs], dtype=float).reshape(len(msgs), -1)
+    index = {c: i for i, c in enumerate(DMU_COMPONENTS)}
+    unknown = [c for c in imu.components if not np.isfinite(values[:, index[c]]).any()]
+    if not unknown:
+        return robot
+    keep = [c for c in imu.components if c not in unknown]
+    said.append(
+        f"'{topic}': the IMU marks {', '.join(unknown)} unknown (REP 145: covariance[0] = -1) "
+        f"in every message: absent from the trial, which keeps {', '.join(keep) or 'none'}"
+    )
+    sensors = dataclasses.replace(robot.sensors, dmu=dataclasses.replace(imu, components=keep))
+    return dataclasses.replace(robot, sensors=sensors)
+
+
+def _rejoin_odometry(msgs: list[Odometry], robot: Robot, topic: str, said: list[str]) -> None:
+    """Odometry that jumps between two messages further than the base can drive (a reset of
+    the wheel odometry mid-trial) is made continuous: the part after each jump is laid on at
+    the pose before it, as if the robot stood still through the jump."""
+    if len(msgs) < 2:
+        return
+    xy = np.array([(m.x, m.y) for m in msgs])
+    th = np.array([m.theta for m in msgs])
+    t = np.array([m.header.stamp for m in msgs])
+    dt = np.diff(t)
+    step = np.hypot(*np.diff(xy, axis=0).T)
+    turn = np.abs(np.angle(np.exp(1j * np.diff(th))))
+    reach = 2.0 * robot.base.max_v * dt + 0.25
+    swing = 2.0 * robot.base.max_omega * dt + 0.5
+    jumps = np.flatnonzero((step > reach) | (turn > swing)) + 1
+    if not len(jumps):
+        return
+    for j in jumps:
+        bx, by, bth = msgs[j - 1].x, msgs[j - 1].y, msgs[j - 1].theta
+        ax, ay, ath = msgs[j].x, msgs[j].y, msgs[j].theta
+        c0, s0 = math.cos(bth - ath), math.sin(bth - ath)
+        for m in msgs[j:]:
+            dx, dy = m.x - ax, m.y - ay
+            m.x = bx + c0 * dx - s0 * dy
+            m.y = by + s0 * dx + c0 * dy
+            m.theta = bth + (m.theta - ath)
+    first = int(jumps[0])
+    said.append(
+        f"'{topic}': the odometry jumps {step[first - 1]:.2f} m and "
+        f"{math.degrees(turn[first - 1]):.0f} deg at {t[first]:.2f} s"
+        + (f" ({len(jumps)} jumps)" if len(jumps) > 1 else "")
+        + ", further than the base drives (a reset mid-trial?): rejoined, the odometry after "
+        "each jump laid on at the pose before it; if the robot moved through it, record the "
+        "trial again"
+    )
+
+
 def _unwrap_yaw(msgs: list[Dmu]) -> None:
     """The IMU's yaw continuous along the trial, as the recorder keeps it."""
     yaw = np.array([m.values[_YAW] for m in msgs])
@@ -415,7 +606,7 @@ def _metadata(
         from ima.recording.schemas import decode_metadata
 
         meta.update(decode_metadata(src.metadata[TRIAL_RECORD]))
-    for key in ("robot_description", "log_epoch", "format", "software"):
+    for key in ("robot_description", "robot_given", "log_epoch", "format", "software"):
         meta.pop(key, None)
     meta.update(given or {})
     meta.update(

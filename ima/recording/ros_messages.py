@@ -8,11 +8,12 @@ twist.
 
 * ``geometry_msgs/msg/Twist`` / ``TwistStamped`` -> :class:`~ima.messages.Twist`;
 * ``nav_msgs/msg/Odometry``, ``foxglove.Odometry`` -> :class:`~ima.messages.Odometry` (or the
-  ground truth's :class:`~ima.messages.Pose2D`); ``geometry_msgs/msg/PoseStamped`` and
-  ``foxglove.PoseInFrame`` -> a pose;
+  ground truth's :class:`~ima.messages.Pose2D`); ``geometry_msgs/msg/PoseStamped``,
+  ``PoseWithCovarianceStamped`` (nav2's ``/amcl_pose``) and ``foxglove.PoseInFrame`` -> a pose;
 * ``sensor_msgs/msg/LaserScan``, ``foxglove.LaserScan`` -> :class:`~ima.messages.LaserScan`;
 * ``sensor_msgs/msg/Imu`` -> :class:`~ima.messages.Dmu` (attitude, rates, acceleration; the
-  components an IMU message has not are NaN);
+  components an IMU message has not, or marks unknown (REP 145), are NaN; gravity, which a ROS
+  IMU's z acceleration includes, taken off, as ima's DMU has it);
 * ``sensor_msgs/msg/MagneticField`` -> :class:`~ima.messages.Compass`: the heading of magnetic
   north in the body's x-y plane, degrees clockwise from it;
 * ``sensor_msgs/msg/Range`` -> one transducer's reading (:class:`RangeReading`), grouped into
@@ -48,6 +49,7 @@ from ima.messages import (
 from ima.recording.schemas import raw_pixels
 
 FIELD_T = 5e-5  # T: a magnetic field of the Earth's strength, for the compass written out
+GRAVITY = 9.80665  # m/s^2: in a ROS IMU's z acceleration (REP 145), not in ima's DMU
 
 
 class _Obj:
@@ -241,20 +243,34 @@ def _foxglove_laser(obj: Any, log_time: float) -> LaserScan:
 _IMU = {c: i for i, c in enumerate(DMU_COMPONENTS)}
 
 
+def _unknown(obj: Any, covariance: str) -> bool:
+    """REP 145: a covariance whose first element is -1 marks the quantity not measured."""
+    cov = getattr(obj, covariance, None)
+    if cov is None:
+        return False
+    try:
+        return len(cov) > 0 and float(cov[0]) == -1.0
+    except (TypeError, ValueError):
+        return False
+
+
 def _imu(obj: Any, log_time: float) -> Dmu:
+    """An IMU reading; what the unit marks unknown (REP 145), and an orientation that is no
+    rotation (an all-zero quaternion), is NaN: absent, not zero."""
     values = np.full(len(DMU_COMPONENTS), np.nan)
-    roll, pitch, yaw = euler_of(_get(obj, "orientation"))
-    got = {
-        "roll": roll,
-        "pitch": pitch,
-        "yaw": yaw,
-        "roll_rate": _get(obj, "angular_velocity", "x", default=0.0),
-        "pitch_rate": _get(obj, "angular_velocity", "y", default=0.0),
-        "yaw_rate": _get(obj, "angular_velocity", "z", default=0.0),
-        "ax": _get(obj, "linear_acceleration", "x", default=0.0),
-        "ay": _get(obj, "linear_acceleration", "y", default=0.0),
-        "az": _get(obj, "linear_acceleration", "z", default=0.0),
-    }
+    got: dict[str, Any] = {}
+    q = _get(obj, "orientation")
+    no_rotation = q is None or all(float(getattr(q, k, 0.0) or 0.0) == 0.0 for k in "xyzw")
+    if not (_unknown(obj, "orientation_covariance") or no_rotation):
+        got["roll"], got["pitch"], got["yaw"] = euler_of(q)
+    if not _unknown(obj, "angular_velocity_covariance"):
+        got["roll_rate"] = _get(obj, "angular_velocity", "x", default=0.0)
+        got["pitch_rate"] = _get(obj, "angular_velocity", "y", default=0.0)
+        got["yaw_rate"] = _get(obj, "angular_velocity", "z", default=0.0)
+    if not _unknown(obj, "linear_acceleration_covariance"):
+        got["ax"] = _get(obj, "linear_acceleration", "x", default=0.0)
+        got["ay"] = _get(obj, "linear_acceleration", "y", default=0.0)
+        got["az"] = float(_get(obj, "linear_acceleration", "z", default=0.0)) - GRAVITY
     for name, value in got.items():
         values[_IMU[name]] = float(value)
     return Dmu(header=_header(obj, log_time), values=values)
@@ -295,6 +311,11 @@ def _raw_image(obj: Any, log_time: float) -> Image:
 
 def _compressed(obj: Any, log_time: float) -> CompressedImage:
     fmt = str(getattr(obj, "format", "jpeg") or "jpeg").lower()
+    if not any(k in fmt for k in ("jpeg", "jpg", "png")):
+        raise ImaError(
+            f"compressed image format '{fmt}' is not read",
+            hint="jpeg and png are (image_transport's compressed, not theora or compressedDepth)",
+        )
     return CompressedImage(
         header=_header(obj, log_time),
         format="png" if "png" in fmt else "jpeg",
@@ -314,10 +335,12 @@ READERS: dict[str, dict[str, Convert]] = {
         "nav_msgs/msg/Odometry": _odometry,
         "foxglove.Odometry": _foxglove_odometry,
         "geometry_msgs/msg/PoseStamped": _pose_as_odometry,
+        "geometry_msgs/msg/PoseWithCovarianceStamped": _pose_as_odometry,
         "foxglove.PoseInFrame": _pose_as_odometry,
     },
     "pose": {
         "geometry_msgs/msg/PoseStamped": _pose_stamped,
+        "geometry_msgs/msg/PoseWithCovarianceStamped": _pose_stamped,
         "nav_msgs/msg/Odometry": _odometry_as_pose,
         "foxglove.Odometry": _foxglove_odometry,
         "foxglove.PoseInFrame": _pose_stamped,
