@@ -1,10 +1,17 @@
-"""Operator styles: how one kind of person drives Scooter with the keyboard.
+"""Operator styles: how one kind of person drives Scooter, with the keyboard or a joystick.
 
 The thesis leaves open whether the learned features depend on the operator (its limitation 2).
 A style is the set of habits a scripted operator draws its trials from, so that question can be
 asked with a seed: speeds are fractions of the operator's ``max_v`` / ``max_omega`` (the
 teleop_twist_keyboard speed scale), distances in metres, times in seconds, angles in radians.
 Each ``*_sd`` is a trial-to-trial (or press-to-press) spread around the mean beside it.
+
+A ``joystick`` style drives with an analog stick instead of keys (``device``): the same person
+decides the same things, but the hand moves the stick smoothly, sampled at ``stick_rate``, so
+each change of the command is eased in and out over ``stick_ease`` seconds on top of the hand's
+own ramp (``press_interval`` per level), the stick is never quite centred (an offset of its own
+per trial) and the speed drifts (:class:`sims.stick.Stick`). Its "presses" are the hand's
+steps of intent; no step reaches the command.
 """
 
 from __future__ import annotations
@@ -13,6 +20,8 @@ import math
 from dataclasses import dataclass, fields
 
 from ima.errors import ImaError
+
+DEVICES = ("keyboard", "joystick")
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,11 +65,24 @@ class OperatorStyle:
     # perception
     perception_lateral_sd: float  # m, error in judging the offset from the centre line
     perception_heading_sd: float  # rad, error in judging the heading
+    # the device: "keyboard" (commands in key steps) or "joystick" (an analog stick)
+    device: str = "keyboard"
+    stick_rate: float = 15.0  # Hz, how often the stick is read
+    stick_ease: float = 1.0  # s, the stick's smoothing of every change (trapezoid kernel)
+    stick_offset_sd: float = 0.0  # of max_omega: the trial's uncentred stick, while driving
+    stick_drift_sd: float = 0.0  # of the speed: slow wandering of the stick's push
+    stick_drift_time: float = 4.0  # s, correlation time of that wandering
 
     def __post_init__(self) -> None:
+        if self.device not in DEVICES:
+            raise ImaError(
+                f"operator style '{self.name}': unknown device '{self.device}'",
+                key="device",
+                hint=f"devices: {', '.join(DEVICES)}",
+            )
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "name":
+            if f.name in ("name", "device"):
                 continue
             if not math.isfinite(value):
                 raise ImaError(f"operator style '{self.name}': {f.name} is {value}", key=f.name)
@@ -91,6 +113,15 @@ class OperatorStyle:
             )
         if self.tap_max < self.tap_min:
             raise ImaError(f"operator style '{self.name}': tap_max < tap_min", key="tap_max")
+        if self.device == "joystick":
+            for key in ("stick_rate", "stick_ease", "stick_drift_time"):
+                if getattr(self, key) <= 0:
+                    raise ImaError(f"operator style '{self.name}': {key} must be > 0", key=key)
+
+    @property
+    def keyboard(self) -> bool:
+        """Commands move in key steps (not eased by a stick)."""
+        return self.device == "keyboard"
 
 
 CAREFUL = OperatorStyle(
@@ -195,7 +226,47 @@ JERKY = OperatorStyle(
     perception_heading_sd=math.radians(1.5),
 )
 
-OPERATOR_STYLES: dict[str, OperatorStyle] = {s.name: s for s in (CAREFUL, HASTY, JERKY)}
+JOYSTICK = OperatorStyle(
+    name="joystick",
+    cruise_speed=0.65,
+    cruise_speed_sd=0.04,
+    turn_speed=0.35,
+    approach_speed=0.25,
+    v_step=0.02,
+    omega_step=0.05,
+    turn_presses=7,
+    correction_presses=3,
+    reaction_delay=0.3,
+    reaction_delay_sd=0.05,
+    press_interval=0.14,
+    turn_onset_bias=0.0,
+    turn_onset_sd=0.1,
+    release_bias=0.0,
+    release_sd=0.04,
+    turn_tolerance=0.12,
+    slow_down_distance=1.2,
+    approach_distance=1.5,
+    stop_distance=0.12,
+    stop_distance_sd=0.04,
+    heading_tolerance=math.radians(3.0),
+    lateral_tolerance=0.12,
+    aim_distance=2.5,
+    correction_gain_sd=0.25,
+    tap_min=0.5,
+    tap_max=1.5,
+    settle_time=1.5,
+    fidget_rate=0.0,
+    perception_lateral_sd=0.03,
+    perception_heading_sd=math.radians(1.5),
+    device="joystick",
+    stick_rate=15.0,
+    stick_ease=1.0,
+    stick_offset_sd=0.02,
+    stick_drift_sd=0.05,
+    stick_drift_time=4.0,
+)
+
+OPERATOR_STYLES: dict[str, OperatorStyle] = {s.name: s for s in (CAREFUL, HASTY, JERKY, JOYSTICK)}
 
 
 def get_style(name: str | OperatorStyle) -> OperatorStyle:

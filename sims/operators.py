@@ -19,6 +19,12 @@ with a person's variation on top. The model is a person watching the robot and p
   (under-steer) or late (over-steer) by a trial's own error; corrections follow.
 - **The end**: slow down and press stop near the target; the stop is the last event.
 
+With a ``joystick`` style the same person decides the same things, but the keys become the
+hand's steps of intent: a turn is let go of level by level, as it was taken up, and the command
+is what an analog stick (:class:`sims.stick.Stick`) makes of that intent, eased over a second or
+two, never quite centred, its speed drifting. The operator allows for the stick's ease in
+where they begin and end a turn, as a practised driver does.
+
 Corners sharper than :data:`MIN_TURN_ANGLE` are turned; gentler bends are followed by corrections
 alone, as a person would. All randomness is drawn from ``np.random.default_rng(seed)``, so a seed
 and a sequence of calls give the same commands to the bit.
@@ -36,6 +42,7 @@ import numpy as np
 from ima.errors import ImaError
 from ima.geometry import wrap
 from sims.operator_styles import OperatorStyle, get_style
+from sims.stick import Stick
 
 Key = Literal["up", "down", "left", "right", "release", "stop"]
 
@@ -131,6 +138,8 @@ class ScriptedOperator:
         self._draw_speeds(max_v, max_omega)
         self._draw_corners()
         self._stop_distance = max(0.02, s.stop_distance + s.stop_distance_sd * rng.normal())
+        if not s.keyboard:  # the stick eases the stop: let go as far before as it rolls on
+            self._stop_distance += self._approach_kv * self._v_step * s.stick_ease / 2
 
         self._obs: deque[tuple[float, np.ndarray]] = deque()
         self._seen: deque[tuple[float, np.ndarray]] = deque()
@@ -147,6 +156,21 @@ class ScriptedOperator:
         self._next_fidget = math.inf
         self._t_last = -math.inf
         self._events: list[KeyPress] = []
+        self._stick = (
+            None
+            if s.keyboard
+            else Stick(
+                np.random.default_rng([seed, 1]),
+                s.stick_rate,
+                s.stick_ease,
+                s.stick_offset_sd,
+                s.stick_drift_sd,
+                s.stick_drift_time,
+                max_v,
+                max_omega,
+            )
+        )
+        self._out = (0.0, 0.0)
 
     def _draw_speeds(self, max_v: float, max_omega: float) -> None:
         """This trial's key levels: a straight speed of its own, turn and approach speeds."""
@@ -171,7 +195,7 @@ class ScriptedOperator:
         """
         s, angles = self.style, self.route.corner_angles
         radius = self._turn_kv * self._v_step / (self._turn_kw * self._w_step)
-        lead = self._turn_kv * self._v_step * (self.delay + s.turn_presses * s.press_interval / 2)
+        lead = self._turn_kv * self._v_step * (self.delay + self._ease(s.turn_presses))
         tangent = radius * np.tan(np.minimum(np.abs(angles), MAX_TURN_ANGLE) / 2)
         onset = (
             tangent
@@ -184,12 +208,35 @@ class ScriptedOperator:
         release = s.release_bias + s.release_sd * self._rng.normal(size=len(angles))
         self._release = [float(x) for x in release]
 
+    def _ease(self, levels: int) -> float:
+        """The command's lag (s) behind a change of ``levels`` key levels: half its ramp."""
+        s = self.style
+        ramp = levels * s.press_interval
+        return (ramp if s.keyboard else ramp + s.stick_ease) / 2
+
+    def _release_lag(self) -> float:
+        """How long the turn goes on, in effect, after the operator decides to let go."""
+        s = self.style
+        if s.keyboard:
+            return s.press_interval / 2  # one release key within the next press interval
+        return self._ease(abs(self._kw)) + s.press_interval / 2
+
     # -- what others read ---------------------------------------------------------------------
 
     @property
     def done(self) -> bool:
-        """The operator has pressed stop at the target: the trial is over."""
-        return self._phase == "stopped"
+        """The operator has stopped at the target (a stick let go and centred): the trial is
+        over."""
+        return self._phase == "stopped" and (self._stick is None or self._stick.at_rest)
+
+    @property
+    def device(self) -> str:
+        return self.style.device
+
+    @property
+    def stick_offset(self) -> float:
+        """The uncentred stick's turn rate (rad/s) at full push; 0 for the keyboard."""
+        return 0.0 if self._stick is None else self._stick.offset
 
     @property
     def events(self) -> tuple[KeyPress, ...]:
@@ -212,10 +259,17 @@ class ScriptedOperator:
             "turn_onsets": list(self._onset),
             "release_errors": list(self._release),
             "stop_distance": self._stop_distance,
+            "device": self.style.device,
+            "stick_offset": self.stick_offset,
         }
 
     @property
     def current(self) -> tuple[float, float]:
+        """The command standing: the keys', or what the stick makes of the intent."""
+        return self._intent if self._stick is None else self._out
+
+    @property
+    def _intent(self) -> tuple[float, float]:
         return self._kv * self._v_step, self._kw * self._w_step
 
     # -- the loop -----------------------------------------------------------------------------
@@ -229,6 +283,9 @@ class ScriptedOperator:
             raise ImaError(f"operator time went from {self._t_last} to {t}", key="t")
         self._t_last = t
         if self._phase == "stopped":
+            if self._stick is not None:
+                self._out = self._stick.read(t, (0.0, 0.0))  # the hand lets the stick go
+                return self._out
             return 0.0, 0.0
         if self._next_fidget == math.inf and self.style.fidget_rate > 0:
             self._next_fidget = t + self._rng.exponential(1.0 / self.style.fidget_rate)
@@ -236,6 +293,8 @@ class ScriptedOperator:
         seen = self._perceive(t)
         self._decide(t, seen)
         self._press(t)
+        if self._stick is not None:
+            self._out = self._stick.read(t, self._intent)
         return self.current
 
     def _perceive(self, t: float) -> np.ndarray:
@@ -271,7 +330,7 @@ class ScriptedOperator:
             sign = math.copysign(1.0, route.corner_angles[k])
             remaining = sign * wrap(route.headings[k + 1] - seen[2])
             rate = abs(self._seen_motion()[1])
-            lead = rate * (self.delay + self.style.press_interval / 2) + self._release[k]
+            lead = rate * (self.delay + self._release_lag()) + self._release[k]
             if remaining > lead:
                 self._track_turn(t, seen, sign)
                 return
@@ -319,7 +378,7 @@ class ScriptedOperator:
         if self._kw != self._want_kw or t < self._next_correction:
             return
         v, omega = self._seen_motion()
-        if v <= 0 or sign * omega < 0.7 * abs(self.current[1]):
+        if v <= 0 or sign * omega < 0.7 * abs(self._intent[1]):
             return  # the robot has not taken up the turn yet: nothing to judge
         radius = v / abs(omega)
         theta = seen[2]
@@ -377,8 +436,11 @@ class ScriptedOperator:
             return
         key: Key
         if self._want_kw != self._kw:
-            if self._want_kw == 0 or self._want_kw * self._kw < 0:
+            letting_go = self._want_kw == 0 or self._want_kw * self._kw < 0
+            if letting_go and self.style.keyboard:
                 key, self._kw = "release", 0
+            elif letting_go:  # a hand on a stick lets go of a turn level by level
+                key, self._kw = ("right", self._kw - 1) if self._kw > 0 else ("left", self._kw + 1)
             elif self._want_kw > self._kw:
                 key, self._kw = "left", self._kw + 1
             else:
@@ -388,7 +450,7 @@ class ScriptedOperator:
             key, self._kv = ("up", self._kv + 1) if up else ("down", self._kv - 1)
         else:
             return
-        v, omega = self.current
+        v, omega = self._intent
         self._events.append(KeyPress(t, key, v, omega))
         jitter = self._rng.uniform(0.75, 1.25)
         self._next_press = t + self.style.press_interval * jitter

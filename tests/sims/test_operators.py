@@ -1,4 +1,5 @@
-"""Scripted operators driving a kinematic unicycle along L-shaped routes."""
+"""Scripted key-press operators driving a kinematic unicycle along L-shaped routes (the
+joystick operator has its own tests, in test_joystick_operator.py)."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from sims.simulation import Simulation
 from sims.world_file import load_world
 
 DT = 0.1  # s, the control period
-STYLES = sorted(OPERATOR_STYLES)
+STYLES = sorted(n for n, s in OPERATOR_STYLES.items() if s.keyboard)
 SEEDS = range(5)
 TURN = 0.2  # rad/s: |omega| at or above this is turning, for the segmentation below
 SUSTAINED = 1.5  # s: a turn shorter than this is not an episode of its own
