@@ -15,6 +15,15 @@ maximal run of one state. Two methods:
     ``penalty``, or KernelCPD when ``algorithm="kernel"``), each segment then labelled by its
     median motion with the same thresholds; handles the smooth motions that thresholds blur.
 
+Then each boundary is placed where the raw motor signal passes half way between the levels of
+the two episodes it joins (``refine``, on by default): omega across a turn's ends, v across a
+stop's, the crossing nearest to where the labels changed and within ``max_ease`` seconds of it.
+Smoothing and the hysteresis's two levels put a boundary early on a rising change and late on a
+falling one, by a share of how long the change took: nothing for a key press, most of a second
+for a joystick eased over one or two. The half-level crossing is where a step of the same two
+levels would be, whatever the ease, so a key-press operator and a joystick operator doing the
+same thing give the same boundaries.
+
 The robot standing still before it starts and after it arrives is not an episode: leading and
 trailing stops are trimmed (``trim_stops``), so the trial's stop is the end of the last episode.
 
@@ -174,6 +183,53 @@ def absorb_short(labels: np.ndarray, min_len: int) -> np.ndarray:
         labels[a:b] = target[2]
 
 
+MAX_EASE = 2.5  # s: the slowest change of motion a boundary is refined across
+
+
+def _channel(a: str, b: str) -> int:
+    """Which motor component tells these two states apart: 1 (omega) if either turns, else v."""
+    return 1 if a in (LEFT, RIGHT) or b in (LEFT, RIGHT) else 0
+
+
+def refine_boundaries(
+    motor: np.ndarray, r: list[tuple[int, int, str]], reach: int
+) -> list[tuple[int, int, str]]:
+    """Move each boundary of the runs ``r`` to the half-level crossing of the raw ``motor``.
+
+    Args:
+        motor: (T, 2) raw [v, omega].
+        r: the runs (start, stop, label), contiguous.
+        reach: how many samples a boundary may move.
+
+    Returns:
+        The runs with their shared ends moved; no run loses its last sample.
+    """
+    if len(r) < 2:
+        return r
+    cuts = [a for a, _, _ in r[1:]]
+    for j, b in enumerate(cuts):
+        a0, a1, la = r[j]
+        b0, b1, lb = r[j + 1]
+        ch = _channel(la, lb)
+        x = motor[:, ch]
+        lo, hi = float(np.median(x[a0:a1])), float(np.median(x[b0:b1]))
+        if abs(hi - lo) < 1e-9:
+            continue
+        mid = 0.5 * (lo + hi)
+        after = np.sign(hi - mid)
+        first = max((cuts[j - 1] if j else 0) + 1, b - reach)
+        last = min((cuts[j + 1] if j + 1 < len(cuts) else len(x)) - 1, b + reach)
+        best = None
+        for i in range(max(first, 1), last + 1):  # i: first sample on b's side of the mid level
+            crosses = np.sign(x[i] - mid) == after and np.sign(x[i - 1] - mid) != after
+            if crosses and (best is None or abs(i - b) < abs(best - b)):
+                best = i
+        if best is not None:
+            cuts[j] = best
+    edges = [r[0][0], *cuts, r[-1][1]]
+    return [(edges[k], edges[k + 1], r[k][2]) for k in range(len(r))]
+
+
 def segment(
     trial: Trial, method: str = "threshold", signal: str = "cmd", **params: Any
 ) -> Segmentation:
@@ -210,6 +266,12 @@ def segment(
     min_len = max(1, math.ceil(float(params.get("min_duration", 1.0)) / trial.tau - 1e-9))
     labels = absorb_short(labels, min_len)
     r = runs(labels)
+    if params.get("refine", True):
+        reach = max(1, round(float(params.get("max_ease", MAX_EASE)) / trial.tau))
+        r = refine_boundaries(motor, r, reach)
+        labels = np.empty(len(labels), dtype=object)
+        for a, b, lab in r:
+            labels[a:b] = lab
     if params.get("trim_stops", True):
         while r and r[0][2] == STOP:
             r = r[1:]
