@@ -29,6 +29,12 @@ def register(subparsers: Any) -> None:
         default=None,
         help="robot description to read the trials with (default: the one each trial names)",
     )
+    p.add_argument(
+        "--cross-validate",
+        action="store_true",
+        help="also learn on all trials but one and check on the one left out, every way round "
+        "(cross_validation.json and a section of report.html)",
+    )
     p.set_defaults(func=run)
 
 
@@ -61,6 +67,21 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if not args.no_report:
         print("[learn] writing the model and its report", file=sys.stderr, flush=True)
+    if args.cross_validate:
+        import json
+
+        from sequencer.learn.check import CROSS_VALIDATION_FILE, cross_validate
+
+        print("[learn] cross-validating, leaving one trial out at a time", file=sys.stderr)
+        cv = cross_validate(trials, config)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / CROSS_VALIDATION_FILE).write_text(json.dumps(cv, indent=2))
+        print(
+            f"[learn] cross-validation: median |error| {cv['median_abs_error_m']} m, "
+            f"max {cv['max_abs_error_m']} m, {cv['missed']} missed, {cv['early']} early, "
+            f"end errors {cv['end_error_m']} m",
+            file=sys.stderr,
+        )
     write_model(result, out, report=not args.no_report)
     triggers = {
         k: [u.feature for u in result.selection.triggers(k)] for k in result.selection.salient

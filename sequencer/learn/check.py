@@ -322,3 +322,45 @@ def check_trials(
 ) -> CheckSummary:
     """:func:`check_trial` over every trial."""
     return CheckSummary(tuple(check_trial(spec, t, sequencer, motor) for t in trials))
+
+
+CROSS_VALIDATION_FILE = "cross_validation.json"
+
+
+def cross_validate(
+    trials: Sequence[Trial], config: Any = None, sequencer: str = "fsm"
+) -> dict[str, Any]:
+    """Leave one out: learn on every trial but one, check on the one left out, every way round.
+
+    Args:
+        trials: the teaching trials (at least three: two to learn from, one to check).
+        config: the :class:`~sequencer.learn.pipeline.LearnConfig` to learn with.
+        sequencer: the runtime to replay with.
+
+    Returns:
+        The figures of ``cross_validation.json``: per trial its check, per boundary the
+        errors (m), the median and largest absolute error, misses, early firings, end errors.
+    """
+    from sequencer.fsm.spec import parse_fsm
+    from sequencer.learn.compile import compile_chain
+    from sequencer.learn.pipeline import learn
+
+    if len(trials) < 3:
+        raise ImaError(
+            f"{len(trials)} trial(s): cross-validation learns on all but one, so it needs three",
+            key="--cross-validate",
+            hint="record more trials, or learn without --cross-validate",
+        )
+    import warnings
+
+    import yaml
+
+    checks = []
+    for held in trials:
+        rest = [t for t in trials if t is not held]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            result = learn(rest, config)
+        spec = parse_fsm(yaml.safe_dump(compile_chain(result.chain), sort_keys=False))
+        checks.append(check_trial(spec, held, sequencer, getattr(config, "motor", "teleop")))
+    return CheckSummary(tuple(checks)).to_dict()

@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 REPORT_HTML = "report.html"
 REPORT_DATA = "report.json"
 EVALUATION_DATA = "evaluation.json"
+CROSS_VALIDATION_DATA = "cross_validation.json"  # ima learn --cross-validate
 Json = dict[str, Any]
 
 NODE_W, NODE_H, GAP = 230, 96, 260  # px of the diagram's boxes and the space between them
@@ -151,8 +152,10 @@ def write_report_html(folder: str | Path, result: LearnResult | None = None) -> 
         data = json.loads((folder / REPORT_DATA).read_text())
     evaluation_file = folder / EVALUATION_DATA
     evaluation = json.loads(evaluation_file.read_text()) if evaluation_file.exists() else None
+    cv_file = folder / CROSS_VALIDATION_DATA
+    cv = json.loads(cv_file.read_text()) if cv_file.exists() else None
     out = folder / REPORT_HTML
-    out.write_text(render(data, evaluation), encoding="utf-8")
+    out.write_text(render(data, evaluation, cv), encoding="utf-8")
     return out
 
 
@@ -422,7 +425,27 @@ def _evaluation(evaluation: Json) -> str:
     )
 
 
-def render(data: Json, evaluation: Json | None = None) -> str:
+def _cross_validation(cv: Json) -> str:
+    """Leave-one-out: where each boundary fired on the trial left out, against the operator."""
+    rows = "".join(
+        f"<tr><td>{_e(b['boundary'])}</td><td>{len(b['errors_m'])}</td>"
+        f"<td class='f'>{_e(', '.join(f'{e:+.2f}' for e in b['errors_m']))}</td></tr>"
+        for b in cv["boundaries"]
+    )
+    ends = ", ".join(f"{e:+.2f}" for e in cv.get("end_error_m", []) if e is not None)
+    return (
+        "<h2>Cross-validation</h2><p>Each trial left out in turn: learned on the others, the "
+        "FSM replayed open loop along its recorded motion (<code>ima check</code>). Error: "
+        "where a boundary fired minus where the operator changed motion, metres along the "
+        f"odometry path. Median |error| {_fmt(cv['median_abs_error_m'])} m, largest "
+        f"{_fmt(cv['max_abs_error_m'])} m; {cv['missed']} missed (not fired by its guards), "
+        f"{cv['early']} early; the route's end {_e(ends or 'never reached')} m.</p>"
+        "<table><tr><th>boundary</th><th>trials</th><th class='f'>errors (m)</th></tr>"
+        f"{rows}</table>"
+    )
+
+
+def render(data: Json, evaluation: Json | None = None, cross_validation: Json | None = None) -> str:
     """The whole page as one HTML string."""
     title = f"Learned route {data['world']}/{data['route']}"
     guards = "".join(_guard_table(t) for t in data["transitions"])
@@ -438,6 +461,7 @@ def render(data: Json, evaluation: Json | None = None) -> str:
         f"rho with the motor change and its lag.</p>{guards}"
         f"<h2>Salient features at each boundary</h2>{_boundaries(data)}"
         + (_evaluation(evaluation) if evaluation else "")
+        + (_cross_validation(cross_validation) if cross_validation else "")
     )
     return (
         '<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'
