@@ -97,3 +97,33 @@ def test_cross_validation_leaves_each_trial_out():
     assert cv["max_abs_error_m"] >= cv["median_abs_error_m"]
     with pytest.raises(ImaError, match="needs three"):
         cross_validate(trials[:2])
+
+
+def test_the_whole_trial_at_once_gives_the_live_agents_per_sample_features(taught):
+    """What check computes over a trial is what the environment agent computes sample by
+    sample (the candidates hold no state)."""
+    from sequencer.features.candidates import FeatureParams, compute_features
+    from sequencer.learn.pipeline import trial_layout
+
+    t = taught[0][0]
+    layout = trial_layout(t)
+    whole = compute_features(t.signals, t.frames, None, FeatureParams(), layout)
+    for i in (0, 37, len(t.signals["cmd"]) - 1):
+        rows = {k: v[i : i + 1] for k, v in t.signals.items()}
+        frame = None if t.frames is None else t.frames[i : i + 1]
+        one = compute_features(rows, frame, None, FeatureParams(), layout)
+        for n in whole.names:
+            assert one[n][0] == pytest.approx(whole[n][i], rel=1e-12, abs=1e-12), n
+
+
+def test_the_command_names_a_missing_model_or_recording(tmp_path):
+    from commands.check import model_fsm, recording_paths
+
+    with pytest.raises(ImaError, match="no learned model"):
+        model_fsm(tmp_path)
+    with pytest.raises(ImaError, match="no such recording"):
+        recording_paths([str(tmp_path / "trial_000.mcap")])
+    with pytest.raises(ImaError, match="no trial_"):
+        recording_paths([str(tmp_path)])
+    (tmp_path / "trial_001.mcap").write_bytes(b"")
+    assert recording_paths([str(tmp_path)]) == [tmp_path / "trial_001.mcap"]
