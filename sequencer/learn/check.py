@@ -4,10 +4,17 @@ A user with a real robot's recordings has no simulator to judge a model in. This
 recorded trial open loop along its recorded motion: the live feature code
 (:func:`sequencer.features.candidates.compute_features`, which the environment agent runs on one
 sample at a time; candidates hold no state, so the whole trial at once gives the same numbers)
-feeds the FSM runtime sample by sample, with the odometry's path length as the distance and
-the trial's clock as the time, as the sequencer agent feeds it. The runtime's public API only:
+feeds the FSM runtime sample by sample from where the operator set off (the start of the first
+episode), with the odometry's path length as the distance and the trial's clock as the time, as
+the sequencer agent feeds it. The runtime's public API only:
 ``start``, ``locate``, ``update``, ``done``, ``failure``; the filter runtime
 (``sequencer.fsm.filter.FilterRuntime``) is fed the odometry's yaw as well.
+
+Each boundary is replayed on its own, as ``benchmarks/learn_routes.py`` replays guards: its
+source state started where the operator's episode began (boundary 1: the route from where the
+operator set off, located in the initial state), fed until the boundary fires, so that a
+boundary fired early open loop (the recorded robot goes on straight) does not make the next one
+look late. The whole route is also replayed chained, for where it would have ended.
 
 Each boundary ``k`` of the model is compared with boundary ``k`` of the operator's own motion:
 the recording cut into episodes (:func:`sequencer.learn.segment.segment`, on the operator's
@@ -235,34 +242,46 @@ def check_trial(
         notes.extend(merged)
     yaw = trial.signals["odom"][:, 2] if sequencer == "filter" else None
 
-    rt = make_runtime(spec, sequencer)
-    fired: dict[int, tuple[float, float, Fired]] = {}
-    end_m: float | None = None
-    n = len(distance)
-    for i in range(n):
-        sample = {k: float(v[i]) for k, v in values.items() if math.isfinite(v[i])}
-        t = i * trial.tau
-        if i == 0:
-            first, progress = rt.locate(sample, among=(spec.initial,))
-            rt.start(first, progress)
-        if yaw is not None:
-            event = rt.update(sample, float(distance[i]), t, yaw=float(yaw[i]))  # type: ignore[call-arg]
-        else:
-            event = rt.update(sample, float(distance[i]), t)
-        if event is not None:
-            if event.kind.ends:
-                end_m = float(distance[i])
+    def replay(begin: int, state: str | None, boundary: int | None) -> tuple[Runtime, dict]:
+        """Feed the runtime from sample ``begin``, started in ``state`` (located in the initial
+        state when None); stop at the end, a failure, or when ``boundary`` has fired."""
+        rt = make_runtime(spec, sequencer)
+        fired: dict[int | str, tuple[float, float, Fired]] = {}
+        for i in range(begin, len(distance)):
+            sample = {k: float(v[i]) for k, v in values.items() if math.isfinite(v[i])}
+            t = i * trial.tau
+            if i == begin:
+                if state is None:
+                    rt.start(*rt.locate(sample, among=(spec.initial,)))
+                else:
+                    rt.start(state, 0.0)
+            if yaw is not None:
+                event = rt.update(sample, float(distance[i]), t, yaw=float(yaw[i]))  # type: ignore[call-arg]
+            else:
+                event = rt.update(sample, float(distance[i]), t)
+            if event is not None:
+                key: int | str = "end" if event.kind.ends else event.boundary
+                fired.setdefault(key, (float(distance[i]), t, event.kind))
+                if event.kind.ends or (boundary is not None and event.boundary == boundary):
+                    break
+                if boundary is not None:
+                    break  # another boundary fired first: this one did not
+            if getattr(rt, "failure", None) is not None:
                 break
-            fired.setdefault(event.boundary, (float(distance[i]), t, event.kind))
-        if getattr(rt, "failure", None) is not None:
-            break
+        return rt, fired
+
+    # the whole route, chained: where it would have ended
+    rt, chained = replay(eps[0][0], None, None)
+    end_m = chained["end"][0] if "end" in chained else None
     failure = getattr(rt, "failure", None)
     checks = []
     for link in spec.transitions:
         b = link.boundary
         start = eps[b][0] if b < len(eps) else eps[-1][1] - 1
         op_m, op_s = float(distance[start]), start * trial.tau
-        got = fired.get(b)
+        # each boundary on its own: its source state entered where the operator entered it
+        _, alone = replay(eps[b - 1][0], link.source, b) if b > 1 else (None, chained)
+        got = alone.get(b)
         guarded = bool(link.guards)
         if got is None:
             checks.append(BoundaryCheck(b, op_m, op_s, None, None, None, guarded, True, False))

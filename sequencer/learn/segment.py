@@ -17,7 +17,10 @@ maximal run of one state. Two methods:
 
 Then each boundary is placed where the raw motor signal passes half way between the levels of
 the two episodes it joins (``refine``, on by default): omega across a turn's ends, v across a
-stop's, the crossing nearest to where the labels changed and within ``max_ease`` seconds of it.
+stop's, the crossing nearest to where the labels changed and within ``max_ease`` seconds of it. The
+route's start and end (where the trimmed stops meet the first and last episode) stay where
+the thresholds put them: they are not boundaries of the model, and the distance of the first
+episode is counted from where the robot set off.
 Smoothing and the hysteresis's two levels put a boundary early on a rising change and late on a
 falling one, by a share of how long the change took: nothing for a key press, most of a second
 for a joystick eased over one or two. The half-level crossing is where a step of the same two
@@ -266,17 +269,16 @@ def segment(
     min_len = max(1, math.ceil(float(params.get("min_duration", 1.0)) / trial.tau - 1e-9))
     labels = absorb_short(labels, min_len)
     r = runs(labels)
-    if params.get("refine", True):
-        reach = max(1, round(float(params.get("max_ease", MAX_EASE)) / trial.tau))
-        r = refine_boundaries(motor, r, reach)
-        labels = np.empty(len(labels), dtype=object)
-        for a, b, lab in r:
-            labels[a:b] = lab
     if params.get("trim_stops", True):
         while r and r[0][2] == STOP:
             r = r[1:]
         while r and r[-1][2] == STOP:
             r = r[:-1]
+    if params.get("refine", True) and r:
+        reach = max(1, round(float(params.get("max_ease", MAX_EASE)) / trial.tau))
+        r = refine_boundaries(motor, r, reach)
+        for a, b, lab in r:
+            labels[a:b] = lab
     if not r:
         raise ImaError(
             f"trial '{trial.name}': the robot never moves",
