@@ -95,6 +95,11 @@ def test_cross_validation_leaves_each_trial_out():
     assert [tc["trial"] for tc in cv["trials"]] == [t.name for t in trials]
     assert math.isfinite(cv["median_abs_error_m"]) and cv["median_abs_error_m"] < 1.5
     assert cv["max_abs_error_m"] >= cv["median_abs_error_m"]
+    from sequencer.learn.report_html import _cross_validation
+
+    section = _cross_validation(cv)
+    assert "<h2>Cross-validation</h2>" in section
+    assert f"{cv['median_abs_error_m']:.4g}" in section and section.count("<tr>") == 3
     with pytest.raises(ImaError, match="needs three"):
         cross_validate(trials[:2])
 
