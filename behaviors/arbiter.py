@@ -9,7 +9,16 @@ A malformed offer (NaN, inf, not a number) is refused and *poisons its layer*: t
 holds a STOP stamped at the refusal, so it suppresses everything below it and the base stops
 rather than fall through to a lower layer's stale intent. The poison clears when that layer
 offers a valid command, or when it goes stale like any command. The arbiter keeps no clock;
-``now`` comes from the graph's clock. Emergency stop is applied by the caller to the winner.
+``now`` comes from the caller, on the clock its stamps are on (the drive gives both on its
+monotonic clock of receipt, see :mod:`ima.freshness`). Emergency stop is applied by the caller
+to the winner.
+
+A layer may *hold* the layers below it (``holds``, seconds per layer): a person teleoperating
+sends a command now and then (the Foxglove Teleop panel at 1 Hz), and between two of them the
+route's own commands must not take the robot back. For ``hold`` seconds after a held layer's
+last valid command the layers below it stay suppressed: the base stops once that command is
+older than ``timeout`` (the deadman still holds) and drives again only on the person's next
+command, or on the route's once the hold has passed.
 """
 
 from __future__ import annotations
@@ -49,6 +58,7 @@ class Arbiter:
         layers: Sequence[str],
         timeout: float = DEADMAN_TIMEOUT,
         limits: Limits | None = None,
+        holds: dict[str, float] | None = None,
     ) -> None:
         names = list(layers)
         if not names:
@@ -61,6 +71,14 @@ class Arbiter:
         self.timeout = float(timeout)
         self.limits = limits if limits is not None else Limits()
         self._held: dict[str, _Held] = {}
+        self.holds: dict[str, float] = {}
+        for layer, hold in (holds or {}).items():
+            if layer not in names:
+                raise ImaError(f"a hold on '{layer}', which is not a layer", key="holds")
+            if finite_real(hold, f"hold of {layer}") < 0.0:
+                raise ImaError(f"the hold of '{layer}' must be >= 0 s, got {hold}", key="holds")
+            self.holds[layer] = float(hold)
+        self._last_valid: dict[str, float] = {}  # held layer -> stamp of its last valid command
 
     def offer(self, layer: str, v: object, omega: object, stamp: object) -> Rejection | None:
         """Hold ``layer``'s newest command; a :class:`Rejection` when it is refused."""
@@ -85,13 +103,18 @@ class Arbiter:
             self._held[layer] = _Held(STOP, t, poisoned=True)
             return Rejection(layer, err.what, t, poisoned=True)
         self._held[layer] = _Held(cmd, t)
+        if layer in self.holds:
+            self._last_valid[layer] = t
         return None
 
     def output(self, now: float) -> tuple[Command, str | None]:
-        """The command to send and the layer it came from (``None``: nothing fresh, STOP)."""
+        """The command to send and the layer it came from (``None``: nothing fresh, STOP; a
+        held layer's name with STOP: it holds the layers below it, see :meth:`holding`)."""
         for layer in self.layers:
             held = self._held.get(layer)
             if held is None:
+                if self._holds(layer, now):
+                    return STOP, layer
                 continue
             if not math.isfinite(held.stamp):
                 # an undatable refusal is dated by the first output that sees it
@@ -102,7 +125,18 @@ class Arbiter:
                 continue
             if age <= self.timeout:
                 return self.limits.clamp(held.cmd), layer
+            if self._holds(layer, now):
+                return STOP, layer
         return STOP, None
+
+    def _holds(self, layer: str, now: float) -> bool:
+        last = self._last_valid.get(layer)
+        hold = self.holds.get(layer)
+        return hold is not None and last is not None and 0.0 <= now - last <= hold
+
+    def holding(self, now: float) -> str | None:
+        """The highest layer whose hold still suppresses the layers below it at ``now``."""
+        return next((la for la in self.layers if self._holds(la, now)), None)
 
     def poisoned(self, now: float) -> list[str]:
         """Layers currently held at STOP by a refused offer."""

@@ -209,6 +209,7 @@ def framework_round_trip(
         {
             "graph": "bus-round-trip",
             "transport": transport,
+            "insecure": transport == "tcp" and not security,  # the cost of CURVE is measured
             **security,
             "agents": {
                 "pinger": {

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Literal, Protocol
 
 from ima.errors import ImaError
-from ima.messages import Clock, Header, M, Message
+from ima.messages import Clock, Header, M, Message, shape_problem
 from ima.stop import check_code
 
 Policy = Literal["latest", "queue"]
@@ -73,6 +73,10 @@ class Agent:
     inputs: ClassVar[dict[str, Input]] = {}
     outputs: ClassVar[dict[str, type[Message]]] = {}
     services: ClassVar[dict[str, str]] = {}
+    # the input that moves the wheels (a base's ``cmd``): every path to it must pass a gate
+    base_input: ClassVar[str | None] = None
+    # the output a gate offers the base (the drive's ``cmd``); None: this is no safety gate
+    safety_output: ClassVar[str | None] = None
 
     @dataclass
     class Params:
@@ -88,8 +92,15 @@ class Agent:
         self.restarted = False
         self.log = logging.getLogger(name)
         self.gaps: dict[str, int] = {n: 0 for n in self.inputs}
+        # input -> messages dropped as malformed (each input's first one is logged)
+        self.bad_messages: dict[str, int] = {n: 0 for n in self.inputs}
         self.latest: dict[str, Message] = {}
+        # input -> the receiver's monotonic clock when its newest message came (see ima.freshness)
+        self.heard_at: dict[str, float] = {}
         self._port = port
+        # a port may keep a clock that never goes back (a process's time.monotonic); one
+        # without (a simulated clock, a test's) is monotonic itself
+        self._monotonic: Callable[[], float] = getattr(port, "monotonic", port.now)
         self._seq: dict[str, int] = {n: 0 for n in self.outputs}
         self._last_seq: dict[str, int] = {}
         self._gap_logged = 0.0
@@ -145,6 +156,11 @@ class Agent:
         """The graph clock: wall time, or the simulator's time."""
         return self._port.now()
 
+    def monotonic(self) -> float:
+        """A clock that never goes back, for freshness by receipt: ``time.monotonic`` under a
+        wall clock, the graph clock itself in simulation (where it is deterministic)."""
+        return self._monotonic()
+
     def request(self, address: str, msg: Message, timeout: float = 1.0) -> Message:
         """Ask ``agent/service`` and wait for its answer (raises ImaError on timeout)."""
         return self._port.request(address, msg, timeout)
@@ -161,8 +177,27 @@ class Agent:
         else:
             self._port.stop_graph(reason, check_code(code))
 
+    def check(self, name: str, msg: Message) -> str | None:
+        """Why a message on input ``name`` is malformed and must be dropped (``None``: it is
+        not). The default checks the arrays' shapes (:func:`ima.messages.shape_problem`); an
+        agent that knows more (the robot's beam count) extends it."""
+        return shape_problem(msg)
+
     # --- called by runners ------------------------------------------------------------------
+    def _drop(self, name: str, msg: Message, why: str) -> None:
+        count = self.bad_messages.get(name, 0)
+        self.bad_messages[name] = count + 1
+        if count == 0:
+            self.log.warning(
+                "dropped a malformed message on '%s' from '%s' (further ones counted, not "
+                "logged): %s", name, msg.header.source, why,
+            )  # fmt: skip
+
     def _deliver(self, name: str, msg: Message) -> None:
+        why = self.check(name, msg)
+        if why is not None:
+            self._drop(name, msg, why)
+            return
         seq = msg.header.seq
         last = self._last_seq.get(name)
         if last is not None and seq > last + 1:
@@ -172,8 +207,18 @@ class Agent:
                 self._gap_logged = now
                 self.log.warning("missed messages so far: %s", self._gap_text())
         self._last_seq[name] = seq
+        self.heard_at[name] = self._monotonic()
+        before = self.latest.get(name)
         self.latest[name] = msg
-        self._handlers[name](msg)
+        try:
+            self._handlers[name](msg)
+        except (ValueError, IndexError, TypeError, ArithmeticError) as exc:
+            # a message whose shape slipped past ``check`` does not end the agent either
+            if before is None:
+                self.latest.pop(name, None)
+            else:
+                self.latest[name] = before
+            self._drop(name, msg, f"{type(exc).__name__}: {exc}")
 
     def _gap_text(self) -> str:
         return ", ".join(f"{n}={g}" for n, g in self.gaps.items() if g) or "none"
@@ -181,6 +226,9 @@ class Agent:
     def _report_gaps(self) -> None:
         if any(self.gaps.values()):
             self.log.info("missed messages in total: %s", self._gap_text())
+        if any(self.bad_messages.values()):
+            text = ", ".join(f"{n}={c}" for n, c in self.bad_messages.items() if c)
+            self.log.info("malformed messages dropped in total: %s", text)
 
 
 def _clone(msg: Message) -> Message:

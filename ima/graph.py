@@ -23,6 +23,7 @@ from ima.config.types import Count, Hz, PositiveCount, PositiveSeconds, Seconds
 from ima.errors import ImaError
 from ima.messages import Clock, Message
 from ima.registry import GRAPH_GROUP, KindError, group, resolve_kind
+from ima.wiring import Node, bypasses
 
 RestartKind = Literal["never", "on-failure", "always"]
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
@@ -95,6 +96,8 @@ class GraphFile:
     security: SecurityEntry | None = None
     insecure: bool = False
     hosts: dict[str, HostEntry] | None = None
+    unsafe_wiring: bool = False
+    safety_agents: list[str] | None = None
 
 
 @dataclass
@@ -179,6 +182,8 @@ class Graph:
     security: Security | None = None
     insecure: bool = False
     hosts: dict[str, Host] = field(default_factory=dict)
+    unsafe_wiring: bool = False
+    safety_agents: tuple[str, ...] = ()
 
     @classmethod
     def from_dict(
@@ -235,6 +240,10 @@ class Graph:
             out["security"] = {"keys": sec.keys, "key": sec.key, "clients": sec.clients}
         if self.insecure:
             out["insecure"] = True
+        if self.unsafe_wiring:
+            out["unsafe_wiring"] = True
+        if self.safety_agents:
+            out["safety_agents"] = list(self.safety_agents)
         if self.hosts:
             out["hosts"] = {
                 h.name: {"address": h.address, "port": h.port, "key": h.key}
@@ -371,7 +380,10 @@ def _build(doc: Located, overrides: dict[str, dict[str, Any]] | None) -> Graph:
         security=security,
         insecure=top.insecure,
         hosts=hosts,
+        unsafe_wiring=top.unsafe_wiring,
+        safety_agents=tuple(top.safety_agents or ()),
     )
+    _check_wiring(doc, graph)
     for agent_name, entry in top.agents.items():
         specs[agent_name].host = entry.host
         specs[agent_name].grace = entry.grace
@@ -417,6 +429,32 @@ def _agent_spec(
             restart.policy, restart.max_restarts, restart.window, restart.backoff
         )
     return AgentSpec(name, entry.kind, cls, rate, params, {}, policy)
+
+
+def _check_wiring(doc: Located, graph: Graph) -> None:
+    """Refuse a graph with a path to a base's command input that avoids every safety agent
+    (:mod:`ima.wiring`), unless it says ``unsafe_wiring: true``."""
+    for i, name in enumerate(graph.safety_agents):
+        if name not in graph.agents:
+            raise doc.error(f"safety agent '{name}' is not an agent", ("safety_agents", i))
+    nodes = {
+        name: Node(
+            sources={c.input: c.agent for c in spec.inputs.values()},
+            base_input=spec.cls.base_input,
+            gate=spec.cls.safety_output is not None or name in graph.safety_agents,
+            gate_output=spec.cls.safety_output,
+            feeds={c.input: c.output for c in spec.inputs.values()},
+        )
+        for name, spec in graph.agents.items()
+    }
+    found = bypasses(nodes)
+    if found and not graph.unsafe_wiring:
+        raise doc.error(
+            "unsafe wiring: " + "; ".join(found),
+            ("agents",),
+            hint="connect the base's command input to the drive's cmd (or name your own "
+            "safety agent in safety_agents), or say unsafe_wiring: true",
+        )
 
 
 def _connections(

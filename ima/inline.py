@@ -43,6 +43,9 @@ class _InlinePort:
     def now(self) -> float:
         return self._runner._now()
 
+    def monotonic(self) -> float:
+        return self._runner.time if self._runner.sim else time.monotonic()
+
     def advance(self, t: float) -> None:
         if self._owner:
             self._runner.time = t

@@ -96,6 +96,12 @@ class Launcher:
         self._out_lock = threading.Lock()
         local = _local_agents(graph, as_host)
         check_exposure(graph)
+        if graph.unsafe_wiring:
+            sys.stderr.write(
+                f"WARNING: graph '{graph.name}' says unsafe_wiring: true: a command may reach "
+                "the base without passing the drive's deadman, emergency stop and limits\n"
+            )
+            sys.stderr.flush()
         load_curve(graph, as_host, keys)  # a missing or unreadable key fails here, not in a worker
         run_folder.remove_stale()
         self.run_dir = run_folder.make()

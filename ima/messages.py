@@ -509,3 +509,28 @@ class Status(Message):
     level: str = "info"
     text: str = ""
     data: dict[str, Any] = field(default_factory=dict)
+
+
+def shape_problem(msg: Message) -> str | None:
+    """Why a message's arrays cannot be what its type says (``None``: they can): a scan's
+    ranges not one row, a sonar sweep whose ranges and angles differ in length, a DMU reading
+    of other than 15 values, a raw frame not (height, width, 3) of its encoding, feature values
+    that do not match their names. A runner drops such a message rather than let it crash the
+    agent it was meant for (:meth:`ima.agent.Agent.check`)."""
+    if isinstance(msg, LaserScan):
+        if np.ndim(msg.ranges) != 1:
+            return f"laser ranges of shape {np.shape(msg.ranges)}, not one row"
+    elif isinstance(msg, RangeArray):
+        r, a = np.shape(msg.ranges), np.shape(msg.angles)
+        if len(r) != 1 or (np.size(msg.angles) and a != r):
+            return f"sonar ranges of shape {r} with angles of shape {a}"
+    elif isinstance(msg, Dmu):
+        if np.shape(msg.values) != (len(DMU_COMPONENTS),):
+            return f"DMU values of shape {np.shape(msg.values)}, not ({len(DMU_COMPONENTS)},)"
+    elif isinstance(msg, Image):
+        shape = np.shape(msg.data)
+        if np.size(msg.data) and (len(shape) != 3 or shape[2] != 3):
+            return f"an {msg.encoding} frame of shape {shape}, not (height, width, 3)"
+    elif isinstance(msg, Features) and np.shape(msg.values) != (len(msg.names),):
+        return f"{np.size(msg.values)} feature values for {len(msg.names)} names"
+    return None

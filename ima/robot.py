@@ -28,20 +28,28 @@ from pydantic import Field
 
 from ima.config import Located, ParamError, read_yaml, validate
 from ima.config.types import (
-    Distance,
     Hz,
-    Metres,
     NonNegative,
-    PositiveDistance,
-    PositiveSeconds,
-    Speed,
-    TurnRate,
 )
 from ima.errors import ImaError
 from ima.messages import DMU_COMPONENTS
 from ima.registry import ROBOT_GROUP, group
 
 Degrees = Annotated[float, Field(ge=-360.0, le=360.0)]
+# Physical bounds on what a safety layer reads from a description: a typo here would let the
+# base run away (a deadman of 1e6 s, 100 m/s) or the emergency stop look in the wrong place.
+MAX_BODY = 20.0  # m: a footprint side
+MAX_MOUNT = 10.0  # m: a sensor's offset from the centre of rotation, any axis
+MAX_SPEED = 5.0  # m/s: the fastest base a learned route is driven on
+MAX_TURN = 10.0  # rad/s
+MAX_CMD_TIMEOUT = 2.0  # s: a base that drives on longer after its last command is not stopped
+MAX_RANGE = 200.0  # m: the longest range sensor
+MountOffset = Annotated[float, Field(ge=-MAX_MOUNT, le=MAX_MOUNT)]
+BodySide = Annotated[float, Field(gt=0, le=MAX_BODY)]
+BaseSpeed = Annotated[float, Field(gt=0, le=MAX_SPEED)]
+BaseTurn = Annotated[float, Field(gt=0, le=MAX_TURN)]
+Range = Annotated[float, Field(ge=0, le=MAX_RANGE)]
+PositiveRange = Annotated[float, Field(gt=0, le=MAX_RANGE)]
 Topic = Annotated[str, Field(pattern=r"^/[A-Za-z0-9_/]*$")]
 
 #: The ROS 2 message types each sensor kind may publish, the first its default.
@@ -65,9 +73,9 @@ IMU_MESSAGE_COMPONENTS: tuple[str, ...] = (
 class Mount:
     """A sensor's pose on the body, in ``base_link`` (m, degrees)."""
 
-    x: Metres = 0.0
-    y: Metres = 0.0
-    z: Metres = 0.0
+    x: MountOffset = 0.0
+    y: MountOffset = 0.0
+    z: MountOffset = 0.0
     yaw_deg: Degrees = 0.0
 
     @property
@@ -83,8 +91,8 @@ class Mount:
 class Footprint:
     """The body as a box centred on the centre of rotation: ``length`` along x, ``width``."""
 
-    length: PositiveDistance
-    width: PositiveDistance
+    length: BodySide
+    width: BodySide
 
     @property
     def half_length(self) -> float:
@@ -102,12 +110,12 @@ class Base:
     command, whoever stopped sending (diff_drive_controller's ``cmd_vel_timeout``)."""
 
     footprint: Footprint
-    max_v: Speed
-    max_omega: TurnRate
-    max_v_back: Speed | None = None
+    max_v: BaseSpeed
+    max_omega: BaseTurn
+    max_v_back: BaseSpeed | None = None
     mass: Annotated[float, Field(gt=0, le=10_000)] = 20.0
     cmd_topic: Topic = "/cmd_vel"
-    cmd_timeout: PositiveSeconds = 0.5
+    cmd_timeout: Annotated[float, Field(gt=0, le=MAX_CMD_TIMEOUT)] = 0.5
     frame_id: str = "base_link"
     cmd_type: Literal["geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped"] = (
         "geometry_msgs/msg/Twist"
@@ -134,8 +142,10 @@ class Laser(_Sensor):
     beams: Annotated[int, Field(ge=2, le=100_000)] = 181
     angle_min_deg: Degrees = -90.0
     angle_max_deg: Degrees = 90.0
-    range_min: Distance = 0.0
-    range_max: PositiveDistance = 8.0
+    range_min: Range = 0.0
+    range_max: PositiveRange = 8.0
+    # an open field: every beam may come back empty without the sensor being broken
+    may_see_nothing: bool = False
     resolution: NonNegative = 0.0
     noise: NonNegative = 0.0
     ros_type: Literal["sensor_msgs/msg/LaserScan"] = "sensor_msgs/msg/LaserScan"
@@ -186,10 +196,15 @@ class Sonar(_Sensor):
 
     transducers: Annotated[list[Mount], Field(min_length=1)] = field(default_factory=list)
     cone_deg: Annotated[float, Field(gt=0, le=180)] = 25.0
-    range_min: Distance = 0.0
-    range_max: PositiveDistance = 10.0
+    range_min: Range = 0.0
+    range_max: PositiveRange = 10.0
     resolution: NonNegative = 0.0
     ros_type: Literal["sensor_msgs/msg/Range"] = "sensor_msgs/msg/Range"
+    may_see_nothing: bool = False  # as the laser's
+
+    def __post_init__(self) -> None:
+        if self.range_max <= self.range_min:
+            raise ParamError("range_max must be beyond range_min", "range_max")
 
     def frame_of(self, i: int) -> str:
         """Transducer i's frame (``sonar_3``): a ring is published as one ``Range`` per
@@ -305,6 +320,8 @@ class Robot:
     sensors: Sensors
     description: str = ""
     teleop_topic: Topic = "/teleop"
+    # s after a person's last teleop command during which the route's commands stay held off
+    teleop_hold: Annotated[float, Field(ge=0.0, le=10.0)] = 1.5
     file: str = ""
 
     @property

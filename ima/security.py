@@ -7,14 +7,20 @@ is a CURVE client that knows the public key of the host it connects to. A
 :class:`zmq.auth.thread.ThreadAuthenticator` in each process lets in only the clients whose
 public keys the graph allows, so a process without the keys neither hears nor injects.
 
-A graph that binds beyond loopback without ``security:`` is refused, unless it says
-``insecure: true``, which is warned about at every launch.
+A graph that links its agents over TCP without ``security:`` is refused, loopback included
+(every user of the machine can reach a loopback port), unless it says ``insecure: true``,
+which is warned about at every launch. ipc links need no keys: their sockets live in the
+launcher's run folder, mode 0700 (:mod:`ima.run_folder`). A secret key is written 0600 from
+its first byte, and one that other users can read is refused at launch.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
+import stat
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,18 +40,66 @@ def make_keys(folder: Path, name: str) -> tuple[Path, Path]:
     """A new key pair ``name`` in ``folder``: (public ``name.key``, secret ``name.key_secret``).
 
     Refuses to overwrite a key pair: a host's identity changes only on purpose."""
-    if not name or "/" in name or name.startswith("."):
+    if not name or "/" in name or name.startswith(".") or "\0" in name:
         raise ImaError(f"bad key name {name!r}", hint="a plain name such as 'robot'")
-    folder.mkdir(parents=True, exist_ok=True)
+    if folder.exists() and not folder.is_dir():
+        raise ImaError(
+            f"{folder} is not a directory", hint="give a key directory (made if it is missing)"
+        )
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ImaError(f"cannot make the key directory {folder}: {exc.strerror}") from None
     public, secret = folder / f"{name}.key", folder / f"{name}.key_secret"
     if public.exists() or secret.exists():
         raise ImaError(
             f"a key pair '{name}' already exists in {folder}",
             hint="remove it first to make a new identity, or choose another --name",
         )
-    made_public, made_secret = zmq.auth.create_certificates(str(folder), name)
-    Path(made_secret).chmod(0o600)
-    return Path(made_public), Path(made_secret)
+    public_key, secret_key = zmq.curve_keypair()
+    _write_key(secret, "Secret", public_key, secret_key, 0o600)
+    _write_key(public, "Public", public_key, None, 0o644)
+    return public, secret
+
+
+def _write_key(path: Path, what: str, public: bytes, secret: bytes | None, mode: int) -> None:
+    """A key file in ZeroMQ's certificate format, created with ``mode`` from its first byte
+    (``os.open``; never wider than ``mode``, whatever the umask) and never over another file."""
+    lines = [
+        f"#   ****  Generated on {time.strftime('%Y-%m-%d %H:%M:%S')} by ima keys  ****",
+        f"#   ZeroMQ CURVE **{what}** Certificate",
+        "#   DO NOT PROVIDE THIS FILE TO OTHER USERS nor change its permissions."
+        if secret is not None
+        else "#   Give this file to the hosts that connect to this one.",
+        "",
+        "metadata",
+        "curve",
+        f'    public-key = "{public.decode()}"',
+    ]
+    if secret is not None:
+        lines.append(f'    secret-key = "{secret.decode()}"')
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, mode)
+    except OSError as exc:
+        raise ImaError(f"cannot write the key {path}: {exc.strerror}") from None
+    with os.fdopen(fd, "w", encoding="utf-8") as out:
+        out.write("\n".join(lines) + "\n")
+
+
+def check_private(path: Path) -> None:
+    """Refuse a secret key that another user may read or write (or that is not a file)."""
+    try:
+        st = path.stat()
+    except OSError as exc:
+        raise ImaError(f"cannot read the secret key {path}: {exc.strerror}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise ImaError(f"the secret key {path} is not a regular file", key="security.keys")
+    if st.st_mode & 0o077:
+        raise ImaError(
+            f"the secret key {path} is readable by other users (mode {st.st_mode & 0o777:o})",
+            key="security.keys",
+            hint=f"chmod 600 {path}, and make new keys if others may have read it",
+        )
 
 
 def binds_beyond_loopback(graph: Graph) -> list[str]:
@@ -57,15 +111,25 @@ def binds_beyond_loopback(graph: Graph) -> list[str]:
     return []
 
 
+def open_ports(graph: Graph) -> list[str]:
+    """The addresses where the graph's TCP links listen: other users (loopback) or other
+    machines can reach them."""
+    if graph.hosts:
+        return sorted({h.address for h in graph.hosts.values()})
+    return [graph.host] if graph.transport == "tcp" else []
+
+
 def check_exposure(graph: Graph, warn: bool = True) -> None:
-    """Refuse a graph reachable from the network without CURVE; warn if it says insecure."""
-    exposed = binds_beyond_loopback(graph)
+    """Refuse a graph whose TCP links are open without CURVE (loopback too: every user of the
+    machine reaches it); warn if it says ``insecure: true``."""
+    exposed = open_ports(graph)
     if not exposed or graph.security is not None:
         return
     where = f"graph '{graph.name}'" + (f" ({graph.file})" if graph.file else "")
     if not graph.insecure:
         raise ImaError(
-            f"{where} binds on {', '.join(exposed)} without authentication",
+            f"{where} links its agents over TCP on {', '.join(exposed)} without "
+            "authentication (on loopback too, any user of this machine could command the robot)",
             file=graph.file,
             key="security",
             hint="add security: {keys: DIR} with keys made by 'ima keys DIR --name NAME', "
@@ -193,7 +257,11 @@ def load_curve(graph: Graph, as_host: str | None, keys: str | None = None) -> Cu
             key="security.key",
             hint=f"make one with: ima keys {folder} --name {name}",
         )
-    public, secret = zmq.auth.load_certificate(str(secret_file))
+    check_private(secret_file)
+    try:
+        public, secret = zmq.auth.load_certificate(str(secret_file))
+    except (OSError, ValueError) as exc:
+        raise ImaError(f"{secret_file} is not a key file: {exc}", key="security.keys") from None
     if secret is None:
         raise ImaError(f"{secret_file} holds no secret key", key="security.keys")
     servers = {name: public}

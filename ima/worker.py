@@ -65,12 +65,13 @@ _send = zmq.backend.Socket.send
 
 
 class _ProcessPort:
-    __slots__ = ("_rt", "now", "send")
+    __slots__ = ("_rt", "monotonic", "now", "send")
 
     def __init__(self, runtime: AgentProcess) -> None:
         self._rt = runtime
         self.send = runtime.send  # bound straight through: one call less per message
         self.now = time.time if not runtime.sim else runtime.now
+        self.monotonic = time.monotonic if not runtime.sim else runtime.now
 
     def advance(self, t: float) -> None:
         if self._rt.is_owner:

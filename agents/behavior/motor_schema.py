@@ -22,10 +22,10 @@ before the field gets it past.
 
 A non-positive ``desired.v`` (stop, turn on the spot, back up) is the upper layer's explicit
 intent and passes through unchanged; the drive's emergency stop still guards it. When
-``desired`` goes stale (older than ``timeout`` on the graph clock) the agent sends one stop
-and then nothing, so the base stops at once rather than a deadman later (the two timeouts in a
-row would be the layer above's silence plus the drive's), and the drive's deadman holds it:
-avoidance never keeps a robot moving on its own.
+``desired`` goes stale (older than ``timeout`` since its receipt, :mod:`ima.freshness`) the
+agent sends one stop and then nothing, so the base stops at once rather than a deadman later
+(the two timeouts in a row would be the layer above's silence plus the drive's), and the
+drive's deadman holds it: avoidance never keeps a robot moving on its own.
 """
 
 from __future__ import annotations
@@ -45,6 +45,7 @@ from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError, validate
 from ima.config.types import Hz, PositiveCount, PositiveSeconds
 from ima.errors import ImaError
+from ima.freshness import counts_from
 from ima.geometry import wrap
 from ima.messages import LaserScan, Message, Odometry, Pose2D, RangeArray, StateEvent, Twist
 from ima.robot import load_robot
@@ -115,12 +116,20 @@ class MotorSchemaAgent(Agent):
         self.body = {"half_length": body.half_length, "half_width": body.half_width}
         self.max_v = robot.base.max_v
 
+    def _fresh(self, desired: Twist) -> bool:
+        """Whether ``desired`` is at most ``timeout`` old, counted from its receipt on the
+        monotonic clock (a NaN, future or far-past stamp is stale, see :mod:`ima.freshness`)."""
+        timeout = self.params.timeout
+        got = self.heard_at.get("desired", self.monotonic())
+        at = counts_from(desired.header.stamp, self.now(), got, timeout)
+        return at is not None and self.monotonic() - at <= timeout
+
     def tick(self) -> None:
         now = self.now()
         dt = 0.0 if self._last_tick is None else now - self._last_tick
         self._last_tick = now
         desired = self.latest.get("desired")
-        if not isinstance(desired, Twist) or now - desired.header.stamp > self.params.timeout:
+        if not isinstance(desired, Twist) or not self._fresh(desired):
             self.reference = None  # the next command starts a new reference
             if self._driving:  # the layer above fell silent: say stop once, then nothing
                 self._driving = False

@@ -77,12 +77,27 @@ class FeaturesAgent(Agent):
                     raise ParamError(f"unknown candidate feature '{n}'", f"names[{i}]")
 
     def setup(self) -> None:
-        robot = load_robot(self.params.robot)
+        self.robot = robot = load_robot(self.params.robot)
         present = robot.present
         self.layout = SensorLayout.of(robot)  # which candidates the robot's sensors give
         self.streams = {n: SignalStream(n) for n in LIVE_SIGNALS if n in present}
         self.rows: dict[str, np.ndarray] = {}
         self.samples = 0
+
+    def check(self, name: str, msg: Message) -> str | None:
+        """Drop a scan or sweep whose length is not the robot's beam or transducer count: the
+        feature code indexes beams by the description."""
+        why = super().check(name, msg)
+        laser, sonar = self.robot.sensors.laser, self.robot.sensors.sonar
+        if why is None and isinstance(msg, LaserScan) and laser is not None:
+            n = laser.beams
+        elif why is None and isinstance(msg, RangeArray) and sonar is not None:
+            n = len(sonar.transducers)
+        else:
+            return why
+        if np.size(msg.ranges) != n:
+            why = f"{np.size(msg.ranges)} ranges where the robot's {name} has {n}"
+        return why
 
     def on_input(self, name: str, msg: Message) -> None:
         stream = self.streams.get(name)

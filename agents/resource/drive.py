@@ -39,6 +39,24 @@ status says which sensor and why (``blind``, values of :class:`Blind`; ``halt``,
 0.4 s after the last good scan; the sensor's next good scan lets the winner drive again.
 ``estop: false`` (a test without the emergency stop) drives blind: nothing is watched then.
 
+Freshness is judged by receipt (:mod:`ima.freshness`): every command and every scan counts from
+the instant the drive received it, on its monotonic clock, less its age at receipt; a stamp
+that is NaN, infinite, more than ``timeout`` (``sensor_timeout``) in the future or the past, or
+behind the one before, is stale: the command is refused, the scan counts as not heard and the
+sensor is ``stale`` until a good one comes. A scan is trusted only when it has earned it: a
+message of the wrong shape (lengths that disagree with the description or with each other) is
+``malformed``; every watched sensor at once seeing nothing at all (every return at or beyond
+the described ``range_max``, or not finite) is ``nothing`` (blind, not clear) unless a sensor's
+description says ``may_see_nothing: true`` (an open field); and a laser whose description
+gives it noise that repeats the very same ranges (``FROZEN_SCANS`` in a row) while the drive
+has moved the base (``FROZEN_TRAVEL`` of commanded path) is ``frozen``: a noisy sensor never
+repeats itself, a stuck driver does. All of these stop the base as silence does.
+
+The ``teleop`` layer holds the route off (``teleop_hold``, the robot description's, 1.5 s by
+default): for that long after a person's last command the layers below it are suppressed, so
+between the slow messages of a teleop panel (1 Hz) the base stops under the deadman and drives
+again only on the person's next command, not on the route's.
+
 This agent is the robot's *one* way to its base. A base resource agent (the simulator here, a
 link to a real base controller on the robot) keeps its own contract beneath it: it stops the
 wheels within the robot's ``cmd_timeout`` of the last command it received, whoever died, the
@@ -50,9 +68,10 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
+from pydantic import Field
 
 from behaviors.arbiter import DEADMAN_TIMEOUT, Arbiter
 from behaviors.command import STOP, Command, Limits
@@ -62,15 +81,28 @@ from behaviors.sonar_filter import SonarDebounce
 from behaviors.turn_guard import turn_blocked
 from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError
-from ima.config.types import Distance, Hz, PositiveCount, PositiveSeconds, Seconds
+from ima.config.types import Hz
+from ima.freshness import Freshness, counts_from
 from ima.messages import LaserScan, Message, Odometry, RangeArray, Status, Twist
-from ima.robot import Robot, load_robot
+from ima.robot import Laser, Robot, Sonar, load_robot
 
 # Inputs a graph may connect; the active ones and their order come from the ``layers`` param.
 LAYER_INPUTS = ("reflex", "teleop", "sequencer", "auto", "avoid", "wander", "layer0", "layer1")
 RANGE_SENSORS = ("laser", "sonar")  # what the emergency stop sees by; the drive watches them
 SENSOR_TIMEOUT = 0.3  # s of graph time without a scan before the base stops
 FIRST_WORD = 2.0  # s of graph time a watched sensor may take to be heard before it is logged
+FROZEN_SCANS = 4  # identical scans in a row, while the base moves, before a noisy sensor is frozen
+FROZEN_TRAVEL = 0.05  # m of commanded path (turning counted at the body's half length) meanwhile
+FROZEN_RETURNS = 5  # a scan with fewer finite returns than this may well repeat: not judged
+# Bounds on the safety settings: a deadman of 1e6 s or a stop distance of 0 is not a safety layer
+MAX_TIMEOUT = 2.0  # s: the command deadman
+MAX_SENSOR_TIMEOUT = 2.0  # s
+MIN_STOP_DISTANCE = 0.05  # m
+MAX_STOP_DISTANCE = 5.0  # m
+DeadmanSeconds = Annotated[float, Field(gt=0, le=MAX_TIMEOUT)]
+SensorSeconds = Annotated[float, Field(ge=0, le=MAX_SENSOR_TIMEOUT)]
+StopDistance = Annotated[float, Field(ge=MIN_STOP_DISTANCE, le=MAX_STOP_DISTANCE)]
+Margin = Annotated[float, Field(ge=0, le=1.0)]
 
 
 class Blind(enum.StrEnum):
@@ -78,6 +110,10 @@ class Blind(enum.StrEnum):
 
     SILENT = "silent"  # nothing heard for longer than ``sensor_timeout``, or never
     INVALID = "invalid"  # the newest message holds no valid reading
+    STALE = "stale"  # the newest message's stamp is NaN, inf, in the future or going back
+    MALFORMED = "malformed"  # the newest message's shape disagrees with the description
+    NOTHING = "nothing"  # every watched sensor at once sees nothing at all
+    FROZEN = "frozen"  # the very same scan, again and again, while the base moves
 
 
 class Halt(enum.StrEnum):
@@ -85,7 +121,8 @@ class Halt(enum.StrEnum):
 
     DEADMAN = "deadman"  # no layer has a fresh command
     POISONED = "poisoned"  # a layer sent a malformed command
-    BLIND = "blind"  # a watched range sensor is silent or invalid
+    BLIND = "blind"  # a watched range sensor cannot be trusted (see :class:`Blind`)
+    HOLD = "hold"  # a person's teleop holds the route off, and their last command is stale
     ESTOP = "estop"  # an obstacle within the stop distance (turning may still pass)
 
 
@@ -95,6 +132,44 @@ def has_valid_reading(ranges: np.ndarray, range_min: float) -> bool:
     r = np.asarray(ranges, dtype=float)
     with np.errstate(invalid="ignore"):
         return bool(np.any((np.isfinite(r) & (r >= max(range_min, 0.0))) | (r == np.inf)))
+
+
+def sees_something(ranges: np.ndarray, range_min: float, range_max: float) -> bool:
+    """Whether a scan has at least one return within ``[range_min, range_max)``: every return
+    at or beyond the maximum, or not finite, is a sensor that sees nothing."""
+    r = np.asarray(ranges, dtype=float)
+    with np.errstate(invalid="ignore"):
+        return bool(np.any(np.isfinite(r) & (r >= max(range_min, 0.0)) & (r < range_max)))
+
+
+def malformed(msg: Message, sensor: Laser | Sonar) -> str | None:
+    """Why a range message disagrees with its sensor's description (``None``: it agrees)."""
+    if isinstance(msg, LaserScan) and isinstance(sensor, Laser):
+        r = np.asarray(msg.ranges)
+        if r.ndim != 1 or len(r) != sensor.beams:
+            return f"{r.size} ranges where the laser has {sensor.beams} beams"
+        return None
+    if isinstance(msg, RangeArray) and isinstance(sensor, Sonar):
+        r, a = np.asarray(msg.ranges), np.asarray(msg.angles)
+        n = len(sensor.transducers)
+        if r.ndim != 1 or len(r) != n or (a.size and (a.ndim != 1 or len(a) != len(r))):
+            return f"{r.size} ranges and {a.size} angles where the ring has {n} transducers"
+        return None
+    return f"a {type(msg).__name__} where a {type(sensor).__name__} speaks"
+
+
+@dataclass
+class _Watch:
+    """One watched range sensor: when it was last heard, and what its newest message said."""
+
+    fresh: Freshness
+    valid: bool = False  # the newest message had a reading
+    sees: bool = False  # ... one within range
+    why: Blind | None = None  # the newest message was stale or malformed
+    ranges: np.ndarray | None = None  # the newest good ranges, for the frozen check
+    repeats: int = 0  # identical scans in a row
+    travel: float = 0.0  # commanded path (m) when the repeats began
+    frozen: bool = False
 
 
 @dataclass
@@ -121,27 +196,32 @@ class DriveAgent(Agent):
         "odom": Input(Odometry),
     }
     outputs: ClassVar[dict[str, type[Message]]] = {"cmd": Twist, "status": Status}
+    safety_output: ClassVar[str | None] = "cmd"  # the graph check: the base hears only this
 
     @dataclass
     class Params:
         """``robot`` names the description the body, the limits and the sensor mounts come
         from; ``layers`` highest priority first; ``side_margin`` widens the body onto the swept
         lane; ``sensors`` the range sensors whose silence (``sensor_timeout`` of graph time, 0
-        to watch none) or invalid scans stop the base (default: those the robot has)."""
+        to watch none) or invalid scans stop the base (default: those the robot has);
+        ``teleop_hold`` (default: the robot's) how long the ``teleop`` layer holds the layers
+        below it after its last command. Timeouts and distances are bounded
+        (:data:`MAX_TIMEOUT`, :data:`MIN_STOP_DISTANCE` ...): outside, they are refused."""
 
         robot: str = "scooter"
         layers: list[str] = field(default_factory=lambda: ["teleop", "auto", "wander"])
         rate: Hz = 20.0
-        timeout: PositiveSeconds = DEADMAN_TIMEOUT
-        stop_distance: Distance = STOP_DISTANCE
-        side_margin: Distance = 0.05
-        sonar_confirm: PositiveCount = 2
+        timeout: DeadmanSeconds = DEADMAN_TIMEOUT
+        stop_distance: StopDistance = STOP_DISTANCE
+        side_margin: Margin = 0.05
+        sonar_confirm: Annotated[int, Field(ge=1, le=10)] = 2
         estop: bool = True
         turn_guard: bool = True
-        turn_margin: Distance = 0.05
-        echo_memory: Seconds = 6.0
+        turn_margin: Margin = 0.05
+        echo_memory: Annotated[float, Field(ge=0, le=60.0)] = 6.0
         sensors: list[str] | None = None
-        sensor_timeout: Seconds | None = None  # default: see :func:`sensor_timeout`
+        sensor_timeout: SensorSeconds | None = None  # default: see :func:`sensor_timeout`
+        teleop_hold: Annotated[float, Field(ge=0, le=10.0)] | None = None
 
         def __post_init__(self) -> None:
             if not self.layers:
@@ -169,6 +249,9 @@ class DriveAgent(Agent):
                         f"{name}'s period ({period:g} s at its described rate)"
                     )
                     raise ParamError(what, "sensor_timeout")
+            if self.timeout <= 1.0 / self.rate:
+                what = f"timeout {self.timeout:g} s is not longer than one tick at {self.rate:g} Hz"
+                raise ParamError(what, "timeout")
 
     def setup(self) -> None:
         p = self.params
@@ -177,7 +260,9 @@ class DriveAgent(Agent):
         self.body = base.footprint
         self.mounts = Mounts.of(robot)
         limits = Limits(max_v=base.max_v, max_omega=base.max_omega, max_v_back=base.reverse_limit)
-        self.arbiter = Arbiter(p.layers, timeout=p.timeout, limits=limits)
+        hold = robot.teleop_hold if p.teleop_hold is None else p.teleop_hold
+        holds = {"teleop": hold} if "teleop" in p.layers and hold > 0.0 else {}
+        self.arbiter = Arbiter(p.layers, timeout=p.timeout, limits=limits, holds=holds)
         self.debounce = SonarDebounce(p.sonar_confirm)
         self.sonar_ranges: np.ndarray | None = None
         self.rejections = 0
@@ -188,23 +273,20 @@ class DriveAgent(Agent):
         off = not p.estop or p.sensor_timeout == 0.0
         self.watched: tuple[str, ...] = () if off else tuple(watched_sensors(robot, p.sensors))
         self.sensor_timeout = sensor_timeout(robot, self.watched, p.sensor_timeout)
-        self._valid: dict[str, bool] = {}  # watched sensor -> its newest message had a reading
+        self._watch = {n: _Watch(Freshness(self.sensor_timeout)) for n in self.watched}
+        self._stamps: dict[str, float] = {}  # layer -> its newest command's sender stamp
         self._blind_said: dict[str, Blind] = {}
+        self._malformed_said: set[str] = set()
         self._first_tick: float | None = None
+        self._travel = 0.0  # commanded path so far (m; turning at the body's half length)
+        self._last_tick: float | None = None
 
     def on_input(self, name: str, msg: Message) -> None:
-        if name == "laser":
-            assert isinstance(msg, LaserScan)
-            self._valid[name] = has_valid_reading(msg.ranges, msg.range_min)
-            self._remember(msg.header.stamp)
-            return  # kept in self.latest
+        if name in ("laser", "sonar"):
+            self._on_range(name, msg)
+            return
         if name == "odom":
             return  # kept in self.latest
-        if name == "sonar":
-            assert isinstance(msg, RangeArray)
-            self._valid[name] = has_valid_reading(msg.ranges, msg.range_min)
-            self.sonar_ranges = self.debounce(msg.ranges)
-            return
         assert isinstance(msg, Twist)
         if name not in self.arbiter.layers:
             if name not in self._ignored:
@@ -212,22 +294,96 @@ class DriveAgent(Agent):
                 self.log.warning("input '%s' is not one of the layers %s: ignored", name, (
                     list(self.arbiter.layers)))  # fmt: skip
             return
-        rejection = self.arbiter.offer(name, msg.v, msg.omega, msg.header.stamp)
-        if rejection is not None:
+        stamp = msg.header.stamp
+        got = self.heard_at.get(name, self.monotonic())
+        at = counts_from(stamp, self.now(), got, self.params.timeout)
+        reason = None
+        if at is None and isinstance(stamp, float) and math.isfinite(stamp):
+            reason = f"stamp {stamp:.3f} is {self.now() - stamp:+.3f} s from now: stale"
+        elif at is not None and stamp < self._stamps.get(name, -math.inf):
+            reason = f"stamp {stamp:.3f} goes back behind {self._stamps[name]:.3f}: stale"
+        rejection = None
+        if reason is None:
+            # a NaN or inf stamp passes as NaN: the arbiter refuses it and stops the layer
+            rejection = self.arbiter.offer(name, msg.v, msg.omega, math.nan if at is None else at)
+            if at is not None and rejection is None:
+                self._stamps[name] = float(stamp)
+        if reason is not None or rejection is not None:
             self.rejections += 1
+            why = reason if rejection is None else rejection.reason
             self.last_rejection = {
                 "layer": name,
                 "source": msg.header.source,
-                "reason": rejection.reason,
-                "stamp": rejection.stamp,
+                "reason": why,
+                "stamp": stamp,
             }
             self.log.warning(
                 "refused a command on layer '%s' from agent '%s': %s%s",
                 name,
                 msg.header.source,
-                rejection.reason,
-                " (base stopped)" if rejection.poisoned else "",
+                why,
+                " (base stopped)" if rejection is not None and rejection.poisoned else "",
             )
+
+    def check(self, name: str, msg: Message) -> str | None:
+        """A range message the runner drops as malformed leaves its sensor blind, not as it
+        was: the emergency stop never looks through an old scan in its place."""
+        why = super().check(name, msg)
+        if why is not None and name in ("laser", "sonar"):
+            self.latest.pop(name, None)
+            if name == "sonar":
+                self.sonar_ranges = None
+            if name in self._watch:
+                self._watch[name].why = Blind.MALFORMED
+        return why
+
+    def _on_range(self, name: str, msg: Message) -> None:
+        """Judge a range message: its stamp, its shape, whether it sees, whether it repeats."""
+        watch = self._watch.get(name)
+        sensor: Laser | Sonar | None = getattr(self.robot.sensors, name)
+        bad = "the robot has no such sensor" if sensor is None else malformed(msg, sensor)
+        if bad is not None:
+            if watch is not None:
+                watch.why = Blind.MALFORMED
+            self.latest.pop(name, None)  # never let the emergency stop look through it
+            if name == "sonar":
+                self.sonar_ranges = None
+            if name not in self._malformed_said:
+                self._malformed_said.add(name)
+                src = msg.header.source
+                self.log.warning("malformed %s message from %s dropped: %s", name, src, bad)
+            return
+        assert isinstance(msg, LaserScan | RangeArray) and sensor is not None
+        if watch is not None:
+            got = self.heard_at.get(name, self.monotonic())
+            if not watch.fresh.heard(msg.header.stamp, self.now(), got):
+                watch.why = Blind.STALE
+                self.latest.pop(name, None)
+                return
+            watch.why = None
+            lo = max(msg.range_min, sensor.range_min)
+            watch.valid = has_valid_reading(msg.ranges, lo)
+            watch.sees = sees_something(msg.ranges, lo, min(msg.range_max, sensor.range_max))
+            self._judge_repeat(watch, sensor, np.asarray(msg.ranges))
+        if name == "laser":
+            self._remember(msg.header.stamp)
+        else:
+            self.sonar_ranges = self.debounce(msg.ranges)
+
+    def _judge_repeat(self, watch: _Watch, sensor: Laser | Sonar, ranges: np.ndarray) -> None:
+        """A noisy sensor's scan repeated to the bit while the base is driven is frozen."""
+        noisy = isinstance(sensor, Laser) and sensor.noise > 0.0
+        finite = int(np.count_nonzero(np.isfinite(ranges) & (ranges < sensor.range_max)))
+        same = watch.ranges is not None and np.array_equal(watch.ranges, ranges)
+        if not same:
+            watch.repeats, watch.travel, watch.frozen = 0, self._travel, False
+        else:
+            watch.repeats += 1
+        watch.ranges = ranges.copy()
+        moved = self._travel - watch.travel >= FROZEN_TRAVEL
+        watch.frozen = (
+            noisy and finite >= FROZEN_RETURNS and watch.repeats >= FROZEN_SCANS and moved
+        )
 
     def _remember(self, stamp: float) -> None:
         """Keep the laser's echoes ``echo_memory`` s in the odometry frame (when it is wired)."""
@@ -264,20 +420,36 @@ class DriveAgent(Agent):
         )
 
     def blind(self, now: float) -> dict[str, Blind]:
-        """The watched range sensors the emergency stop cannot see by at ``now``: silent past
-        ``sensor_timeout`` of graph time (by their messages' stamps), or invalid."""
+        """The watched range sensors the emergency stop cannot see by at ``now`` (the drive's
+        monotonic clock, see :meth:`~ima.agent.Agent.monotonic`): silent past
+        ``sensor_timeout`` since their last good message was received, stale, malformed,
+        invalid, frozen, or every one of them seeing nothing."""
         out: dict[str, Blind] = {}
         for name in self.watched:
-            msg = self.latest.get(name)
-            if msg is None or abs(now - msg.header.stamp) > self.sensor_timeout:
+            w = self._watch[name]
+            if w.why is not None:
+                out[name] = w.why
+            elif not w.fresh.fresh(now):
                 out[name] = Blind.SILENT
-            elif not self._valid.get(name, False):
+            elif not w.valid:
                 out[name] = Blind.INVALID
+            elif w.frozen:
+                out[name] = Blind.FROZEN
+        open_field = any(
+            getattr(self.robot.sensors, n).may_see_nothing for n in self.watched
+        )  # fmt: skip
+        if (
+            self.watched
+            and not open_field
+            and not out
+            and not any(self._watch[n].sees for n in self.watched)
+        ):
+            out = {n: Blind.NOTHING for n in self.watched}
         return out
 
     def decide(self, now: float) -> DriveState:
-        """One arbitration: the winner, through the sensors' deadman and the emergency stop;
-        pure but for the inputs."""
+        """One arbitration at ``now`` on the drive's monotonic clock: the winner, through the
+        sensors' deadman and the emergency stop; pure but for the inputs."""
         p = self.params
         cmd, winner = self.arbiter.output(now)
         estop = blocked = False
@@ -289,6 +461,8 @@ class DriveAgent(Agent):
             halt = Halt.POISONED
         elif blind:
             cmd, halt = STOP, Halt.BLIND
+        elif cmd == STOP and self.arbiter.holding(now) == winner:
+            halt = Halt.HOLD
         elif p.estop and (cmd.v != 0.0 or cmd.omega != 0.0):
             seen = self.perception()
             safe = emergency_stop(cmd, seen, self.body, p.stop_distance, p.side_margin)
@@ -318,14 +492,19 @@ class DriveAgent(Agent):
         return Command(0.0, 0.0), True
 
     def tick(self) -> None:
-        self.state = state = self.decide(self.now())
+        now = self.monotonic()
+        if self._last_tick is not None:  # the path the last command drove, for the frozen check
+            c, dt = self.state.command, max(0.0, now - self._last_tick)
+            self._travel += (abs(c.v) + abs(c.omega) * self.body.half_length) * dt
+        self._last_tick = now
+        self.state = state = self.decide(now)
         self.publish("cmd", Twist(v=state.command.v, omega=state.command.omega))
         data: dict[str, Any] = {
             "winner": state.winner,
             "estop": state.estop,
             "turn_blocked": state.turn_blocked,
             "rejections": state.rejections,
-            "poisoned": self.arbiter.poisoned(self.now()),
+            "poisoned": self.arbiter.poisoned(now),
             "halt": None if state.halt is None else state.halt.value,
             "blind": {name: why.value for name, why in state.blind.items()},
         }

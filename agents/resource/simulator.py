@@ -51,6 +51,7 @@ class SimulatorAgent(Agent):
 
     kind = AgentKind.RESOURCE
     inputs: ClassVar[dict[str, Input]] = {"cmd": Input(Twist)}
+    base_input: ClassVar[str | None] = "cmd"  # the wheels: only the drive may feed it
     outputs: ClassVar[dict[str, type[Message]]] = {
         "clock": Clock,
         "laser": LaserScan,

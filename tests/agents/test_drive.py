@@ -89,9 +89,12 @@ def test_teleop_suppresses_auto_and_auto_resumes_when_teleop_goes_quiet() -> Non
     assert (run.cmd_at(1.5).v, run.cmd_at(1.5).omega) == (0.3, 0.0)
     for t in (2.2, 3.0, 3.9):
         assert (run.cmd_at(t).v, run.cmd_at(t).omega) == (0.0, 0.5)
-    # teleop's last word at 3.9 s stays fresh for 0.5 s, then auto takes over again
+    # teleop's last word at 3.9 s stays fresh for 0.5 s; then the base stops, and auto takes
+    # over again only once the person's hold (1.5 s from the last word) has passed
     assert run.cmd_at(4.35).omega == 0.5
-    assert (run.cmd_at(4.5).v, run.cmd_at(4.5).omega) == (0.3, 0.0)
+    assert (run.cmd_at(4.5).v, run.cmd_at(4.5).omega) == (0.0, 0.0)
+    assert {s.data["halt"] for s in run.statuses if 4.45 < s.header.stamp < 5.35} == {"hold"}
+    assert (run.cmd_at(5.6).v, run.cmd_at(5.6).omega) == (0.3, 0.0)
     winners = {s.data["winner"] for s in run.statuses if 2.2 < s.header.stamp < 4.0}
     assert winners == {"teleop"}
 
@@ -176,7 +179,8 @@ def test_any_offer_gives_a_finite_command_within_the_limits(v: float, omega: flo
 
 
 def clear_scan() -> np.ndarray:
-    return np.full(181, 8.0, dtype=np.float32)
+    """Walls far off, just inside the laser's range (at its range_max it would see nothing)."""
+    return np.full(181, 7.9, dtype=np.float32)
 
 
 def test_a_lone_short_sonar_echo_does_not_stop_the_base_but_a_repeated_one_does() -> None:
@@ -258,11 +262,9 @@ def test_a_box_drawn_level_with_the_rear_still_blocks_the_corner_swing_with_odom
     swings the rear right corner onto it, and lets the right turn pass."""
     from ima.messages import Odometry
 
-    agent, _ = drive_alone(layers=["auto"], estop=True)
+    agent, port = drive_alone(layers=["auto"], estop=True)
     sonar = sonar_ring(SCOOTER.sensors.sonar, np.full(17, 10.0, dtype=np.float32))
     sonar.header.stamp = 2.8  # the sonar heard when the turn is decided
-    agent._deliver("sonar", sonar)
-    agent._deliver("sonar", sonar)
     scan = clear_scan()
     scan[55] = 0.87  # 35 degrees right of the laser: the box at (1.01, -0.50) from the centre
     if wired:
@@ -270,6 +272,9 @@ def test_a_box_drawn_level_with_the_rear_still_blocks_the_corner_swing_with_odom
     first = laser_scan(SCOOTER.sensors.laser, scan)
     first.header.stamp = 0.0
     agent._deliver("laser", first)
+    port.t = 2.8
+    agent._deliver("sonar", sonar)
+    agent._deliver("sonar", sonar)
     if wired:
         agent._deliver("odom", Odometry(Header(2.8, 0, "sim"), 1.4, 0.0, 0.0))
     later = laser_scan(SCOOTER.sensors.laser, clear_scan())
@@ -293,13 +298,14 @@ def test_a_remembered_echo_the_laser_sees_again_is_taken_from_the_new_scan(
     does: in front of the laser, memory never overrides a fresh measurement."""
     from ima.messages import Odometry
 
-    agent, _ = drive_alone(layers=["auto"], estop=True)
+    agent, port = drive_alone(layers=["auto"], estop=True)
     sonar = sonar_ring(SCOOTER.sensors.sonar, np.full(17, 10.0, dtype=np.float32))
     agent._deliver("sonar", sonar)
     agent._deliver("sonar", sonar)
     near = clear_scan()
     near[26] = 0.47  # 64 degrees right of the laser: (0.51, -0.42) from the centre
     for t in (0.0, 0.1):
+        port.t = t
         agent._deliver("odom", Odometry(Header(t, 0, "sim"), 0.0, 0.0, 0.0))
         scan = laser_scan(SCOOTER.sensors.laser, near if t == 0.0 or still_there else clear_scan())
         scan.header.stamp = t

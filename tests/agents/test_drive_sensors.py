@@ -27,7 +27,7 @@ LASER, SONAR = SCOOTER.sensors.laser, SCOOTER.sensors.sonar
 assert LASER is not None and SONAR is not None
 
 
-def scan(t: float, ranges: Any = 8.0, range_min: float | None = None) -> LaserScan:
+def scan(t: float, ranges: Any = 7.5, range_min: float | None = None) -> LaserScan:
     msg = laser_scan(LASER, np.broadcast_to(np.asarray(ranges, np.float32), (181,)).copy())
     msg.header = Header(t, 0, "sim", "laser")
     if range_min is not None:
@@ -35,7 +35,7 @@ def scan(t: float, ranges: Any = 8.0, range_min: float | None = None) -> LaserSc
     return msg
 
 
-def sweep(t: float, ranges: Any = 10.0) -> RangeArray:
+def sweep(t: float, ranges: Any = 9.5) -> RangeArray:
     msg = sonar_ring(SONAR, np.broadcast_to(np.asarray(ranges, np.float32), (17,)).copy())
     msg.header = Header(t, 0, "sim", "sonar")
     return msg

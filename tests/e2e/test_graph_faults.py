@@ -30,6 +30,7 @@ def lockstep_graph(tmp: Path, transport: str) -> Graph:
             "clock_owner": "ticker",
             "lockstep": True,
             "transport": transport,
+            "insecure": transport == "tcp",  # loopback tcp without keys: said so
             "agents": {
                 "ticker": {
                     "kind": "runtime_agents:Ticker",

@@ -25,6 +25,7 @@ def lockstep_graph(transport: str, tape: str = "") -> Graph:
             "clock_owner": "walker",
             "lockstep": True,
             "transport": transport,
+            "insecure": transport == "tcp",  # loopback tcp without keys: said so
             "agents": {
                 "tape": {
                     "kind": "agents.examples:Tape",

@@ -57,10 +57,14 @@ def test_insecure_is_accepted_and_warned_on_stderr_every_time(capsys) -> None:
 
 
 @pytest.mark.parametrize("host", ["127.0.0.1", "localhost", "::1"])
-def test_loopback_needs_no_keys(host: str) -> None:
+def test_loopback_tcp_needs_keys_or_insecure_every_user_of_the_machine_reaches_it(
+    host: str,
+) -> None:
     g = graph(transport="tcp", host=host)
     assert binds_beyond_loopback(g) == []
-    check_exposure(g)
+    with pytest.raises(ImaError, match="without authentication"):
+        check_exposure(g)
+    check_exposure(graph(transport="tcp", host=host, insecure=True), warn=False)
 
 
 def test_a_missing_secret_key_names_the_file_and_the_command(tmp_path: Path) -> None:
