@@ -16,6 +16,7 @@ import warnings
 from pathlib import Path
 from typing import Any, TextIO
 
+from commands.arguments import seed
 from commands.evaluate import side_by_side
 from commands.harness.evaluation import POLICIES
 from commands.progress import Progress, fraction_callback, trial_callback
@@ -144,7 +145,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--out", default="ima-demo", help="folder for everything the demo makes")
     p.add_argument("--trials", type=int, default=10, help="evaluation trials per policy")
-    p.add_argument("--seed", type=int, default=0, help="seed of the evaluation starts")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the evaluation starts")
     p.add_argument("--robot", default="scooter", help="built-in robot or description file")
     p.add_argument(
         "--workers", type=int, default=1, help="evaluation trials in parallel on N processes"

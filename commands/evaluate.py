@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from commands.arguments import seed
 from commands.harness.evaluation import POLICIES
 
 
@@ -155,7 +156,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--fsm", required=True, help="learned FSM file (exemplar.npz beside it)")
     p.add_argument("--trials", type=int, default=10)
     p.add_argument("--policy", choices=(*POLICIES, "all"), default="learned")
-    p.add_argument("--seed", type=int, default=0, help="trial i: simulator seed + i, i-th start")
+    p.add_argument("--seed", type=seed, default=0, help="trial i: simulator seed + i, i-th start")
     p.add_argument("--slip", type=float, default=0.0, help="wheel slip fraction, [0, 0.5)")
     p.add_argument("--lighting", default=None, help="lighting condition (the route's if unset)")
     p.add_argument("--no-people", action="store_true", help="no walkers in the world")

@@ -15,6 +15,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from commands.arguments import seed
 from commands.harness.trial import SUCCESS_RADIUS, Ending, TrialSpec, run_trial
 from commands.live_flags import add_live_flags
 from ima.errors import ImaError
@@ -84,7 +85,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--world", default=None, help="built-in world or world file (default: FSM's)")
     p.add_argument("--route", default=None, help="route whose start and target to use")
     p.add_argument("--robot", default="scooter", help="built-in robot or description file")
-    p.add_argument("--seed", type=int, default=0, help="simulator seed")
+    p.add_argument("--seed", type=seed, default=0, help="simulator seed")
     p.add_argument("--start", default=None, metavar="X,Y,THETA", help="start pose (m, m, rad)")
     p.add_argument(
         "--start-state",

@@ -27,6 +27,7 @@ import numpy as np
 
 from agents.environment.foxglove import attach_foxglove
 from agents.sequence.operator import route_time_limit
+from commands.arguments import seed
 from commands.harness.trial import SUCCESS_RADIUS, set_robot, world_ref
 from commands.live_flags import add_live_flags
 from commands.progress import Progress
@@ -385,7 +386,7 @@ def register(subparsers: Any) -> None:
         help=f"scripted operator style ({', '.join(OPERATOR_STYLES)})",
     )
     p.add_argument("--out", default="data/route1", help="folder for trial_NNN.mcap")
-    p.add_argument("--seed", type=int, default=0, help="base seed; trial i uses seed + i")
+    p.add_argument("--seed", type=seed, default=0, help="base seed; trial i uses seed + i")
     p.add_argument("--lighting", default=None, help="lighting condition (the route's if unset)")
     p.add_argument("--keyboard", action="store_true", help="drive yourself, in real time")
     p.add_argument("--graph", default=None, help="teach graph to use instead of the example")

@@ -32,6 +32,7 @@ agents:
       cmd: drive/cmd
   features:
     kind: features
+    restart: on-failure            # back within 0.5 s, at most 3 times in 30 s
     rate: 3                        # 1 / tau of the FSM file
     params:
       jpeg_quality: 90             # frames as the recorder stored them for learning
@@ -44,6 +45,7 @@ agents:
       camera: simulator/camera
   sequencer:
     kind: sequencer
+    restart: on-failure            # back within 0.5 s, at most 3 times in 30 s
     rate: 10
     params:
       fsm: models/route1/fsm.yaml
@@ -58,6 +60,7 @@ agents:
       odom: simulator/odom
   schema:
     kind: motor-schema
+    restart: on-failure            # back within 0.5 s, at most 3 times in 30 s
     rate: 10
     params:
       robot: scooter               # the body and where the range sensors sit
@@ -71,6 +74,7 @@ agents:
       odom: simulator/odom
   drive:
     kind: drive
+    restart: on-failure            # back within 0.5 s, at most 3 times in 30 s
     rate: 20
     params:
       robot: scooter               # the body and where the range sensors sit

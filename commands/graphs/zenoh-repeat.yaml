@@ -10,6 +10,7 @@ clock: wall
 agents:
   link:
     kind: zenoh-link
+    restart: on-failure            # back within 0.5 s, at most 3 times in 30 s
     rate: 10                       # status and staleness; readings go out as they arrive
     params:
       robot: scooter               # which topics, types, frames (robots/scooter.yaml)
@@ -19,6 +20,7 @@ agents:
       cmd: drive/cmd
   features:
     kind: features
+    restart: on-failure            # back within 0.5 s, at most 3 times in 30 s
     rate: 3                        # 1 / tau of the FSM file
     params:
       jpeg_quality: 90             # raw frames as the recorder stored them for learning
@@ -31,6 +33,7 @@ agents:
       camera: link/camera
   sequencer:
     kind: sequencer
+    restart: on-failure            # back within 0.5 s, at most 3 times in 30 s
     rate: 10
     params:
       fsm: models/route1/fsm.yaml
@@ -45,6 +48,7 @@ agents:
       odom: link/odom
   schema:
     kind: motor-schema
+    restart: on-failure            # back within 0.5 s, at most 3 times in 30 s
     rate: 10
     params:
       robot: scooter
@@ -58,6 +62,7 @@ agents:
       odom: link/odom
   drive:
     kind: drive
+    restart: on-failure            # back within 0.5 s, at most 3 times in 30 s
     rate: 20
     params:
       robot: scooter

@@ -18,6 +18,7 @@ value by its key path (:class:`Located`).
 from __future__ import annotations
 
 import re
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -109,11 +110,20 @@ def dotted(path: KeyPath) -> str | None:
 
 
 def read_text(path: str | Path, what: str = "file", max_bytes: int = MAX_BYTES) -> str:
-    """A text file's contents, refused with a clear error when it is too big, binary or not
-    UTF-8 (the size is checked before anything is read)."""
+    """A text file's contents, refused with a clear error when it is not a regular file (a
+    device such as ``/dev/zero`` never ends, a named pipe blocks), too big, binary or not UTF-8
+    (type and size are checked before anything is read, and no more than the limit is read)."""
     path = Path(path)
     try:
-        size = path.stat().st_size
+        st = path.stat()
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+            raise ImaError(
+                f"{what} is {kind} (a device, a pipe or a socket is never read)",
+                file=path,
+                hint="give the path of a file",
+            )
+        size = st.st_size
         if size > max_bytes:
             raise ImaError(
                 f"{what} is {size / 1e6:.1f} MB, more than the {max_bytes / 1e6:.0f} MB a "
@@ -121,7 +131,10 @@ def read_text(path: str | Path, what: str = "file", max_bytes: int = MAX_BYTES) 
                 file=path,
                 hint="is this the right file?",
             )
-        raw = path.read_bytes()
+        with path.open("rb") as f:
+            raw = f.read(max_bytes + 1)
+        if len(raw) > max_bytes:  # it grew since the stat
+            raise ImaError(f"{what} is more than {max_bytes / 1e6:.0f} MB", file=path)
     except OSError as exc:
         raise ImaError(f"cannot read {what}: {exc.strerror}", file=path) from None
     return decode_text(raw, path, what)

@@ -414,7 +414,7 @@ def _metadata(
     if TRIAL_RECORD in src.metadata:
         from ima.recording.schemas import decode_metadata
 
-        meta.update(decode_metadata(src.metadata[TRIAL_RECORD]))
+        meta.update(decode_metadata(src.metadata[TRIAL_RECORD], str(src.path)))
     for key in ("robot_description", "log_epoch", "format", "software"):
         meta.pop(key, None)
     meta.update(given or {})

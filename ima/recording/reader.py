@@ -153,7 +153,7 @@ class RecordingReader:
                             name = schema.name if schema is not None else "none"
                             described[record.topic] = (record.message_encoding, name)
                     elif isinstance(record, Metadata):
-                        metadata[record.name] = _decode_metadata(record.metadata)
+                        metadata[record.name] = _decode_metadata(record.metadata, str(self.path))
                     elif isinstance(record, Footer):
                         footer = True
             except _Damaged as exc:

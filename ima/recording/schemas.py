@@ -635,6 +635,24 @@ def encode_metadata(values: Mapping[str, Any]) -> dict[str, str]:
     return out
 
 
-def decode_metadata(values: Mapping[str, str]) -> dict[str, Any]:
+def decode_metadata(values: Mapping[str, str], file: str | None = None) -> dict[str, Any]:
+    """The metadata :func:`encode_metadata` wrote; a value that no longer parses (a corrupted
+    byte) is a clear error naming the key, not a traceback."""
     json_keys = set(filter(None, values.get(_JSON_KEYS, "").split(",")))
-    return {k: json.loads(v) if k in json_keys else v for k, v in values.items() if k != _JSON_KEYS}
+    out: dict[str, Any] = {}
+    for k, v in values.items():
+        if k == _JSON_KEYS:
+            continue
+        if k not in json_keys:
+            out[k] = v
+            continue
+        try:
+            out[k] = json.loads(v)
+        except (ValueError, TypeError) as exc:
+            raise ImaError(
+                f"the recording's metadata '{k}' is corrupted: {exc}",
+                file=file,
+                key=k,
+                hint="the file is damaged; record the trial again or restore it from a copy",
+            ) from None
+    return out
