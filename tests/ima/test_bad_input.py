@@ -24,7 +24,7 @@ from ima.testing import TestPort
 
 @pytest.mark.parametrize("path", ["/dev/zero", "/dev/null", "/tmp"])
 def test_a_device_or_a_directory_is_refused_by_type_before_any_read(path: str) -> None:
-    with pytest.raises(ImaError, match="not a regular file|is a directory"):
+    with pytest.raises(ImaError, match=r"not a regular file|is a directory"):
         read_text(path, "FSM file")
 
 
