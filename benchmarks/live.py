@@ -250,6 +250,7 @@ def link_rtts(endpoint: str, pings: int) -> tuple[list[float], int]:
     graph = Graph.from_dict(
         {
             "graph": "bench-link-rtt",
+            "unsafe_wiring": True,  # the probe measures the link itself, no robot moves
             "agents": {
                 "link": {
                     "kind": "zenoh-link",

@@ -112,6 +112,8 @@ class RecorderAgent(Agent):
         }
         epoch = p.log_epoch if p.log_epoch is not None else self._wall_epoch()
         self.writer = RecordingWriter(p.path, meta, flush_period=p.flush_period, epoch=epoch)
+        for name, sensor in robot.present.items():  # a sensor silent past 3 periods is a gap
+            self.writer.expect(self.topics.get(name, f"/{name}"), 1.0 / sensor.rate)
         self.received = 0
         self.robot = robot
         self._tree = TransformTree(robot) if p.transforms else None
@@ -162,6 +164,7 @@ class RecorderAgent(Agent):
         writer = getattr(self, "writer", None)
         if writer is None:
             return
+        writer.silences(self.now())  # what went unheard until the end is a gap too
         writer.close()
         for gap in writer.gaps:
             self.log.warning("recording gap: %s", gap.describe())

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Mapping
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -27,7 +27,7 @@ from mcap.writer import CompressionType, Writer
 
 from ima.errors import ImaError
 from ima.messages import Message
-from ima.recording.gaps import Gap, SequenceCheck
+from ima.recording.gaps import Gap, SequenceCheck, silence
 from ima.recording.schemas import (
     CANONICAL_TOPICS,
     GAPS_TOPIC,
@@ -121,6 +121,9 @@ class RecordingWriter:
         self.flush_period = flush_period
         self.counts: Counter[str] = Counter()
         self.gaps: list[Gap] = []
+        self.periods: dict[str, float] = {}  # topic -> its expected period (s)
+        self._heard: dict[str, tuple[int, float]] = {}  # topic -> (seq, stamp) last written
+        self._intervals: dict[str, deque[float]] = {}  # topic -> its last intervals (s)
         self._seq = SequenceCheck()
         self._channels: dict[str, tuple[int, type[Message]]] = {}
         self._schemas: dict[str, int] = {}
@@ -150,14 +153,57 @@ class RecordingWriter:
         return sum(self.counts.values())
 
     def write(self, topic: str, msg: Message) -> None:
-        """Record ``msg`` on ``topic``; a jump in its ``seq`` is written to ``/ima/gaps``."""
+        """Record ``msg`` on ``topic``; a jump in its ``seq``, or a silence longer than its
+        expected period allows (:meth:`expect`), is written to ``/ima/gaps``."""
         if self._closed:
             raise ImaError(f"write to '{topic}' after the recording was closed", file=self.path)
-        gap = self._seq.check(topic, msg.header) if topic != GAPS_TOPIC else None
-        if gap is not None:
-            self.gaps.append(gap)
-            self._put(GAPS_TOPIC, gap.to_status(seq=len(self.gaps) - 1))
+        if topic != GAPS_TOPIC:
+            heard = self._heard.get(topic)
+            if heard is not None and topic in self.periods:
+                seen = self._intervals[topic]
+                if len(seen) >= 3:  # its own pace known: judged against the longer of the two
+                    period = self.period(topic)
+                    quiet = silence(topic, heard[0], heard[1], msg.header.stamp, period)
+                    if quiet is not None:
+                        self.add_gap(quiet)
+                seen.append(msg.header.stamp - heard[1])
+            gap = self._seq.check(topic, msg.header)
+            if gap is not None:
+                self.add_gap(gap)
+            self._heard[topic] = (msg.header.seq, msg.header.stamp)
         self._put(topic, msg)
+
+    def expect(self, topic: str, period: float) -> None:
+        """Say that ``topic`` comes every ``period`` s (at least: a publisher slower than its
+        description sets its own, :meth:`period`); a silence of several is a gap."""
+        self.periods[topic] = float(period)
+        self._intervals[topic] = deque(maxlen=20)
+
+    def period(self, topic: str) -> float:
+        """The period ``topic`` is held to: the expected one, or the median of its last 20
+        intervals if that is longer (a stream published slower than described)."""
+        seen = self._intervals.get(topic)
+        typical = float(np.median(seen)) if seen else 0.0
+        return max(self.periods[topic], typical)
+
+    def add_gap(self, gap: Gap) -> None:
+        """Write ``gap`` down on ``/ima/gaps`` (and count it in the end record)."""
+        self.gaps.append(gap)
+        self._put(GAPS_TOPIC, gap.to_status(seq=len(self.gaps) - 1))
+
+    def silences(self, now: float) -> list[Gap]:
+        """Write down every expected topic silent from its last message until ``now`` (the
+        recording's end) for longer than its period allows; the gaps written."""
+        out = []
+        for topic in self.periods:
+            heard = self._heard.get(topic)
+            if heard is None:
+                continue
+            quiet = silence(topic, heard[0], heard[1], now, self.period(topic))
+            if quiet is not None:
+                self.add_gap(quiet)
+                out.append(quiet)
+        return out
 
     def _put(self, topic: str, msg: Message) -> None:
         channel = self._channel(topic, type(msg))

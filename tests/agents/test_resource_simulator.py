@@ -28,7 +28,9 @@ def graph(sim: dict[str, Any], cruise: dict[str, Any] | None = None) -> Graph:
     if cruise is not None:
         agents["cruise"] = {"kind": "agents.behavior.cruise:CruiseAgent", "params": cruise}
         agents["sim"]["inputs"] = {"cmd": "cruise/cmd"}
-    return Graph.from_dict({"clock": "sim", "clock_owner": "sim", "agents": agents})
+    # the simulated base alone, driven straight by a test source: said so, past the drive
+    top = {"clock": "sim", "clock_owner": "sim", "unsafe_wiring": True}
+    return Graph.from_dict({**top, "agents": agents})
 
 
 def run(g: Graph, seconds: float) -> tuple[InlineRunner, dict[str, list[Message]]]:
