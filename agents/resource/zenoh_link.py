@@ -47,7 +47,7 @@ from agents.resource.ros2_messages import (
     key_of,
     warm_dmu_odometry,
 )
-from agents.resource.zenoh_session import DEFAULT_ENDPOINT, open_session
+from agents.resource.zenoh_session import DEFAULT_ENDPOINT, Auth, open_session, unauthenticated
 from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError
 from ima.config.types import Hz, PositiveSeconds
@@ -127,6 +127,7 @@ class ZenohLinkAgent(Agent):
         stale_after: PositiveSeconds = 0.5
         rate: Hz = 10.0
         status_period: PositiveSeconds = 1.0
+        auth: Auth | None = None  # how peers of a listen beyond loopback authenticate
 
         def __post_init__(self) -> None:
             if not self.connect and not self.listen and not self.scouting:
@@ -136,6 +137,14 @@ class ZenohLinkAgent(Agent):
                     if "/" not in end:
                         what = f"'{end}' is not a Zenoh endpoint (e.g. tcp/192.0.2.7:7447)"
                         raise ParamError(what, f"{key}[{i}]")
+            for i, end in enumerate(self.listen):
+                if unauthenticated([end], self.auth):
+                    what = (
+                        f"listening on '{end}' without authentication: any peer on the "
+                        "network could publish this robot's sensors (give auth: user and "
+                        "password, or a tls/ endpoint with certificates, or listen on 127.0.0.1)"
+                    )
+                    raise ParamError(what, f"listen[{i}]")
             for key, ros_type in self.types.items():
                 if key not in KIND_TYPES:
                     raise ParamError(f"unknown stream '{key}'", f"types.{key}")
@@ -168,7 +177,7 @@ class ZenohLinkAgent(Agent):
         self.codecs: dict[str, StreamCodec] = {
             s: codec(self.robot, s, p.types.get(s)) for s in [*wanted, "cmd", "teleop", "pose"]
         }
-        self.session = open_session(p.connect, p.listen, p.scouting)
+        self.session = open_session(p.connect, p.listen, p.scouting, auth=p.auth)
         self._subs: list[Any] = []
         self.keys: dict[str, str] = {}
         for stream in wanted:

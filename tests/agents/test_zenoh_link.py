@@ -13,7 +13,7 @@ from zenoh_endpoints import free_endpoint
 from agents.resource.ros2_messages import codec
 from agents.resource.simulator import laser_scan
 from agents.resource.zenoh_link import ZenohLinkAgent
-from agents.resource.zenoh_session import open_session, session_config
+from agents.resource.zenoh_session import Auth, open_session, session_config, unauthenticated
 from ima.errors import ImaError
 from ima.graph import Graph
 from ima.inline import InlineRunner
@@ -220,3 +220,28 @@ def test_a_link_that_drops_stops_the_commands_and_crashes_nothing():
 def test_a_bad_endpoint_in_the_graph_names_its_key():
     with pytest.raises(ImaError, match=r"connect\[0\]"):
         link_graph("localhost:7447")
+
+
+@pytest.mark.parametrize("end", ["tcp/0.0.0.0:7447", "tcp/192.0.2.7:7447", "udp/[fe80::1]:7447"])
+def test_a_listen_beyond_loopback_without_authentication_is_refused_with_its_key(
+    end: str,
+) -> None:
+    with pytest.raises(ImaError) as err:
+        Graph.from_dict({"agents": {"link": {"kind": "zenoh-link", "params": {"listen": [end]}}}})
+    assert err.value.key == "agents.link.params.listen[0]"
+    assert "without authentication" in err.value.what
+    with pytest.raises(ImaError, match="without authentication"):
+        session_config(listen=[end])
+
+
+def test_a_listen_beyond_loopback_with_user_and_password_or_tls_is_accepted() -> None:
+    usrpwd = Auth(user="robot", password="s3cret")
+    assert unauthenticated(["tcp/0.0.0.0:7447"], usrpwd) == []
+    tls = Auth(root_ca_certificate="ca.pem", certificate="me.pem", private_key="me.key")
+    assert unauthenticated(["tls/0.0.0.0:7447"], tls) == []
+    assert unauthenticated(["tcp/0.0.0.0:7447"], tls) == ["tcp/0.0.0.0:7447"]  # not tls
+    assert unauthenticated(["tcp/127.0.0.1:7447", "tcp/[::1]:7447"], None) == []
+    Graph.from_dict(
+        {"agents": {"link": {"kind": "zenoh-link", "params": {
+            "listen": ["tcp/0.0.0.0:7447"], "auth": {"user": "robot", "password": "s3cret"}}}}}
+    )  # fmt: skip
