@@ -91,6 +91,7 @@ class GraphFile:
     clock_owner: str | None = None
     lockstep: bool = False
     lockstep_timeout: PositiveSeconds = 5.0
+    start_timeout: PositiveSeconds | None = None  # s for every agent to be ready
     transport: Literal["ipc", "tcp"] = "ipc"
     host: str = "127.0.0.1"
     security: SecurityEntry | None = None
@@ -175,6 +176,7 @@ class Graph:
     clock_owner: str | None = None
     lockstep: bool = False
     lockstep_timeout: float = 5.0
+    start_timeout: float | None = None  # None: the launcher's default for the graph's size
     transport: Literal["ipc", "tcp"] = "ipc"
     host: str = "127.0.0.1"
     file: str | None = None
@@ -229,6 +231,7 @@ class Graph:
             "clock": self.clock,
             "lockstep": self.lockstep,
             "lockstep_timeout": self.lockstep_timeout,
+            "start_timeout": self.start_timeout,
             "transport": self.transport,
             "host": self.host,
             "agents": agents,
@@ -374,6 +377,7 @@ def _build(doc: Located, overrides: dict[str, dict[str, Any]] | None) -> Graph:
         clock_owner=owner,
         lockstep=top.lockstep,
         lockstep_timeout=top.lockstep_timeout,
+        start_timeout=top.start_timeout,
         transport=top.transport,
         host=top.host,
         file=doc.file,

@@ -35,7 +35,7 @@ from ima.transport import CONTROL, endpoints
 STATUS_FILE = "status.json"  # the run's state, rewritten every STATUS_PERIOD s
 STATUS_PERIOD = 1.0
 START_TIMEOUT = 30.0  # s for a graph's agents to be ready, plus START_PER_AGENT for each
-START_PER_AGENT = 0.5
+START_PER_AGENT = 0.5  # (a graph's ``start_timeout`` replaces the sum)
 EXIT_GRACE = 1.0  # s an agent whose teardown is done gets to leave before it is killed
 
 
@@ -185,7 +185,9 @@ class Launcher:
 
     def _supervise(self, timeout: float | None) -> LaunchResult:
         t0 = time.monotonic()
-        start_timeout = START_TIMEOUT + START_PER_AGENT * len(self.workers)
+        start_timeout = self.graph.start_timeout or (
+            START_TIMEOUT + START_PER_AGENT * len(self.workers)
+        )
         while True:
             if self.signalled is not None:
                 return self._result(0, Stop(StopKind.SIGNAL, None, f"stopped by {self.signalled}"))

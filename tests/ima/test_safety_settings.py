@@ -152,3 +152,11 @@ def test_a_world_readable_secret_key_is_refused_at_launch(tmp_path: Path) -> Non
         load_curve(g, None)
     secret.chmod(0o600)
     assert load_curve(g, None) is not None
+
+
+def test_a_graph_sets_its_start_timeout_and_keeps_it_through_its_plain_form() -> None:
+    g = Graph.from_dict({"start_timeout": 240, "agents": {"a": {"kind": "talker"}}})
+    assert g.start_timeout == 240.0 and Graph.from_dict(g.to_dict()).start_timeout == 240.0
+    with pytest.raises(ImaError) as err:
+        load_graph("start_timeout: -1\nagents:\n  a:\n    kind: talker\n")
+    assert err.value.key == "start_timeout" and err.value.line == 1
