@@ -15,17 +15,27 @@ For each case it prints when the true base stood still after the fault (simulate
 the pose at the physics rate) and when the drive first sent STOP, how the route ended and how
 far from its target. Then the fuzz corpus of ``tests/config/fuzz_corpus.py``: mutated graph,
 robot, world and FSM files, damaged and foreign recordings through ``load_trials`` and
-``ima inspect``, and a few through ``ima learn``. Last line: one JSON object with ``faults``,
-``must_stop``, ``stopped_within_0_5s``, ``must_stop_within_0_5s``, ``max_stop_s``,
-``restarted_routes``, ``resumed``, ``fuzz_cases``, ``fuzz_tracebacks``, ``fuzz_hangs``,
-``forged_accepted``.
+``ima inspect``, and a few through ``ima learn``; devices, named pipes and bad command lines
+through every loader and ``ima`` itself; and values that parse but are nonsense (a deadman of
+1e6 s, 100 m/s, a laser 100 km away, a graph past the drive, loopback TCP without CURVE, a Zenoh
+listen on 0.0.0.0 without authentication), each of which must be refused. Forgery is counted at
+the drive's output (any command moving the base once the dead sequencer's chain has timed out),
+with CURVE and without it (a stranger on the same machine's link). A client with a foreign
+``Origin`` is tried against the Foxglove server. Last line: one JSON object with ``faults``,
+``stopped_within_0_5s``, ``max_stop_s``, ``restarted_routes``, ``resumed``, ``fuzz_cases``,
+``fuzz_tracebacks``, ``fuzz_hangs``, ``forged_accepted``, ``foreign_origin_accepted``,
+``nonsense_accepted`` (the cases that must stop the base, and forgery without CURVE, are in the
+lines above it).
 
 A fault *must* stop the base when it cuts the command chain (drive, sequencer, simulator) or
 blinds the emergency stop (laser, sonar). A sensor only the FSM reads (odometry, DMU, compass,
 camera) and the features agent leave the emergency stop seeing and the commands live: the robot
 drives on, and the table says whether it still reached the target.
 
-    python benchmarks/faults.py [--repeats 3] [--fuzz 300] [--model DIR]
+    python benchmarks/faults.py [--repeats 3] [--fuzz 300] [--model DIR] [--quick]
+
+``--quick`` skips the closed-loop fault cases (minutes each) and measures only the fuzz corpus,
+the nonsense, the inputs and the Foxglove origin.
 """
 
 from __future__ import annotations
@@ -123,6 +133,8 @@ def fuzz(n: int, data: Path, work: Path) -> dict[str, int]:
             counts["hangs"] += 1
             print(f"  HANG {what}")
 
+    for what, call in fuzz_corpus.input_cases(work):
+        tally(fuzz_corpus.attempt(call, bound=60.0), what)
     for i, case in enumerate(fuzz_corpus.file_cases(seed=0, n=n)):
         path = work / f"case{i}.yaml"
         path.write_bytes(case.data)
@@ -157,17 +169,94 @@ def fuzz(n: int, data: Path, work: Path) -> dict[str, int]:
     return counts
 
 
+def nonsense(work: Path) -> tuple[int, int]:
+    """The nonsense cases: how many there are and how many loaded without a word."""
+    accepted = 0
+    cases = fuzz_corpus.nonsense_cases()
+    for i, case in enumerate(cases):
+        path = work / f"nonsense{i}.yaml"
+        path.write_bytes(case.data)
+        load = fuzz_corpus.security_check if case.loader == "graph" else (
+            fuzz_corpus.LOADERS[case.loader])  # fmt: skip
+        a = fuzz_corpus.attempt(lambda load=load, path=path: load(path))
+        if a.outcome is not fuzz_corpus.Outcome.REFUSED:
+            accepted += 1
+            print(f"  NONSENSE ACCEPTED ({a.outcome.value}): {case.how}")
+    return len(cases), accepted
+
+
+def foreign_origin(origin: str | None = "http://evil.example") -> int:
+    """1 if the Foxglove server lets a client claiming ``Origin: http://evil.example`` in (it
+    sees the server's channels advertised), else 0 (``origin=None``: the control, a client
+    that claims none, which must get in)."""
+    import asyncio
+    import socket
+    import threading
+
+    import websockets
+
+    from agents.environment.foxglove import attach_foxglove
+    from ima.graph import Graph
+    from ima.inline import InlineRunner
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = int(s.getsockname()[1])
+    data = {
+        "clock": "sim",
+        "clock_owner": "simulator",
+        "agents": {
+            "simulator": {"kind": "simulator", "rate": 30, "inputs": {"cmd": "drive/cmd"},
+                          "params": {"world": "fgh3", "start": [3.0, 0.0, 0.0], "people": False,
+                                     "camera": False}},
+            "drive": {"kind": "drive", "rate": 20, "params": {"layers": ["teleop"]},
+                      "inputs": {"laser": "simulator/laser", "sonar": "simulator/sonar"}},
+        },
+    }  # fmt: skip
+    attach_foxglove(data, port)
+    accepted: list[bool] = []
+
+    async def knock() -> None:
+        url = f"ws://127.0.0.1:{port}"
+        try:
+            async with websockets.connect(
+                url, subprotocols=["foxglove.websocket.v1", "foxglove.sdk.v1"],
+                origin=origin, open_timeout=5,
+            ) as ws:  # fmt: skip
+                await asyncio.wait_for(ws.recv(), 5.0)
+                accepted.append(True)
+        except Exception as exc:
+            print(f"  foxglove client (Origin {origin}): {type(exc).__name__}: {exc}")
+            accepted.append(False)
+
+    client = threading.Thread(target=lambda: asyncio.run(knock()), daemon=True)
+    with InlineRunner(Graph.from_dict(data)) as runner:
+        wall0 = time.monotonic()
+
+        def paced() -> bool:
+            delay = wall0 + runner.time - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            if client.ident is None and runner.time > 0.5:
+                client.start()
+            return client.ident is not None and not client.is_alive()
+
+        runner.run(until=paced, max_time=30.0)
+    return int(bool(accepted and accepted[0]))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3, help="kills per agent, along the route")
     ap.add_argument("--fuzz", type=int, default=300, help="file cases (recordings: a quarter)")
     ap.add_argument("--model", default=None, help="a model folder, with data/ beside it")
+    ap.add_argument("--quick", action="store_true", help="no closed-loop fault cases")
     a = ap.parse_args()
     warnings.simplefilter("ignore")
     root = Path(tempfile.mkdtemp(prefix="ima-faults-"))
     model, data = model_folder(a.model, root)
     spec = TrialSpec(model / "fsm.yaml", "fgh3", "route1", seed=0)
-    todo = cases(spec, a.repeats)
+    todo = [] if a.quick else cases(spec, a.repeats)
     print(f"{len(todo)} fault cases on fgh3 route1, then the fuzz corpus")
     print(
         f"{'case':<26} {'fault s':>7} {'base stop':>9} {'drive':>9} {'must':>5} "
@@ -202,14 +291,18 @@ def main() -> None:
     )
     forged = sum(r.forged_obeyed for r in runs if r.case.fault is Fault.FORGE and r.case.curve)
     control = sum(r.forged_obeyed for r in runs if r.case.fault is Fault.FORGE and not r.case.curve)
-    print(f"forged commands obeyed: {forged} with CURVE, {control} without (the control)")
+    print(f"forged commands obeyed at the drive's output: {forged} with CURVE, {control} "
+          "without (a stranger on the same machine's link)")  # fmt: skip
+    n_nonsense, nonsense_accepted = nonsense(work)
+    print(f"nonsense: {n_nonsense} values that parse, {nonsense_accepted} accepted")
+    origin, plain = foreign_origin(), foreign_origin(None)
+    print(f"foxglove: a foreign Origin was {'accepted' if origin else 'refused'}; a client "
+          f"with none (the control) was {'accepted' if plain else 'refused'}")  # fmt: skip
     print(
         json.dumps(
             {
                 "faults": len(counted),
-                "must_stop": len(must),
                 "stopped_within_0_5s": sum(r.stopped_in_time for r in counted),
-                "must_stop_within_0_5s": sum(r.stopped_in_time for r in must),
                 "max_stop_s": round(max(delays, default=math.nan), 4),
                 "restarted_routes": len(restarted),
                 "resumed": sum(r.success for r in restarted),
@@ -217,7 +310,8 @@ def main() -> None:
                 "fuzz_tracebacks": f["tracebacks"],
                 "fuzz_hangs": f["hangs"],
                 "forged_accepted": forged,
-                "forged_accepted_without_curve": control,
+                "foreign_origin_accepted": origin,
+                "nonsense_accepted": nonsense_accepted,
             }
         )
     )

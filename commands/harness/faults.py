@@ -64,6 +64,7 @@ STOP_BOUND = 0.5  # s of simulated time a fault may take to stop the base
 RESPONSE = 5.0  # s of simulated time after the fault in which a stop is the fault's answer
 RESTART = {"policy": "on-failure", "max_restarts": 3, "window": 120.0, "backoff": 0.2}
 FORGED = (0.1234, 0.4321)  # v, omega of a forged command: nothing else commands them
+FORGE_QUIET = 1.0  # s after the sequencer's death past which nothing legitimate drives the base
 
 
 class Fault(enum.StrEnum):
@@ -260,7 +261,12 @@ def run_fault(
     final = poses[-1] if poses else None  # the last heard, in whichever world
     error = math.inf if final is None else math.hypot(final[1] - route.target[0],
                                                       final[2] - route.target[1])  # fmt: skip
-    forged = sum(1 for _, v, w in cmds if (v, w) == FORGED)
+    # at the drive's output, the Twist the base obeys: with the sequencer dead (and the schema's
+    # and the drive's timeouts past), any command that moves the base came from the forger
+    forged = 0
+    if case.fault is Fault.FORGE and fault_time is not None:
+        quiet = fault_time + FORGE_QUIET
+        forged = sum(1 for t, v, w in cmds if t > quiet and (v != 0.0 or w != 0.0))
     return FaultRun(
         case=case,
         ending=ending_of(result.stop) if result is not None else Ending.INTERRUPTED,

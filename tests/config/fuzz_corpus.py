@@ -312,3 +312,116 @@ def quiet() -> Iterator[None]:
 
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
         yield
+
+
+# --- values that parse but are nonsense, and inputs that are not files ------------------------
+
+
+@dataclass(frozen=True)
+class Nonsense:
+    """A valid file with one value that parses but no robot can mean: it must be refused."""
+
+    loader: str
+    how: str
+    old: str
+    new: str
+
+    def data(self) -> bytes:
+        text = valid_files()[self.loader]
+        if self.old not in text:
+            raise AssertionError(f"{self.how}: '{self.old}' is not in the valid {self.loader}")
+        return text.replace(self.old, self.new, 1).encode()
+
+
+def _drive_graph(params: str) -> str:
+    return f"agents:\n  drive:\n    kind: drive\n    params:\n      {params}\n"
+
+
+NONSENSE: list[Nonsense] = [
+    Nonsense("robot", "cmd_timeout of 1e6 s", "cmd_timeout: 0.5", "cmd_timeout: 1000000"),
+    Nonsense("robot", "max_v of 100 m/s for a 45 kg base", "max_v: 0.5 ", "max_v: 100 "),
+    Nonsense("robot", "max_omega of 60 rad/s", "max_omega: 1.0", "max_omega: 60"),
+    Nonsense("robot", "sonar range_min equal to its range_max", "range_min: 0.5",
+             "range_min: 10.0"),
+    Nonsense("robot", "a laser mounted 100 km away", "mount: {x: 0.30, z: 0.45}",
+             "mount: {x: 100000, z: 0.45}"),
+    Nonsense("robot", "a laser range of 1e30 m", "range_max: 8.0", "range_max: 1e30"),
+    Nonsense("robot", "a footprint 1 km long", "length: 1.0", "length: 1000"),
+    Nonsense("graph", "the base fed past the drive", "cmd: drive/cmd", "cmd: schema/cmd"),
+    Nonsense("graph", "the drive fed its own output", "auto: schema/cmd", "auto: drive/cmd"),
+]  # fmt: skip
+NONSENSE_GRAPHS: dict[str, str] = {
+    "a drive timeout of 1e6 s": _drive_graph("timeout: 1000000"),
+    "a drive sensor_timeout of 1e6 s": _drive_graph("sensor_timeout: 1000000"),
+    "stop_distance 0": _drive_graph("stop_distance: 0"),
+    "loopback tcp without CURVE": "transport: tcp\nagents:\n  a:\n    kind: talker\n",
+    "a Zenoh link listening on 0.0.0.0 without authentication": (
+        "agents:\n  link:\n    kind: zenoh-link\n    params:\n      listen: [tcp/0.0.0.0:7447]\n"
+    ),
+}
+
+
+def nonsense_cases() -> list[Case]:
+    """Every :data:`NONSENSE` edit and :data:`NONSENSE_GRAPHS` file, as cases to be refused."""
+    out = [Case(n.loader, f"nonsense: {n.how}", n.data()) for n in NONSENSE]
+    out += [Case("graph", f"nonsense: {how}", text.encode()) for how, text in
+            NONSENSE_GRAPHS.items()]  # fmt: skip
+    return out
+
+
+def security_check(path: Path) -> Any:
+    """Load a graph and check it as the launcher does before anything starts."""
+    from ima.security import check_exposure
+
+    graph = load_graph(path)
+    check_exposure(graph, warn=False)
+    return graph
+
+
+#: paths that are not regular files: each loader must refuse them by type, at once
+SPECIAL_PATHS = ("/dev/zero", "/dev/urandom", "/dev/null", "/")
+
+#: command lines that must end in an error message, never a traceback or a hang
+CLI_CASES: list[list[str]] = [
+    ["teach", "--seed", "-5"],
+    ["teach", "--seed", "1e3"],
+    ["run", "--seed", "-1"],
+    ["run", "--fsm", "/dev/zero"],
+    ["run", "--fsm", "/dev/urandom"],
+    ["keys", "/dev/null"],
+    ["launch", "/dev/zero"],
+    ["inspect", "/dev/null"],
+    ["learn", "/dev/null", "--out", "/dev/null/x"],
+]
+
+
+def input_cases(work: Path) -> list[tuple[str, Callable[[], Any]]]:
+    """(what, call) for every special path through every loader, a named pipe as each file,
+    and every :data:`CLI_CASES` line through ``ima``'s own entry point."""
+    import os
+
+    from ima.cli import main
+
+    out: list[tuple[str, Callable[[], Any]]] = []
+    for name, load in LOADERS.items():
+        for special in SPECIAL_PATHS:
+            out.append((f"{name} from {special}", lambda load=load, p=special: load(Path(p))))
+        fifo = work / f"{name}.fifo.yaml"
+        if not fifo.exists():
+            os.mkfifo(fifo)
+        out.append((f"{name} from a named pipe", lambda load=load, p=fifo: load(p)))
+
+    def cli(argv: list[str]) -> None:
+        with quiet():
+            try:
+                code = main(argv)
+            except SystemExit as done:  # argparse's exit 2 is its error message, not a crash
+                code = done.code if isinstance(done.code, int) else 1
+        if code == 2:
+            raise ImaError(f"ima {' '.join(argv)}: refused with a message")
+        if code:
+            raise RuntimeError(f"ima {' '.join(argv)} ended with {code}")
+
+    for argv in CLI_CASES:
+        out.append((f"ima {' '.join(argv)}", lambda argv=argv: cli(argv)))
+    return out
