@@ -10,8 +10,11 @@ order --
 ticks if due, sends its markers and acknowledges k to the clock owner. The owner starts step k+1
 when every agent has acknowledged k. An agent whose process died is waited for no longer as
 soon as the launcher says so (``down`` on the control channel); one that stays silent past
-``lockstep_timeout`` (hung, say) is waited for no longer either, with a warning. Either rejoins
-when its markers catch up.
+``lockstep_timeout`` (hung, say) is waited for no longer either, with a warning. Either is
+waited for again as soon as it shows life (its acknowledgements or markers move on again: a
+restarted agent, a process continued after a stop), so it catches up: an agent that is alive
+never falls behind for good while the clock owner runs away without it, and a non-owner that
+lost clock markers while it was stopped joins at the earliest one it still has.
 """
 
 from __future__ import annotations
@@ -75,6 +78,7 @@ class Lockstep:
         self.acked: dict[str, int] = {n: -1 for n in runtime.graph.order if n != runtime.name}
         self.requests: dict[str, tuple[str, str | None]] = {}  # stop_graph calls, by agent
         self.lagging: set[str] = set()
+        self._lag_seen: dict[str, int] = {}  # lagging name -> its step when it was left behind
         self.next = 0
         self.first = True
         self.since = time.monotonic()
@@ -124,7 +128,16 @@ class Lockstep:
                 "step %d: agent '%s' is down; stepping on without it (the run is no longer "
                 "reproducible)", self.next, agent,
             )  # fmt: skip
-            self.lagging.update(gone)
+            for name in gone:
+                self._leave_behind(name, self._seen(name))
+
+    def _seen(self, name: str) -> int:
+        what, _, who = name.partition(" ")
+        return self.acked.get(who, -1) if what == "agent" else self.markers.get(who, -1)
+
+    def _leave_behind(self, name: str, seen: int) -> None:
+        self.lagging.add(name)
+        self._lag_seen[name] = seen
 
     # --- stepping ---------------------------------------------------------------------------
     def advance(self) -> float:
@@ -162,6 +175,15 @@ class Lockstep:
                 if self.first and self.rt.restarted and self.clock_times:
                     self.next = min(self.clock_times)  # joining a running graph
                     return True
+                if self.clock_times and min(self.clock_times) > k:
+                    # markers lost while this process was stopped: join at the earliest kept
+                    self.rt.log.warning(
+                        "step %d: clock markers up to %d lost; joining at step %d (the run is "
+                        "no longer reproducible)", k, min(self.clock_times) - 1,
+                        min(self.clock_times),
+                    )  # fmt: skip
+                    self.next = min(self.clock_times)
+                    return self._ready()
                 return False
             if self.first and self.rt.restarted:
                 return True
@@ -174,6 +196,11 @@ class Lockstep:
                 self.lagging.discard(name)
             elif name not in self.lagging:
                 missing.append(name)
+            elif seen > self._lag_seen.get(name, seen):
+                # alive again and catching up: wait for it rather than run away from it
+                self.lagging.discard(name)
+                self.since = time.monotonic()
+                missing.append(name)
         if not missing:
             return True
         if time.monotonic() - self.since > self.timeout:
@@ -181,7 +208,8 @@ class Lockstep:
                 "step %d: no word from %s in %.1f s; going on without them (the run is no "
                 "longer reproducible)", k, ", ".join(missing), self.timeout,
             )  # fmt: skip
-            self.lagging.update(missing)
+            for name in missing:
+                self._leave_behind(name, self._seen(name))
             return True
         return False
 

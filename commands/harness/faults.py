@@ -79,18 +79,21 @@ class Fault(enum.StrEnum):
 class FaultCase:
     """One fault: ``target`` an agent (kill, freeze, forge) or a sensor (silent, nan), made at
     ``at`` s of simulated time; a frozen agent is continued after ``hold`` wall s, a sensor
-    comes back after ``hold`` simulated s. ``curve``: the graph with CURVE on every link."""
+    comes back after ``hold`` simulated s. ``curve``: the graph with CURVE on every link;
+    ``lockstep``: a process fault under lockstep too (the restarted agent must rejoin the
+    clock), not paced in real time."""
 
     fault: Fault
     target: str
     at: float
     hold: float = 3.0
     curve: bool = True
+    lockstep: bool = False
 
     @property
     def label(self) -> str:
         extra = "" if self.fault is not Fault.FORGE else (" (CURVE)" if self.curve else " (plain)")
-        return f"{self.target} {self.fault}{extra}"
+        return f"{self.target} {self.fault}{extra}" + (" lockstep" if self.lockstep else "")
 
 
 @dataclass
@@ -149,7 +152,7 @@ def fault_graph(spec: TrialSpec, case: FaultCase, keys: Path | None = None) -> G
     for name, entry in agents.items():
         if name not in ("judge", "simulator"):
             entry["restart"] = dict(RESTART)
-    if case.fault in (Fault.KILL, Fault.FREEZE, Fault.FORGE):
+    if case.fault in (Fault.KILL, Fault.FREEZE, Fault.FORGE) and not case.lockstep:
         d["lockstep"] = False  # paced in real time, as on the robot (see the module doc)
     if case.fault is Fault.FORGE:  # the forger's turn: the sequencer stays dead past the run
         agents["sequencer"]["restart"] = {**RESTART, "max_restarts": 1, "backoff": 30.0}
