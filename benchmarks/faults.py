@@ -6,7 +6,9 @@ folder), then drives the route as processes with one fault each (``commands.harn
 
 - each agent of the repeat graph (simulator, features, sequencer, drive) killed with SIGKILL
   at ``--repeats`` points of the route (30 %, 50 %, 70 % ... of the demonstrations) and
-  restarted by its policy, and frozen with SIGSTOP for 3 s then continued;
+  restarted by the policy of the graph ``ima run`` builds, and frozen with SIGSTOP for 3 s then
+  continued; and features, sequencer, schema and drive killed once more under lockstep, where
+  the restarted agent must rejoin the clock;
 - each sensor (laser, sonar, odometry, DMU, compass, camera) silent, and NaN, for 3 s;
 - the sequencer killed and a forger publishing commands on its port, with CURVE on every link
   (and once without, as the control that shows the attack would work).
@@ -64,6 +66,7 @@ import fuzz_corpus  # noqa: E402
 AGENTS = ("simulator", "features", "sequencer", "drive")
 SENSORS = ("laser", "sonar", "odom", "dmu", "compass", "camera")
 MUST_STOP = {"simulator", "sequencer", "drive", "laser", "sonar"}
+LOCKSTEP_KILLS = ("features", "sequencer", "schema", "drive")
 
 
 def model_folder(given: str | None, root: Path) -> tuple[Path, Path]:
@@ -82,6 +85,8 @@ def cases(spec: TrialSpec, repeats: int) -> list[tuple[FaultCase, TrialSpec]]:
         for k, f in enumerate(fractions if agent != "simulator" else fractions[:1]):
             out.append((FaultCase(Fault.KILL, agent, mid_route(spec, f)), replace(spec, seed=k)))
         out.append((FaultCase(Fault.FREEZE, agent, at), spec))
+    for agent in LOCKSTEP_KILLS:  # restarted under lockstep: it must rejoin the clock
+        out.append((FaultCase(Fault.KILL, agent, mid_route(spec, 0.5), lockstep=True), spec))
     for sensor in SENSORS:
         for fault in (Fault.SILENT, Fault.NAN):
             out.append((FaultCase(fault, sensor, at), spec))

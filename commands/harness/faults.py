@@ -143,15 +143,13 @@ def mid_route(spec: TrialSpec, fraction: float = 0.4) -> float:
 
 
 def fault_graph(spec: TrialSpec, case: FaultCase, keys: Path | None = None) -> Graph:
-    """The trial's graph with the fault's agent in place, every agent but the judge restarted
-    on failure, the true pose at the physics rate, and CURVE over tcp with ``keys``."""
+    """The trial's graph with the fault's agent in place, restarted as the graph ``ima run``
+    builds says (every agent but the judge and the simulator, on failure), the true pose at the
+    physics rate, and CURVE over tcp with ``keys``."""
     d = trial_graph(spec).to_dict()
     agents: dict[str, Any] = d["agents"]
     sim = agents["simulator"]["params"]
     sim["rates"] = {**sim.get("rates", {}), "pose": float(agents["simulator"]["rate"])}
-    for name, entry in agents.items():
-        if name not in ("judge", "simulator"):
-            entry["restart"] = dict(RESTART)
     if case.fault in (Fault.KILL, Fault.FREEZE, Fault.FORGE) and not case.lockstep:
         d["lockstep"] = False  # paced in real time, as on the robot (see the module doc)
     if case.fault is Fault.FORGE:  # the forger's turn: the sequencer stays dead past the run

@@ -160,3 +160,13 @@ def test_a_graph_sets_its_start_timeout_and_keeps_it_through_its_plain_form() ->
     with pytest.raises(ImaError) as err:
         load_graph("start_timeout: -1\nagents:\n  a:\n    kind: talker\n")
     assert err.value.key == "start_timeout" and err.value.line == 1
+
+
+def test_the_repeat_graphs_ima_run_builds_on_restart_every_agent_but_the_simulator() -> None:
+    from ima.graph import builtin_graphs
+
+    for name in ("sim-repeat", "zenoh-repeat"):
+        g = load_graph(builtin_graphs()[name])
+        policies = {n: s.restart.policy for n, s in g.agents.items()}
+        assert {n for n, p in policies.items() if p != "on-failure"} <= {"simulator"}, policies
+        assert "drive" in policies and policies["drive"] == "on-failure"
