@@ -43,7 +43,7 @@ from behaviors.potential_field import FieldParams, FieldState, potential_field
 from behaviors.sonar_filter import SonarDebounce
 from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError, validate
-from ima.config.types import Hz, PositiveCount, PositiveSeconds
+from ima.config.types import Hz, PositiveCount
 from ima.errors import ImaError
 from ima.freshness import counts_from
 from ima.geometry import wrap
@@ -85,7 +85,8 @@ class MotorSchemaAgent(Agent):
         robot: str = "scooter"
 
         rate: Hz = 10.0
-        timeout: PositiveSeconds = 0.5
+        # at most 2 s: a longer one would pass a dead sequencer's last wish on as fresh
+        timeout: Annotated[float, Field(gt=0, le=2.0)] = 0.5
         max_lead: Annotated[float, Field(gt=0, le=math.pi)] = math.pi / 2
         field: dict[str, float] = field(default_factory=dict)
         sonar_confirm: PositiveCount = 2

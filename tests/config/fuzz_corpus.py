@@ -354,6 +354,9 @@ NONSENSE_GRAPHS: dict[str, str] = {
     "a drive timeout of 1e6 s": _drive_graph("timeout: 1000000"),
     "a drive sensor_timeout of 1e6 s": _drive_graph("sensor_timeout: 1000000"),
     "stop_distance 0": _drive_graph("stop_distance: 0"),
+    "a motor schema passing a wish on for 1e6 s": (
+        "agents:\n  s:\n    kind: motor-schema\n    params:\n      timeout: 1000000\n"
+    ),
     "loopback tcp without CURVE": "transport: tcp\nagents:\n  a:\n    kind: talker\n",
     "a Zenoh link listening on 0.0.0.0 without authentication": (
         "agents:\n  link:\n    kind: zenoh-link\n    params:\n      listen: [tcp/0.0.0.0:7447]\n"
