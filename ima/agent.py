@@ -92,6 +92,9 @@ class Agent:
         self.restarted = False
         self.log = logging.getLogger(name)
         self.gaps: dict[str, int] = {n: 0 for n in self.inputs}
+        # input -> how often its producer was seen to start again (its numbering went back):
+        # an agent that judges by what an input told it over time must wait for fresh evidence
+        self.producer_restarts: dict[str, int] = {n: 0 for n in self.inputs}
         # input -> messages dropped as malformed (each input's first one is logged)
         self.bad_messages: dict[str, int] = {n: 0 for n in self.inputs}
         self.latest: dict[str, Message] = {}
@@ -200,6 +203,8 @@ class Agent:
             return
         seq = msg.header.seq
         last = self._last_seq.get(name)
+        if last is not None and seq <= last:
+            self.producer_restarts[name] = self.producer_restarts.get(name, 0) + 1
         if last is not None and seq > last + 1:
             self.gaps[name] += seq - last - 1
             now = time.monotonic()

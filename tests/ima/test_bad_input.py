@@ -87,3 +87,10 @@ def test_the_features_agent_drops_a_malformed_message_counts_it_logs_once_and_li
     assert sum("malformed" in r.message for r in caplog.records) == 1
     agent.tick()  # nothing good heard: nothing published, and no crash
     assert port.on("features") == []
+
+
+def test_an_agent_counts_its_producer_starting_again() -> None:
+    agent, _ = features()
+    for seq in (0, 1, 2, 0, 1):  # the producer restarted after seq 2
+        agent._deliver("dmu", Dmu(Header(0.1 * seq, seq, "sim"), np.zeros(15)))
+    assert agent.producer_restarts["dmu"] == 1 and agent.producer_restarts["laser"] == 0
