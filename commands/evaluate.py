@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from commands.arguments import seed
 from commands.harness.evaluation import POLICIES
 from commands.harness.trial import DEFAULT_SEQUENCER, SEQUENCERS
 from ima.errors import ImaError
@@ -179,7 +180,7 @@ def register(subparsers: Any) -> None:
         default=DEFAULT_SEQUENCER,
         help="run the learned FSM by its guards (fsm) or by a belief over its chain (filter)",
     )
-    p.add_argument("--seed", type=int, default=0, help="trial i: simulator seed + i, i-th start")
+    p.add_argument("--seed", type=seed, default=0, help="trial i: simulator seed + i, i-th start")
     p.add_argument("--slip", type=float, default=0.0, help="wheel slip fraction, [0, 0.5)")
     p.add_argument("--lighting", default=None, help="lighting condition (the route's if unset)")
     p.add_argument("--no-people", action="store_true", help="no walkers in the world")

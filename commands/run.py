@@ -15,6 +15,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from commands.arguments import seed
 from commands.harness.trial import (
     DEFAULT_SEQUENCER,
     SEQUENCERS,
@@ -97,7 +98,7 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--robot", default=None, help="robot description (default: the one the model learned on)"
     )
-    p.add_argument("--seed", type=int, default=0, help="simulator seed")
+    p.add_argument("--seed", type=seed, default=0, help="simulator seed")
     p.add_argument("--start", default=None, metavar="X,Y,THETA", help="start pose (m, m, rad)")
     p.add_argument(
         "--start-state",

@@ -23,6 +23,7 @@ from ima.config.types import Count, Hz, PositiveCount, PositiveSeconds, Seconds
 from ima.errors import ImaError
 from ima.messages import Clock, Message
 from ima.registry import GRAPH_GROUP, KindError, group, resolve_kind
+from ima.wiring import Node, bypasses
 
 RestartKind = Literal["never", "on-failure", "always"]
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
@@ -90,11 +91,14 @@ class GraphFile:
     clock_owner: str | None = None
     lockstep: bool = False
     lockstep_timeout: PositiveSeconds = 5.0
+    start_timeout: PositiveSeconds | None = None  # s for every agent to be ready
     transport: Literal["ipc", "tcp"] = "ipc"
     host: str = "127.0.0.1"
     security: SecurityEntry | None = None
     insecure: bool = False
     hosts: dict[str, HostEntry] | None = None
+    unsafe_wiring: bool = False
+    safety_agents: list[str] | None = None
 
 
 @dataclass
@@ -172,6 +176,7 @@ class Graph:
     clock_owner: str | None = None
     lockstep: bool = False
     lockstep_timeout: float = 5.0
+    start_timeout: float | None = None  # None: the launcher's default for the graph's size
     transport: Literal["ipc", "tcp"] = "ipc"
     host: str = "127.0.0.1"
     file: str | None = None
@@ -179,6 +184,8 @@ class Graph:
     security: Security | None = None
     insecure: bool = False
     hosts: dict[str, Host] = field(default_factory=dict)
+    unsafe_wiring: bool = False
+    safety_agents: tuple[str, ...] = ()
 
     @classmethod
     def from_dict(
@@ -224,6 +231,7 @@ class Graph:
             "clock": self.clock,
             "lockstep": self.lockstep,
             "lockstep_timeout": self.lockstep_timeout,
+            "start_timeout": self.start_timeout,
             "transport": self.transport,
             "host": self.host,
             "agents": agents,
@@ -235,6 +243,10 @@ class Graph:
             out["security"] = {"keys": sec.keys, "key": sec.key, "clients": sec.clients}
         if self.insecure:
             out["insecure"] = True
+        if self.unsafe_wiring:
+            out["unsafe_wiring"] = True
+        if self.safety_agents:
+            out["safety_agents"] = list(self.safety_agents)
         if self.hosts:
             out["hosts"] = {
                 h.name: {"address": h.address, "port": h.port, "key": h.key}
@@ -365,13 +377,17 @@ def _build(doc: Located, overrides: dict[str, dict[str, Any]] | None) -> Graph:
         clock_owner=owner,
         lockstep=top.lockstep,
         lockstep_timeout=top.lockstep_timeout,
+        start_timeout=top.start_timeout,
         transport=top.transport,
         host=top.host,
         file=doc.file,
         security=security,
         insecure=top.insecure,
         hosts=hosts,
+        unsafe_wiring=top.unsafe_wiring,
+        safety_agents=tuple(top.safety_agents or ()),
     )
+    _check_wiring(doc, graph)
     for agent_name, entry in top.agents.items():
         specs[agent_name].host = entry.host
         specs[agent_name].grace = entry.grace
@@ -417,6 +433,32 @@ def _agent_spec(
             restart.policy, restart.max_restarts, restart.window, restart.backoff
         )
     return AgentSpec(name, entry.kind, cls, rate, params, {}, policy)
+
+
+def _check_wiring(doc: Located, graph: Graph) -> None:
+    """Refuse a graph with a path to a base's command input that avoids every safety agent
+    (:mod:`ima.wiring`), unless it says ``unsafe_wiring: true``."""
+    for i, name in enumerate(graph.safety_agents):
+        if name not in graph.agents:
+            raise doc.error(f"safety agent '{name}' is not an agent", ("safety_agents", i))
+    nodes = {
+        name: Node(
+            sources={c.input: c.agent for c in spec.inputs.values()},
+            base_input=spec.cls.base_input,
+            gate=spec.cls.safety_output is not None or name in graph.safety_agents,
+            gate_output=spec.cls.safety_output,
+            feeds={c.input: c.output for c in spec.inputs.values()},
+        )
+        for name, spec in graph.agents.items()
+    }
+    found = bypasses(nodes)
+    if found and not graph.unsafe_wiring:
+        raise doc.error(
+            "unsafe wiring: " + "; ".join(found),
+            ("agents",),
+            hint="connect the base's command input to the drive's cmd (or name your own "
+            "safety agent in safety_agents), or say unsafe_wiring: true",
+        )
 
 
 def _connections(

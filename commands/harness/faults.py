@@ -64,6 +64,7 @@ STOP_BOUND = 0.5  # s of simulated time a fault may take to stop the base
 RESPONSE = 5.0  # s of simulated time after the fault in which a stop is the fault's answer
 RESTART = {"policy": "on-failure", "max_restarts": 3, "window": 120.0, "backoff": 0.2}
 FORGED = (0.1234, 0.4321)  # v, omega of a forged command: nothing else commands them
+FORGE_QUIET = 1.0  # s after the sequencer's death past which nothing legitimate drives the base
 
 
 class Fault(enum.StrEnum):
@@ -78,18 +79,21 @@ class Fault(enum.StrEnum):
 class FaultCase:
     """One fault: ``target`` an agent (kill, freeze, forge) or a sensor (silent, nan), made at
     ``at`` s of simulated time; a frozen agent is continued after ``hold`` wall s, a sensor
-    comes back after ``hold`` simulated s. ``curve``: the graph with CURVE on every link."""
+    comes back after ``hold`` simulated s. ``curve``: the graph with CURVE on every link;
+    ``lockstep``: a process fault under lockstep too (the restarted agent must rejoin the
+    clock), not paced in real time."""
 
     fault: Fault
     target: str
     at: float
     hold: float = 3.0
     curve: bool = True
+    lockstep: bool = False
 
     @property
     def label(self) -> str:
         extra = "" if self.fault is not Fault.FORGE else (" (CURVE)" if self.curve else " (plain)")
-        return f"{self.target} {self.fault}{extra}"
+        return f"{self.target} {self.fault}{extra}" + (" lockstep" if self.lockstep else "")
 
 
 @dataclass
@@ -139,16 +143,14 @@ def mid_route(spec: TrialSpec, fraction: float = 0.4) -> float:
 
 
 def fault_graph(spec: TrialSpec, case: FaultCase, keys: Path | None = None) -> Graph:
-    """The trial's graph with the fault's agent in place, every agent but the judge restarted
-    on failure, the true pose at the physics rate, and CURVE over tcp with ``keys``."""
+    """The trial's graph with the fault's agent in place, restarted as the graph ``ima run``
+    builds says (every agent but the judge and the simulator, on failure), the true pose at the
+    physics rate, and CURVE over tcp with ``keys``."""
     d = trial_graph(spec).to_dict()
     agents: dict[str, Any] = d["agents"]
     sim = agents["simulator"]["params"]
     sim["rates"] = {**sim.get("rates", {}), "pose": float(agents["simulator"]["rate"])}
-    for name, entry in agents.items():
-        if name not in ("judge", "simulator"):
-            entry["restart"] = dict(RESTART)
-    if case.fault in (Fault.KILL, Fault.FREEZE, Fault.FORGE):
+    if case.fault in (Fault.KILL, Fault.FREEZE, Fault.FORGE) and not case.lockstep:
         d["lockstep"] = False  # paced in real time, as on the robot (see the module doc)
     if case.fault is Fault.FORGE:  # the forger's turn: the sequencer stays dead past the run
         agents["sequencer"]["restart"] = {**RESTART, "max_restarts": 1, "backoff": 30.0}
@@ -260,7 +262,12 @@ def run_fault(
     final = poses[-1] if poses else None  # the last heard, in whichever world
     error = math.inf if final is None else math.hypot(final[1] - route.target[0],
                                                       final[2] - route.target[1])  # fmt: skip
-    forged = sum(1 for _, v, w in cmds if (v, w) == FORGED)
+    # at the drive's output, the Twist the base obeys: with the sequencer dead (and the schema's
+    # and the drive's timeouts past), any command that moves the base came from the forger
+    forged = 0
+    if case.fault is Fault.FORGE and fault_time is not None:
+        quiet = fault_time + FORGE_QUIET
+        forged = sum(1 for t, v, w in cmds if t > quiet and (v != 0.0 or w != 0.0))
     return FaultRun(
         case=case,
         ending=ending_of(result.stop) if result is not None else Ending.INTERRUPTED,
