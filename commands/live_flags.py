@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from agents.environment.foxglove import DEFAULT_PORT
+from agents.environment.foxglove_door import DEFAULT_PORT
 
 LINKS = ("zenoh",)
 
@@ -33,5 +33,13 @@ def add_live_flags(p: argparse.ArgumentParser, teach: bool = False) -> None:
         default=None,
         metavar="PORT",
         help=f"serve the graph's topics to the Foxglove app on ws://127.0.0.1:PORT "
-        f"(default {DEFAULT_PORT}); its Teleop panel drives through the drive's teleop layer",
+        f"(default {DEFAULT_PORT}); the run is then paced to the wall clock"
+        + ("; its Teleop panel drives through the drive's teleop layer" if teach else ""),
     )
+    if not teach:
+        p.add_argument(
+            "--foxglove-teleop",
+            action="store_true",
+            help="with --foxglove: the app's Teleop panel may drive, through the drive's arbiter "
+            "and its deadman (off by default)",
+        )

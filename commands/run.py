@@ -46,6 +46,8 @@ def _run(args: argparse.Namespace) -> int:
         connect=tuple(args.connect),
         truth=args.truth,
         foxglove=args.foxglove,
+        foxglove_teleop=args.foxglove_teleop,
+        realtime=args.realtime,
     )
     where = "inline" if args.inline else "as processes"
     if trial.link is not None:
@@ -96,6 +98,13 @@ def register(subparsers: Any) -> None:
         "--time-limit", type=float, default=None, help="seconds at most (the robot's with --link)"
     )
     add_live_flags(p)
+    p.add_argument(
+        "--realtime",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="pace the simulation to the wall clock (default: on with --foxglove, else as fast "
+        "as it goes)",
+    )
     p.add_argument(
         "--truth",
         action="store_true",

@@ -193,7 +193,7 @@ def record_trial(
     graph, meta = trial_graph(plan, world, route, index)
     if plan.foxglove is not None:
         data = graph.to_dict()
-        attach_foxglove(data, plan.foxglove)
+        attach_foxglove(data, plan.foxglove)  # to watch: the operator drives
         graph = Graph.from_dict(data)
     seed = plan.seed + index
     poses: list[tuple[float, float]] = []

@@ -77,7 +77,7 @@ def link_trial_graph(plan: Any, world: World, route: Route, index: int) -> tuple
     if plan.foxglove is not None:
         from agents.environment.foxglove import attach_foxglove
 
-        attach_foxglove(data, plan.foxglove)
+        attach_foxglove(data, plan.foxglove, teleop=teleop == "foxglove")
         if teleop == "foxglove":
             agents["recorder"]["inputs"]["teleop"] = "foxglove/teleop"
     set_robot(agents, plan.robot)

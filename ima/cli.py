@@ -39,7 +39,10 @@ def _launch(args: argparse.Namespace) -> int:
 
     graph = load_graph(args.graph, overrides=_parse_set(args.set))
     if args.foxglove is not None:
-        graph = _with_foxglove(graph, args.foxglove)
+        graph = _with_foxglove(graph, args.foxglove, args.foxglove_teleop)
+    realtime = args.realtime if args.realtime is not None else args.foxglove is not None
+    if realtime:
+        graph = _paced(graph)
     if args.inline:
         from ima.inline import InlineRunner
 
@@ -55,13 +58,31 @@ def _launch(args: argparse.Namespace) -> int:
     return result.exit_code
 
 
-def _with_foxglove(graph: Any, port: int) -> Any:
+def _with_foxglove(graph: Any, port: int, teleop: bool) -> Any:
     """The graph with a Foxglove server agent (kind ``foxglove``) watching it."""
     from ima.graph import Graph
     from ima.registry import resolve_kind
 
     data = graph.to_dict()
-    resolve_kind("foxglove").attach(data, port)  # type: ignore[attr-defined]
+    resolve_kind("foxglove").attach(data, port, teleop=teleop)  # type: ignore[attr-defined]
+    return Graph.from_dict(data)
+
+
+def _paced(graph: Any) -> Any:
+    """The graph with its simulated clock's owner paced to the wall clock (``realtime``), when
+    it has a simulated clock and its owner takes that parameter."""
+    import dataclasses
+
+    from ima.graph import Graph
+
+    owner = graph.clock_owner
+    if graph.clock != "sim" or owner is None:
+        return graph
+    params = graph.agents[owner].cls.Params
+    if "realtime" not in {f.name for f in dataclasses.fields(params)}:
+        return graph
+    data = graph.to_dict()
+    data["agents"][owner].setdefault("params", {})["realtime"] = True
     return Graph.from_dict(data)
 
 
@@ -95,6 +116,17 @@ def _register_launch(sub: Any) -> None:
         default=None,
         metavar="PORT",
         help="serve the graph's topics on a Foxglove WebSocket server, ws://127.0.0.1:PORT",
+    )
+    p.add_argument(
+        "--foxglove-teleop",
+        action="store_true",
+        help="with --foxglove: the app's Teleop panel may drive, through the drive's arbiter",
+    )
+    p.add_argument(
+        "--realtime",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="pace a simulated clock to the wall clock (default: on with --foxglove)",
     )
     p.set_defaults(func=_launch)
 

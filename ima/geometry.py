@@ -11,7 +11,6 @@ import math
 from typing import Any, TypeVar
 
 import numpy as np
-from scipy.stats import circmean
 
 TAU = 2.0 * math.pi
 A = TypeVar("A", float, np.ndarray)
@@ -55,7 +54,8 @@ def unwrap_next(previous: float, angle: float) -> float:
 def circular_mean(angles: Any, period: float = TAU, axis: int | None = None) -> Any:
     """The mean direction of angles of the given period (degrees: ``period=360``), in
     ``[0, period)``."""
-    m = circmean(np.asarray(angles, dtype=float), high=period, low=0.0, axis=axis)
+    a = np.asarray(angles, dtype=float) * (TAU / period)
+    m = np.arctan2(np.sin(a).mean(axis=axis), np.cos(a).mean(axis=axis)) * (period / TAU)
     return wrap_positive(m, period)
 
 

@@ -5,13 +5,23 @@ pose, the transforms (``world`` -> ``base_link`` from the pose, ``base_link`` ->
 from its mount), odometry, the drive's command and the sequencer's state with the guards'
 evidence, each on a channel with the schema a recording of it carries (:mod:`ima.recording.
 schemas`: Foxglove's own LaserScan, CompressedImage and PoseInFrame where they exist), JSON
-encoded. The server binds to loopback unless told otherwise.
+encoded. Messages are stamped and logged on the wall-clock epoch, as recordings are (the
+wall-clock time at graph time 0 plus the stamp), and each keeps the graph's own stamp, simulated
+seconds in a simulation, beside it under ``ima.stamp``.
 
-Clients may publish on one topic only, the robot's teleop topic (``/teleop``): what the app's
-Teleop panel sends there (a ``geometry_msgs/Twist``, as JSON or CDR) comes out on ``teleop``,
-which :func:`attach_foxglove` wires to the drive's teleop layer, so a person drives through the
-arbiter, its deadman and the emergency stop, and nothing else. A client channel on another
-topic, a payload that is not a finite Twist, or an encoding we do not read is counted, logged
+Who connects is decided at the server's front door (:mod:`agents.environment.foxglove_door`):
+either name of the protocol (``foxglove.sdk.v1``, ``foxglove.websocket.v1``), and only from the
+Foxglove app, pages of this machine and the origins the graph lists (``origins``). The server
+binds loopback; another address is refused unless the graph says ``remote: true``, and then it
+is said loudly at start.
+
+Teleop is off unless asked for (``teleop: true``: ``--foxglove-teleop``, or ``ima teach
+--foxglove``, where the person drives from the app). Then clients may publish on one topic only,
+the robot's teleop topic (``/teleop``): what the app's Teleop panel sends there (a
+``geometry_msgs/Twist``, as JSON or CDR) comes out on ``teleop``, which :func:`attach_foxglove`
+wires to the drive's teleop layer, so a person drives through the arbiter, its deadman and the
+emergency stop, and nothing else. A client channel on another topic, a payload that is not a
+finite Twist, an encoding we do not read, or any publishing with teleop off, is counted, logged
 and dropped. Client messages come in on the server's thread; they are published at the next
 tick, so the graph's own thread (and a lockstep run's step protocol) is the only one sending.
 """
@@ -28,6 +38,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from agents.environment.foxglove_door import DEFAULT_PORT
 from ima.agent import Agent, AgentKind, Input
 from ima.config.types import Hz
 from ima.errors import ImaError
@@ -48,7 +59,6 @@ from ima.registry import resolve_kind
 from ima.robot import Robot, load_robot
 from sequencer.fsm.events import state_change
 
-DEFAULT_PORT = 8765
 MAX_PENDING = 64  # client twists kept between two ticks (the newest win)
 LOG_INTERVAL = 5.0
 
@@ -125,11 +135,16 @@ class FoxgloveAgent(Agent):
         rate: Hz = 20.0
         jpeg_quality: int = 80
         name: str = "ima"
+        teleop: bool = False  # clients may drive (the Teleop panel), through the drive's arbiter
+        origins: list[str] = field(default_factory=list)  # browser origins allowed besides ours
+        remote: bool = False  # serve on a host that is not loopback (said loudly at start)
 
     @staticmethod
-    def attach(graph: dict[str, Any], port: int = DEFAULT_PORT) -> dict[str, Any]:
+    def attach(
+        graph: dict[str, Any], port: int = DEFAULT_PORT, teleop: bool = False
+    ) -> dict[str, Any]:
         """:func:`attach_foxglove`, for callers that know the agent only by its kind."""
-        return attach_foxglove(graph, port)
+        return attach_foxglove(graph, port, teleop=teleop)
 
     def setup(self) -> None:
         try:
@@ -140,7 +155,21 @@ class FoxgloveAgent(Agent):
                 "--foxglove needs the foxglove-sdk package", hint='pip install "ima-scooter[live]"'
             ) from None
 
+        from agents.environment.foxglove_door import FrontDoor, hidden_loopback, loopback_only
+
         p = self.params
+        if not loopback_only(p.host):
+            if not p.remote:
+                raise ImaError(
+                    f"the Foxglove server would listen on {p.host}, beyond this machine",
+                    key=f"{self.name}.host",
+                    hint="serve on 127.0.0.1 (and reach it over ssh -L), or set remote: true",
+                )
+            self.log.warning(
+                "Foxglove: serving on %s: every host that reaches it may watch%s",
+                p.host,
+                " and DRIVE the robot" if p.teleop else "",
+            )
         self.robot: Robot = load_robot(p.robot)
         self.teleop_topic = self.robot.teleop_topic
         self.counts = ServerCounts()
@@ -176,37 +205,63 @@ class FoxgloveAgent(Agent):
             message_encoding="json",
             context=self.context,
         )
+        inner = hidden_loopback()
         try:
             self.server = foxglove.start_server(
                 name=p.name,
-                host=p.host,
-                port=p.port,
-                capabilities=[Capability.ClientPublish],
+                host=inner,
+                port=0,
+                capabilities=[Capability.ClientPublish] if p.teleop else [],
                 supported_encodings=["json", "cdr"],
                 # the callbacks of the capabilities advertised; the protocol lists them all
                 server_listener=_Listener(self),  # type: ignore[arg-type]
                 context=self.context,
             )
-        except Exception as exc:  # the SDK raises its own error types for a taken port
-            raise ImaError(
-                f"cannot serve Foxglove on {p.host}:{p.port}: {exc}",
-                key="--foxglove",
-                hint="choose another port",
-            ) from None
-        self.port = int(self.server.port)
-        self.log.info("Foxglove: open ws://%s:%d in the app", p.host, self.port)
+        except Exception as exc:  # the SDK raises its own error types
+            raise ImaError(f"cannot start the Foxglove server: {exc}", key="--foxglove") from None
+        self.door = FrontDoor(
+            p.host,
+            p.port,
+            (inner, int(self.server.port)),
+            origins=p.origins,
+            on_refuse=self._refuse,
+        )
+        try:
+            self.port = self.door.start()
+        except ImaError:
+            self.server.stop()
+            raise
+        self.epoch = self._wall_epoch()
+        self.log.info(
+            "Foxglove: open ws://%s:%d in the app (teleop %s)",
+            p.host,
+            self.port,
+            f"on {self.teleop_topic}" if p.teleop else "off",
+        )
         self._mounts_at = -math.inf
 
+    def _wall_epoch(self) -> float:
+        """Wall-clock time at graph time 0 (as the recorder's): a simulated clock's offset, 0
+        for a graph on the wall clock already."""
+        offset = time.time() - self.now()
+        return offset if offset > 1.0 else 0.0
+
     def teardown(self) -> None:
+        self.door.stop()
         self.server.stop()
 
     # --- the graph's topics out ------------------------------------------------------------------
-    def _log(self, name: str, obj: Any) -> None:
-        self.channels[name].log(obj, log_time=time.time_ns())
+    def _log(self, name: str, obj: Any, stamp: float | None = None) -> None:
+        """Log ``obj`` at ``stamp`` (graph s) on the wall-clock epoch; now without one."""
+        wall = time.time() if stamp is None or not math.isfinite(stamp) else self.epoch + stamp
+        self.channels[name].log(obj, log_time=max(0, int(wall * 1e9)))
         self.counts.logged[name] += 1
 
+    def _encode(self, cls: type[Message], msg: Message) -> Any:
+        return codec_for(cls).encode(msg, self.epoch)
+
     def on_laser(self, msg: LaserScan) -> None:
-        self._log("laser", codec_for(LaserScan).encode(msg))
+        self._log("laser", self._encode(LaserScan, msg), msg.header.stamp)
 
     def on_camera(self, msg: Message) -> None:
         if isinstance(msg, Image):
@@ -214,30 +269,24 @@ class FoxgloveAgent(Agent):
                 return
             msg = encode_jpeg(msg.data, msg.header, self.params.jpeg_quality)
         if isinstance(msg, CompressedImage):
-            self._log("camera", codec_for(CompressedImage).encode(msg))
+            self._log("camera", self._encode(CompressedImage, msg), msg.header.stamp)
 
     def on_pose(self, msg: Pose2D) -> None:
-        self._log("pose", codec_for(Pose2D).encode(msg))
+        stamp = msg.header.stamp
+        self._log("pose", self._encode(Pose2D, msg), stamp)
         parent = msg.header.frame_id or "world"
-        self._log(
-            "tf",
-            {
-                "transforms": [
-                    _transform(
-                        msg.header.stamp, parent, self.robot.base.frame_id, msg.x, msg.y, msg.theta
-                    )
-                ]
-            },
-        )
+        base = self.robot.base.frame_id
+        tf = _transform(self.epoch + stamp, parent, base, msg.x, msg.y, msg.theta)
+        self._log("tf", {"transforms": [tf]}, stamp)
 
     def on_odom(self, msg: Odometry) -> None:
-        self._log("odom", codec_for(Odometry).encode(msg))
+        self._log("odom", self._encode(Odometry, msg), msg.header.stamp)
 
     def on_cmd(self, msg: Twist) -> None:
-        self._log("cmd", codec_for(Twist).encode(msg))
+        self._log("cmd", self._encode(Twist, msg), msg.header.stamp)
 
     def on_features(self, msg: Features) -> None:
-        self._log("features", codec_for(Features).encode(msg))
+        self._log("features", self._encode(Features, msg), msg.header.stamp)
 
     def on_state(self, msg: StateEvent) -> None:
         change = state_change(msg)
@@ -254,6 +303,7 @@ class FoxgloveAgent(Agent):
                 "fired": list(change.fired),
                 "evidence": json.loads(json.dumps(change.evidence, default=_plain)),
             },
+            change.time,
         )
 
     def _mounts(self) -> None:
@@ -270,7 +320,9 @@ class FoxgloveAgent(Agent):
     def client_advertised(self, client: int, channel: Any) -> None:
         with self._lock:
             self._client_channels[(client, channel.id)] = (channel.topic, channel.encoding)
-        if channel.topic != self.teleop_topic:
+        if not self.params.teleop:
+            self._refuse("teleop", f"client {client} advertised '{channel.topic}': teleop is off")
+        elif channel.topic != self.teleop_topic:
             self._refuse(
                 "topic",
                 f"client {client} advertised '{channel.topic}': only {self.teleop_topic} is taken",
@@ -283,6 +335,9 @@ class FoxgloveAgent(Agent):
     def client_message(self, client: int, channel_id: int, data: bytes) -> None:
         with self._lock:
             topic, encoding = self._client_channels.get((client, channel_id), ("", ""))
+        if not self.params.teleop:
+            self._refuse("teleop", f"client {client}: teleop is off (--foxglove-teleop)")
+            return
         if topic != self.teleop_topic:
             self._refuse("topic", f"client {client} published on '{topic or channel_id}': dropped")
             return
@@ -393,12 +448,30 @@ _SENSORS = ("laser", "camera", "pose", "odom")
 
 
 def attach_foxglove(
-    graph: dict[str, Any], port: int = DEFAULT_PORT, host: str = "127.0.0.1", name: str = "foxglove"
+    graph: dict[str, Any],
+    port: int = DEFAULT_PORT,
+    host: str = "127.0.0.1",
+    name: str = "foxglove",
+    *,
+    teleop: bool = False,
+    origins: list[str] | None = None,
 ) -> dict[str, Any]:
     """Add the server to a graph (plain mapping, as :meth:`ima.graph.Graph.to_dict` gives):
     each of its inputs fed by the first agent with an output of that name and type (the robot's
-    own agents first, the drive's ``cmd``, the sequencer's ``state``, the features), and its
-    ``teleop`` wired to the drive's teleop layer when that layer is free. Returns ``graph``."""
+    own agents first, the drive's ``cmd``, the sequencer's ``state``, the features).
+
+    Args:
+        graph: the graph to add to (changed in place).
+        port: the port people connect to.
+        host: where the server listens (loopback; another address needs ``remote: true``).
+        name: the agent's name.
+        teleop: clients may drive: the server's ``teleop`` is wired to the drive's teleop layer
+            (when that layer is free), one more input to its arbiter, under its deadman.
+        origins: browser origins allowed besides the Foxglove app's and this machine's pages.
+
+    Returns:
+        ``graph``.
+    """
     agents: dict[str, Any] = graph["agents"]
     if name in agents:
         raise ImaError(f"the graph already has an agent '{name}'", key="--foxglove")
@@ -420,9 +493,17 @@ def attach_foxglove(
     agents[name] = {
         "kind": "foxglove",
         "rate": 20.0,
-        "params": {"robot": robot, "port": int(port), "host": host},
+        "params": {
+            "robot": robot,
+            "port": int(port),
+            "host": host,
+            "teleop": bool(teleop),
+            "origins": list(origins or []),
+        },
         "inputs": inputs,
     }
+    if not teleop:
+        return graph
     for agent, entry in agents.items():
         if classes.get(agent) is None or entry["kind"] != "drive":
             continue

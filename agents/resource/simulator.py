@@ -18,6 +18,7 @@ whoever stopped sending. That is the contract of every base resource agent (``do
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Annotated, Any, ClassVar
 
@@ -87,6 +88,7 @@ class SimulatorAgent(Agent):
         slip: Annotated[float, Field(ge=0.0, lt=0.5)] = 0.0
         boxes: list[tuple[float, float, float, float]] = field(default_factory=list)
         walkers: list[dict[str, Any]] = field(default_factory=list)
+        realtime: bool = False  # pace the steps to the wall clock (a person watches or drives)
 
         def __post_init__(self) -> None:
             if self.rate is None:
@@ -111,6 +113,7 @@ class SimulatorAgent(Agent):
 
     def setup(self) -> None:
         p = self.params
+        self._wall_start: float | None = None  # monotonic time at simulated 0, when paced
         world = load_world(p.world)
         start = p.start
         if start is None and p.route:
@@ -176,6 +179,8 @@ class SimulatorAgent(Agent):
             self.log.warning("no command for %.2f s: base stopped", sim.time - self._cmd_at)
             self.cmd = (0.0, 0.0)  # the base controller's own deadman
         readings = sim.step(*self.cmd)
+        if self.params.realtime:
+            self._pace(sim.time)
         self.publish("clock", Clock(time=sim.time))
         for name, value in readings.items():
             self._publish_reading(name, value)
@@ -183,6 +188,17 @@ class SimulatorAgent(Agent):
         self._collisions = len(sim.collisions)
         for c in new:
             self.publish("contact", Contact(active=True, x=c.x, y=c.y, other=c.other))
+
+    def _pace(self, now: float) -> None:
+        """Wait until the wall clock reaches simulated time ``now`` (from the first step); a
+        run that falls behind by over a second is not made to sprint to catch up."""
+        wall = time.monotonic()
+        start = self._wall_start
+        if start is None or wall - (start + now) > 1.0:
+            start = self._wall_start = wall - now
+        delay = start + now - wall
+        if delay > 0:
+            time.sleep(delay)
 
     def _publish_reading(self, name: str, value: Any) -> None:
         s = self.robot.sensors

@@ -123,6 +123,8 @@ class TrialSpec:
     connect: tuple[str, ...] = ()  # the link's endpoints (default: the graph's, loopback)
     truth: bool = False  # the robot publishes a ground-truth pose (else: odometry from start)
     foxglove: int | None = None  # serve the trial's topics to Foxglove on this port
+    foxglove_teleop: bool = False  # its clients may drive (through the drive's arbiter)
+    realtime: bool | None = None  # paced to the wall clock; None: when someone watches (foxglove)
 
     @property
     def model(self) -> Path:
@@ -162,6 +164,8 @@ def trial_graph(spec: TrialSpec) -> Graph:
         agents["features"]["params"].pop("rate", None)
     set_robot(agents, spec.robot)
     sim["rates"] = {**sim.get("rates", {}), "pose": POSE_RATE}
+    if spec.realtime or (spec.realtime is None and spec.foxglove is not None):
+        sim["realtime"] = True
     limit = spec.time_limit
     if limit is None:
         limit = time_limit(read_exemplar(spec.model))
@@ -215,7 +219,7 @@ def _with_foxglove(base: dict[str, Any], spec: TrialSpec) -> Graph:
     if spec.foxglove is not None:
         from agents.environment.foxglove import attach_foxglove
 
-        attach_foxglove(base, spec.foxglove)
+        attach_foxglove(base, spec.foxglove, teleop=spec.foxglove_teleop)
     return Graph.from_dict(base)
 
 

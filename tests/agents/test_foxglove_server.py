@@ -55,7 +55,7 @@ def sim_graph(port: int) -> Graph:
             },
         },
     }
-    attach_foxglove(data, port)
+    attach_foxglove(data, port, teleop=True)
     return Graph.from_dict(data)
 
 
@@ -194,14 +194,47 @@ def test_run_teach_and_launch_attach_the_server():
     from ima.cli import _with_foxglove
     from ima.graph import load_graph
 
-    launched = _with_foxglove(load_graph("sim-repeat"), 0)
-    assert launched.agents["foxglove"].inputs["state"].address == "sequencer/state"
+    watched = _with_foxglove(load_graph("sim-repeat"), 0, teleop=False)
+    assert watched.agents["foxglove"].inputs["state"].address == "sequencer/state"
+    assert "teleop" not in watched.agents["drive"].inputs  # nobody drives unless asked
+    assert watched.agents["foxglove"].params.teleop is False
+    launched = _with_foxglove(load_graph("sim-repeat"), 0, teleop=True)
     assert launched.agents["drive"].inputs["teleop"].address == "foxglove/teleop"
     graph = load_graph("zenoh-repeat")
     data = graph.to_dict()
     from agents.environment.foxglove import attach_foxglove
 
-    attach_foxglove(data, 0)
+    attach_foxglove(data, 0, teleop=True)
     wired = Graph.from_dict(data)
     assert wired.agents["foxglove"].inputs["laser"].address == "link/laser"
     assert wired.agents["drive"].inputs["teleop"].address == "foxglove/teleop"
+
+
+def test_launch_with_foxglove_paces_the_simulator_to_the_wall_clock():
+    from ima.cli import _paced
+    from ima.graph import load_graph
+
+    paced = _paced(load_graph("sim-repeat"))
+    assert paced.agents["simulator"].params.realtime is True
+    assert load_graph("sim-repeat").agents["simulator"].params.realtime is False
+
+
+def test_a_paced_simulator_waits_for_the_wall_clock_and_never_sprints(monkeypatch):
+    import agents.resource.simulator as simulator
+
+    wall = [100.0]
+    slept: list[float] = []
+    monkeypatch.setattr(simulator.time, "monotonic", lambda: wall[0])
+    monkeypatch.setattr(
+        simulator.time, "sleep", lambda s: (slept.append(s), wall.__setitem__(0, wall[0] + s))
+    )
+    agent = object.__new__(simulator.SimulatorAgent)
+    agent._wall_start = None
+    agent._pace(1 / 30)  # the first step sets the start: no wait
+    wall[0] += 0.001  # the step took 1 ms of a 33 ms step
+    agent._pace(2 / 30)
+    assert slept == [pytest.approx(1 / 30 - 0.001)]
+    wall[0] += 5.0  # a stall: 5 s behind
+    agent._pace(3 / 30)
+    agent._pace(4 / 30)
+    assert slept[1:] == [pytest.approx(1 / 30)]  # restarted from the stall, no catching up
