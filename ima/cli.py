@@ -2,16 +2,17 @@
 ``ima.commands`` (a ``register(subparsers)`` function that adds a parser and sets ``func``).
 
 Only the entry point named on the command line is imported, so ``ima launch`` does not pay for
-the others; ``ima --help`` imports them all to list them. A user's mistake (:class:`ImaError`)
+the others; ``ima --help`` imports none: it reads each command's one-line help from its source. A user's mistake (:class:`ImaError`)
 prints one line and exits 2; Ctrl-C exits 130.
 """
 
 from __future__ import annotations
 
 import argparse
-import logging
 import sys
 from collections.abc import Sequence
+from importlib.metadata import EntryPoint
+from pathlib import Path
 from typing import Any
 
 from ima.errors import ImaError
@@ -44,6 +45,8 @@ def _launch(args: argparse.Namespace) -> int:
     if realtime:
         graph = _paced(graph)
     if args.inline:
+        import logging
+
         from ima.inline import InlineRunner
 
         logging.basicConfig(level=logging.INFO, format="[%(name)s] %(levelname)s %(message)s")
@@ -149,6 +152,38 @@ def _register_keys(sub: Any) -> None:
     p.set_defaults(func=_keys)
 
 
+def summary(ep: EntryPoint) -> str:
+    """A command's one-line help, read from its module's source without importing it: the
+    ``help=`` of the ``add_parser`` call that names it, else the module docstring's first line.
+    """
+    import ast
+    import importlib.util
+
+    module, _, _ = ep.value.partition(":")
+    try:
+        spec = importlib.util.find_spec(module)
+        origin = spec.origin if spec is not None else None
+        tree = ast.parse(Path(origin).read_text(encoding="utf-8")) if origin else None
+    except (ImportError, OSError, SyntaxError, ValueError):
+        tree = None
+    if tree is None:
+        return f"(from {ep.value})"
+    for node in ast.walk(tree):
+        if (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Attribute)
+            and node.func.attr == "add_parser"
+            and node.args
+            and isinstance(node.args[0], ast.Constant)
+            and node.args[0].value == ep.name
+        ):
+            for kw in node.keywords:
+                if kw.arg == "help" and isinstance(kw.value, ast.Constant):
+                    return str(kw.value.value)
+    doc = ast.get_docstring(tree) or ""
+    return doc.strip().splitlines()[0] if doc.strip() else f"(from {ep.value})"
+
+
 def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
     from ima.registry import COMMAND_GROUP, group
 
@@ -158,13 +193,16 @@ def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
     _register_keys(sub)
     eps = group(COMMAND_GROUP)
     wanted = next((a for a in argv if not a.startswith("-")), None)
-    builtin = wanted in ("launch", "keys")
-    chosen = [eps[wanted]] if wanted in eps else ([] if builtin else list(eps.values()))
-    for ep in chosen:
-        try:
-            ep.load()(sub)
-        except Exception as exc:  # one broken plug-in must not take the others down
-            print(f"warning: command '{ep.name}' failed to load: {exc}", file=sys.stderr)
+    if wanted in ("launch", "keys"):
+        return parser
+    if wanted not in eps:  # the listing (``ima --help``, a typo): names and summaries only
+        for ep in eps.values():
+            sub.add_parser(ep.name, help=summary(ep))
+        return parser
+    try:
+        eps[wanted].load()(sub)
+    except Exception as exc:  # a broken plug-in says so and the others still list
+        print(f"warning: command '{wanted}' failed to load: {exc}", file=sys.stderr)
     return parser
 
 

@@ -108,6 +108,13 @@ class Launcher:
         spec = {
             "graph": graph.to_dict(),
             "endpoints": self.ends,
+            # each output's message type, so a listing needs no agent class imported
+            "types": {
+                f"{a}/{o}": t.type_name
+                for a in graph.order
+                for o, t in graph.agents[a].cls.outputs.items()
+                if f"{a}/{o}" in self.ends
+            },
             "as_host": as_host,
             "keys": keys,
             "watched": self.watched,

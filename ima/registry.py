@@ -9,9 +9,10 @@ from __future__ import annotations
 import importlib
 import sys
 from importlib.metadata import EntryPoint, entry_points
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ima.agent import Agent
+if TYPE_CHECKING:
+    from ima.agent import Agent
 
 AGENT_GROUP = "ima.agents"
 COMMAND_GROUP = "ima.commands"
@@ -60,6 +61,8 @@ def resolve_kind(kind: str) -> type[Agent]:
             obj = eps[kind].load()
         except Exception as exc:
             raise KindError(f"agent kind '{kind}' failed to load: {exc}") from None
+    from ima.agent import Agent  # here: listing commands or graphs needs no numpy
+
     if not (isinstance(obj, type) and issubclass(obj, Agent)):
         raise KindError(f"kind '{kind}' names {obj!r}, which is not an ima.agent.Agent")
     return obj
