@@ -56,10 +56,18 @@ class Progress:
         """Progress at ``done`` of ``total``."""
         self.done = min(max(done, 0.0), self.total)
         if self._bar is not None:
-            self._bar.n = round(self.done, 3) if isinstance(self.total, float) else self.done
+            # a count of whole steps reads 1/3, not 1.0/3; a fraction keeps its decimals
+            whole = isinstance(self.total, int) and float(self.done).is_integer()
+            self._bar.n = int(self.done) if whole else round(self.done, 3)
             if note is not None:
                 self._bar.set_postfix_str(note, refresh=False)
             self._bar.refresh()
+
+    def retotal(self, total: float) -> None:
+        """A new total, once it is known (the report's figures, say)."""
+        self.total = total
+        if self._bar is not None:
+            self._bar.total = total
 
     def note(self, text: str) -> None:
         """Text after the bar, the count unchanged (a trial's time, the metres to go)."""

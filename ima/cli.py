@@ -2,8 +2,8 @@
 ``ima.commands`` (a ``register(subparsers)`` function that adds a parser and sets ``func``).
 
 Only the entry point named on the command line is imported, so ``ima launch`` does not pay for
-the others; ``ima --help`` imports none: it reads each command's one-line help from its source. A user's mistake (:class:`ImaError`)
-prints one line and exits 2; Ctrl-C exits 130.
+the others; ``ima --help`` imports none: it reads each command's one-line help from its source.
+A user's mistake (:class:`ImaError`) prints one line and exits 2; Ctrl-C exits 130.
 """
 
 from __future__ import annotations

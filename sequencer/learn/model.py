@@ -14,6 +14,7 @@ experiments all leave the same folder behind:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -29,8 +30,15 @@ FSM_FILE = "fsm.yaml"
 SCORES_FILE = "scores.csv"
 
 
-def write_model(result: LearnResult, out: str | Path, *, report: bool = True) -> Path:
-    """Write the model folder for a learned route; returns the FSM file's path."""
+def write_model(
+    result: LearnResult,
+    out: str | Path,
+    *,
+    report: bool = True,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> Path:
+    """Write the model folder for a learned route; returns the FSM file's path. ``progress``
+    hears ``(done, total, file)`` as each of the report's figures is written."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     fsm = write_fsm(out / FSM_FILE, result.chain)
@@ -39,6 +47,6 @@ def write_model(result: LearnResult, out: str | Path, *, report: bool = True) ->
     if report:
         from sequencer.learn.report import write_report  # matplotlib only when a report is wanted
 
-        write_report(result, out)
+        write_report(result, out, progress)
         write_report_html(out, result)
     return fsm

@@ -18,7 +18,7 @@ unwrapped along time, so a heading that passes north is drawn as the turn it is.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -356,8 +356,21 @@ def sensors_section(result: LearnResult) -> list[str]:
     return md
 
 
-def write_report(result: LearnResult, out: str | Path) -> Path:
-    """Figures under ``out/figures`` and ``out/report.md``; returns the report's path."""
+def figure_count(result: LearnResult) -> int:
+    """How many figures :func:`report_figures` gives (for a progress count), without drawing."""
+    sel = result.selection
+    count = 1 + len(result.scores.boundaries)  # the paths (at most) and a consistency chart each
+    count += sum(len(pages(sel.salient.get(bs.k, []))) for bs in result.scores.boundaries)
+    return count + len(pages(sorted({n for names in sel.salient.values() for n in names})))
+
+
+def write_report(
+    result: LearnResult,
+    out: str | Path,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> Path:
+    """Figures under ``out/figures`` and ``out/report.md``; returns the report's path.
+    ``progress`` hears ``(done, total, file)`` after each figure is saved."""
     out = Path(out)
     figs = out / "figures"
     figs.mkdir(parents=True, exist_ok=True)
@@ -418,9 +431,12 @@ def write_report(result: LearnResult, out: str | Path) -> Path:
                 f"{'-' if u is None else u.unique} | {trig} |"
             )
     md += ["", "Every score of every feature: [scores.csv](scores.csv).", "", "## Figures", ""]
-    for f in report_figures(result):
+    total = figure_count(result)
+    for i, f in enumerate(report_figures(result), 1):
         f.figure.savefig(figs / f.file, dpi=f.figure.dpi)
         md += [f"![{f.alt}](figures/{f.file})", "", f"*{f.caption}*", ""]
+        if progress is not None:
+            progress(i, max(total, i), f.file)
     path = out / "report.md"
     path.write_text("\n".join(md))
     return path

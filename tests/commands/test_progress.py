@@ -45,3 +45,13 @@ def test_learning_fractions_fill_a_bar_of_a_hundred():
     fraction_callback(bar)("done", 1.0)
     assert bar.done == 100.0
     bar.close()
+
+
+def test_a_count_of_whole_steps_reads_1_of_3_not_1_0():
+    term = Terminal()
+    with Progress(3, "teach", term, unit="trial") as bar:
+        bar.advance()
+        bar.set(2)
+    text = term.getvalue()
+    assert "| 1/3 [" in text and "| 2/3 [" in text
+    assert "1.0/3" not in text and "2.0/3" not in text
