@@ -22,6 +22,18 @@ def _round(rows: Any, digits: int = 3) -> list[list[float]]:
     return [[round(float(v), digits) for v in row[:2]] for row in rows]
 
 
+def _scores(t: Any) -> dict[str, Any]:
+    """What the trials table shows of a trial besides its ending: where it started, how far it
+    strayed from the mean demonstration, what it hit, how long it took."""
+    return {
+        "start": [round(float(v), 3) for v in t.start],
+        "deviation_mean": round(float(t.deviation_mean), 3),
+        "deviation_std": round(float(t.deviation_std), 3),
+        "collisions": int(t.collisions),
+        "time": round(float(t.time), 1),
+    }
+
+
 def evaluation_data(results: Sequence[EvaluationResult]) -> dict[str, Any]:
     """The trials of ``results`` (one per policy, one world and route) as plain data."""
     first = results[0]
@@ -38,6 +50,7 @@ def evaluation_data(results: Sequence[EvaluationResult]) -> dict[str, Any]:
                 x, y = (float(traj[i][0]), float(traj[i][1])) if i >= 0 else (None, None)
                 changes.append({"time": round(c.time, 2), "state": c.state,
                                 "previous": c.previous, "trigger": str(c.trigger),
+                                "boundary": c.boundary, "fired": list(c.fired),
                                 "x": x, "y": y})  # fmt: skip
             trials.append(
                 {
@@ -47,6 +60,7 @@ def evaluation_data(results: Sequence[EvaluationResult]) -> dict[str, Any]:
                     "ending": str(t.ending),
                     "trajectory": _round(traj),
                     "changes": changes,
+                    **_scores(t),
                 }
             )
         policies.append({"policy": r.policy, "trials": trials})
@@ -56,6 +70,7 @@ def evaluation_data(results: Sequence[EvaluationResult]) -> dict[str, Any]:
         "target": [float(v) for v in first.target],
         "radius": SUCCESS_RADIUS,
         "walls": [[round(float(v), 3) for v in s] for s in world.segment_array()],
+        "posts": [[round(p.x, 3), round(p.y, 3), round(p.radius, 3)] for p in world.posts],
         "exemplar_path": _round(first.exemplar_path),
         "policies": policies,
     }

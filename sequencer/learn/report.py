@@ -356,12 +356,58 @@ def sensors_section(result: LearnResult) -> list[str]:
     return md
 
 
-def figure_count(result: LearnResult) -> int:
-    """How many figures :func:`report_figures` gives (for a progress count), without drawing."""
-    sel = result.selection
-    count = 1 + len(result.scores.boundaries)  # the paths (at most) and a consistency chart each
-    count += sum(len(pages(sel.salient.get(bs.k, []))) for bs in result.scores.boundaries)
-    return count + len(pages(sorted({n for names in sel.salient.values() for n in names})))
+_SAVING: list[tuple[Figure, Path]] = []  # the figures a forked saver inherits
+
+
+def _save_one(i: int) -> str:
+    fig, path = _SAVING[i]
+    fig.savefig(path, dpi=fig.dpi)
+    return path.name
+
+
+def save_figures(
+    figures: Sequence[ReportFigure],
+    folder: Path,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> None:
+    """Save every figure under ``folder``, on as many cores as there are (forked savers that
+    inherit the built figures, so nothing is pickled; one process where fork is not available).
+    Drawing text is most of a report's time, and each figure is drawn on its own.
+
+    Args:
+        figures: what :func:`report_figures` built.
+        folder: where the files go.
+        progress: hears ``(done, total, file)`` as each file is written.
+    """
+    import multiprocessing
+    import os
+
+    jobs = [(f.figure, folder / f.file) for f in figures]
+    total = len(jobs)
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+    workers = min(cores, total)
+    if workers < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        for i in range(total):
+            name = _save_one_of(jobs, i)
+            if progress is not None:
+                progress(i + 1, total, name)
+        return
+    _SAVING[:] = jobs
+    try:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            # the costliest first, so the last one finishing is a short one
+            order = sorted(range(total), key=lambda i: -len(jobs[i][0].axes))
+            for done, name in enumerate(pool.imap_unordered(_save_one, order), 1):
+                if progress is not None:
+                    progress(done, total, name)
+    finally:
+        _SAVING.clear()
+
+
+def _save_one_of(jobs: list[tuple[Figure, Path]], i: int) -> str:
+    fig, path = jobs[i]
+    fig.savefig(path, dpi=fig.dpi)
+    return path.name
 
 
 def write_report(
@@ -431,12 +477,10 @@ def write_report(
                 f"{'-' if u is None else u.unique} | {trig} |"
             )
     md += ["", "Every score of every feature: [scores.csv](scores.csv).", "", "## Figures", ""]
-    total = figure_count(result)
-    for i, f in enumerate(report_figures(result), 1):
-        f.figure.savefig(figs / f.file, dpi=f.figure.dpi)
+    built = list(report_figures(result))
+    for f in built:
         md += [f"![{f.alt}](figures/{f.file})", "", f"*{f.caption}*", ""]
-        if progress is not None:
-            progress(i, max(total, i), f.file)
+    save_figures(built, figs, progress)
     path = out / "report.md"
     path.write_text("\n".join(md))
     return path

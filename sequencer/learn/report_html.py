@@ -176,6 +176,7 @@ td.f,th.f{text-align:left}
 .spark .cap{font-size:12px;max-width:320px}
 .map svg{background:#fafbfe;border:1px solid #dde}
 .legend span{display:inline-block;margin-right:16px;font-size:13px}
+.legend svg{vertical-align:middle}
 .ok{color:#1f6fb4}.miss{color:#c0392b}
 """
 
@@ -336,63 +337,223 @@ def _boundaries(data: Json) -> str:
     return "".join(out)
 
 
+# --- the evaluation's map: one drawing function per mark, shared by the map and its legend ---
+
+MAP_PX = 700.0  # px of the map's longer side
+MARGIN = (56.0, 16.0, 16.0, 40.0)  # px left, top, right, bottom: room for the axes' labels
+OK, MISS, CHANGE, CHANGE_EDGE = "#1f6fb4", "#c0392b", "#f5b041", "#7d5a00"
+TARGET, START, WALL, POST = "#2e8b57", "#111", "#333", "#8a8f98"
+
+
+def _trial_line(points: str, colour: str) -> str:
+    return (f'<polyline points="{points}" fill="none" stroke="{colour}" stroke-width="1.3" '
+            'opacity="0.8"')  # fmt: skip
+
+
+def _change_mark(cx: float, cy: float) -> str:
+    return f'<circle cx="{cx:.1f}" cy="{cy:.1f}" r="4" fill="{CHANGE}" stroke="{CHANGE_EDGE}"'
+
+
+def _start_mark(cx: float, cy: float, heading: float) -> str:
+    """A triangle pointing along the start heading (the map's y runs up, the page's down)."""
+    c, s = math.cos(heading), math.sin(heading)
+    pts = [(9.0, 0.0), (-5.0, 5.0), (-5.0, -5.0)]
+    xy = " ".join(f"{cx + c * x - s * y:.1f},{cy - (s * x + c * y):.1f}" for x, y in pts)
+    return f'<polygon points="{xy}" fill="{START}" stroke="#fff" stroke-width="0.8"'
+
+
+def _exemplar_line(points: str) -> str:
+    return (f'<polyline points="{points}" fill="none" stroke="#000" stroke-width="2.5" '
+            'stroke-dasharray="8 5"')  # fmt: skip
+
+
+def _target_mark(cx: float, cy: float, r: float) -> str:
+    return f'<circle cx="{cx:.1f}" cy="{cy:.1f}" r="{r:.1f}" fill="none" stroke="{TARGET}" ' + (
+        'stroke-width="2"'
+    )
+
+
+def _post_mark(cx: float, cy: float, r: float) -> str:
+    return f'<circle cx="{cx:.1f}" cy="{cy:.1f}" r="{max(r, 1.5):.1f}" fill="{POST}" stroke="#555"'
+
+
+def _nice_step(span: float, ticks: int = 6) -> float:
+    """A 1, 2 or 5 times a power of ten step giving about ``ticks`` ticks over ``span``."""
+    raw = max(span, 1e-9) / ticks
+    power = 10.0 ** math.floor(math.log10(raw))
+    return next(m * power for m in (1.0, 2.0, 5.0, 10.0) if m * power >= raw)
+
+
+class _MapFrame:
+    """Metres to the map's pixels: the route's surroundings (3 m round everything drawn)."""
+
+    def __init__(self, pts: np.ndarray) -> None:
+        self.lo, self.hi = pts.min(axis=0) - 3.0, pts.max(axis=0) + 3.0
+        self.scale = MAP_PX / max(float(np.max(self.hi - self.lo)), 1.0)
+        self.w, self.h = (self.hi - self.lo) * self.scale
+        self.left, self.top, self.right, self.bottom = MARGIN
+
+    @property
+    def size(self) -> tuple[float, float]:
+        return self.left + self.w + self.right, self.top + self.h + self.bottom
+
+    def px(self, x: float, y: float) -> tuple[float, float]:
+        return (self.left + (x - self.lo[0]) * self.scale,
+                self.top + (self.hi[1] - y) * self.scale)  # fmt: skip
+
+    def points(self, path: np.ndarray) -> str:
+        return " ".join("{:.1f},{:.1f}".format(*self.px(x, y)) for x, y in path[:, :2])
+
+    def axes(self) -> str:
+        """The frame, ticks every nice step in metres, their labels and the axes' names."""
+        out = [f'<g class="axes" font-size="11" fill="#333"><rect x="{self.left}" '
+               f'y="{self.top}" width="{self.w:.1f}" height="{self.h:.1f}" fill="none" '
+               'stroke="#99a"/>']  # fmt: skip
+        step = _nice_step(float(np.max(self.hi - self.lo)))
+        bottom = self.top + self.h
+        for axis in (0, 1):
+            v = math.ceil(self.lo[axis] / step) * step
+            while v <= self.hi[axis] + 1e-9:
+                label = f"{v:g}"
+                if axis == 0:
+                    x, _ = self.px(v, self.lo[1])
+                    out.append(f'<line class="tick x" x1="{x:.1f}" y1="{bottom:.1f}" '
+                               f'x2="{x:.1f}" y2="{bottom + 5:.1f}" stroke="#333"/>'
+                               f'<text x="{x:.1f}" y="{bottom + 17:.1f}" '
+                               f'text-anchor="middle">{label}</text>')  # fmt: skip
+                else:
+                    _, y = self.px(self.lo[0], v)
+                    out.append(f'<line class="tick y" x1="{self.left - 5:.1f}" y1="{y:.1f}" '
+                               f'x2="{self.left:.1f}" y2="{y:.1f}" stroke="#333"/>'
+                               f'<text x="{self.left - 8:.1f}" y="{y + 4:.1f}" '
+                               f'text-anchor="end">{label}</text>')  # fmt: skip
+                v += step
+        cx, cy = self.left + self.w / 2, self.top + self.h / 2
+        out.append(f'<text class="label" x="{cx:.1f}" y="{bottom + 34:.1f}" '
+                   'text-anchor="middle">x (m)</text>'
+                   f'<text class="label" transform="translate(14 {cy:.1f}) rotate(-90)" '
+                   'text-anchor="middle">y (m)</text></g>')  # fmt: skip
+        return "".join(out)
+
+    def scale_bar(self) -> str:
+        """A bar of a round number of metres, about a fifth of the map, in its lower left."""
+        metres = _nice_step(float(self.hi[0] - self.lo[0]), ticks=5)
+        length = metres * self.scale
+        x0, y0 = self.left + 12, self.top + self.h - 14
+        return (f'<g class="scale-bar" data-metres="{metres:g}"><rect x="{x0 - 4:.1f}" '
+                f'y="{y0 - 16:.1f}" width="{length + 8:.1f}" height="24" fill="#fff" '
+                f'opacity="0.8"/><line x1="{x0:.1f}" y1="{y0:.1f}" x2="{x0 + length:.1f}" '
+                f'y2="{y0:.1f}" stroke="#000" stroke-width="3"/><text x="{x0 + length / 2:.1f}" '
+                f'y="{y0 - 5:.1f}" text-anchor="middle" font-size="11">{metres:g} m</text>'
+                "</g>")  # fmt: skip
+
+
+def _first_pose(traj: np.ndarray) -> list[float] | None:
+    """Where a path starts, headed to its first point a decimetre on (data written before
+    trials carried their start)."""
+    if not len(traj):
+        return None
+    ahead = traj[np.hypot(*(traj - traj[0]).T) > 0.1]
+    dx, dy = (ahead[0] - traj[0]) if len(ahead) else (1.0, 0.0)
+    return [float(traj[0][0]), float(traj[0][1]), math.atan2(dy, dx)]
+
+
 def _map(evaluation: Json) -> str:
     walls = np.asarray(evaluation.get("walls", []), dtype=float).reshape(-1, 4)
+    posts = np.asarray(evaluation.get("posts", []), dtype=float).reshape(-1, 3)
     paths = [np.asarray(t["trajectory"], dtype=float).reshape(-1, 2)
              for p in evaluation["policies"] for t in p["trials"]]  # fmt: skip
     exemplar = np.asarray(evaluation.get("exemplar_path", []), dtype=float).reshape(-1, 2)
     target = np.asarray([evaluation["target"]], dtype=float)
     pts = [exemplar, target, *paths]  # the route's surroundings; walls beyond are cut off
-    allpts = np.vstack([p for p in pts if len(p)])
-    lo, hi = allpts.min(axis=0) - 3.0, allpts.max(axis=0) + 3.0
-    scale = 700.0 / max(hi[0] - lo[0], hi[1] - lo[1], 1.0)
-    w, h = (hi - lo) * scale
-
-    def xy(x: float, y: float) -> str:
-        return f"{(x - lo[0]) * scale:.1f},{(hi[1] - y) * scale:.1f}"
-
+    frame = _MapFrame(np.vstack([p for p in pts if len(p)]))
+    w, h = frame.size
+    clip = (f'<clipPath id="map-area"><rect x="{frame.left}" y="{frame.top}" '
+            f'width="{frame.w:.1f}" height="{frame.h:.1f}"/></clipPath>')  # fmt: skip
     parts = [
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0f}" height="{h:.0f}" '
-        f'viewBox="0 0 {w:.0f} {h:.0f}" overflow="hidden">'
+        f'viewBox="0 0 {w:.0f} {h:.0f}" role="img" aria-label="the trials on the map">'
+        f"<defs>{clip}</defs>",
+        frame.axes(),
+        '<g clip-path="url(#map-area)">',
     ]
     for x0, y0, x1, y1 in walls:
-        a, b = xy(x0, y0).split(","), xy(x1, y1).split(",")
-        parts.append(f'<line x1="{a[0]}" y1="{a[1]}" x2="{b[0]}" y2="{b[1]}" stroke="#333" '
-                     'stroke-width="2"/>')  # fmt: skip
+        (ax, ay), (bx, by) = frame.px(x0, y0), frame.px(x1, y1)
+        parts.append(f'<line class="wall" x1="{ax:.1f}" y1="{ay:.1f}" x2="{bx:.1f}" '
+                     f'y2="{by:.1f}" stroke="{WALL}" stroke-width="2"/>')  # fmt: skip
+    for x, y, r in posts:
+        cx, cy = frame.px(x, y)
+        parts.append(f'{_post_mark(cx, cy, r * frame.scale)} class="obstacle"/>')
     if len(exemplar) > 1:
-        line = " ".join(xy(*p) for p in exemplar)
-        parts.append(f'<polyline class="exemplar" points="{line}" fill="none" stroke="#000" '
-                     'stroke-width="2.5" stroke-dasharray="8 5"/>')  # fmt: skip
-    tx, ty = evaluation["target"]
-    c = xy(tx, ty).split(",")
-    radius = float(evaluation.get("radius", 1.5)) * scale
-    parts.append(f'<circle cx="{c[0]}" cy="{c[1]}" r="{radius:.1f}" fill="none" '
-                 'stroke="#2e8b57" stroke-width="2"/>')  # fmt: skip
+        parts.append(f'{_exemplar_line(frame.points(exemplar))} class="exemplar"/>')
+    tx, ty = frame.px(*evaluation["target"])
+    radius = float(evaluation.get("radius", 1.5)) * frame.scale
+    parts.append(f'{_target_mark(tx, ty, radius)} class="target"/>')
     for p in evaluation["policies"]:
         for t in p["trials"]:
             traj = np.asarray(t["trajectory"], dtype=float).reshape(-1, 2)
-            colour = "#1f6fb4" if t["success"] else "#c0392b"
+            colour = OK if t["success"] else MISS
             if len(traj) > 1:
-                line = " ".join(xy(*q) for q in traj)
                 parts.append(
-                    f'<polyline class="trial" data-policy="{_e(p["policy"])}" '
-                    f'data-success="{str(bool(t["success"])).lower()}" points="{line}" '
-                    f'fill="none" stroke="{colour}" stroke-width="1.3" opacity="0.8">'
+                    f'{_trial_line(frame.points(traj), colour)} class="trial" '
+                    f'data-policy="{_e(p["policy"])}" '
+                    f'data-success="{str(bool(t["success"])).lower()}">'
                     f"<title>{_e(p['policy'])} trial {t['index']}: {_e(t['ending'])}, "
                     f"{_fmt(t['final_error'])} m from the target</title></polyline>"
                 )
+            start = t.get("start") or _first_pose(traj)
+            if start is not None:
+                sx, sy = frame.px(start[0], start[1])
+                parts.append(f'{_start_mark(sx, sy, float(start[2]))} class="start">'
+                             f"<title>trial {t['index']} starts at ({start[0]:.2f}, "
+                             f"{start[1]:.2f})</title></polygon>")  # fmt: skip
             for ch in t.get("changes", []):
                 if ch.get("x") is None:
                     continue
-                q = xy(ch["x"], ch["y"]).split(",")
+                cx, cy = frame.px(ch["x"], ch["y"])
                 parts.append(
-                    f'<circle class="change" cx="{q[0]}" cy="{q[1]}" r="4" fill="#f5b041" '
-                    f'stroke="#7d5a00"><title>trial {t["index"]} t={_fmt(ch["time"])} s: '
-                    f"{_e(ch['previous'])} &rarr; {_e(ch['state'])} ({_e(ch['trigger'])})"
-                    "</title></circle>"
+                    f'{_change_mark(cx, cy)} class="change"><title>trial {t["index"]} '
+                    f"t={_fmt(ch['time'])} s: {_e(ch['previous'])} &rarr; {_e(ch['state'])} "
+                    f"({_e(ch['trigger'])})</title></circle>"
                 )
-    parts.append("</svg>")
+    parts += ["</g>", frame.scale_bar(), "</svg>"]
     return "".join(parts)
+
+
+def _legend() -> str:
+    """The map's marks, each drawn by the function that draws it on the map, and named."""
+    entries = [
+        ("success", f"{_trial_line('2,9 30,9', OK)}/>"),
+        ("failure", f"{_trial_line('2,9 30,9', MISS)}/>"),
+        ("start (pointing along the start heading)", f"{_start_mark(16, 9, 0.0)}/>"),
+        ("a state change", f"{_change_mark(16, 9)}/>"),
+        ("mean demonstration", f"{_exemplar_line('2,9 30,9')}/>"),
+        ("target (success radius)", f"{_target_mark(16, 9, 7)}/>"),
+        ("obstacle", f"{_post_mark(16, 9, 5)}/>"),
+        ("wall", f'<line x1="2" y1="9" x2="30" y2="9" stroke="{WALL}" stroke-width="2"/>'),
+    ]
+    return (
+        '<p class="legend">'
+        + "".join(
+            f'<span class="entry" data-entry="{_e(name)}"><svg xmlns="http://www.w3.org/2000/svg" '
+            f'width="32" height="18">{mark}</svg> {_e(name)}</span>'
+            for name, mark in entries
+        )
+        + "</p>"
+    )
+
+
+def _boundaries_fired(t: Json) -> str:
+    """How each boundary of a trial was crossed: B1 guards, B2 distance, ..."""
+    fired = []
+    for c in t.get("changes", []):
+        trigger = str(c.get("trigger", ""))
+        if trigger in ("", "start"):
+            continue
+        where = f"B{c['boundary']}" if c.get("boundary") is not None else _e(c["state"])
+        fired.append(f'<span class="fired" data-trigger="{_e(trigger)}">{where} '
+                     f"{_e(trigger)}</span>")  # fmt: skip
+    return ", ".join(fired) or "-"
 
 
 def _evaluation(evaluation: Json) -> str:
@@ -401,10 +562,14 @@ def _evaluation(evaluation: Json) -> str:
         for t in p["trials"]:
             changes = " &rarr; ".join(_e(c["state"]) for c in t.get("changes", []))
             ok = '<span class="ok">yes</span>' if t["success"] else '<span class="miss">no</span>'
+            dev = (f"{_fmt(t.get('deviation_mean'))} &plusmn; {_fmt(t.get('deviation_std'))}"
+                   if t.get("deviation_mean") is not None else "-")  # fmt: skip
             rows.append(
                 f'<tr class="trial-row"><td>{_e(p["policy"])}</td><td>{t["index"]}</td>'
-                f"<td>{ok}</td><td>{_fmt(t['final_error'])}</td><td>{_e(t['ending'])}</td>"
-                f'<td class="f">{changes}</td></tr>'
+                f"<td>{ok}</td><td>{_fmt(t['final_error'])}</td><td>{dev}</td>"
+                f"<td>{_fmt(t.get('collisions'))}</td><td>{_fmt(t.get('time'))}</td>"
+                f"<td>{_e(t['ending'])}</td>"
+                f'<td class="f">{_boundaries_fired(t)}</td><td class="f">{changes}</td></tr>'
             )
     summary = ", ".join(
         f"{_e(p['policy'])} {sum(t['success'] for t in p['trials'])}/{len(p['trials'])}"
@@ -413,12 +578,12 @@ def _evaluation(evaluation: Json) -> str:
     return (
         f"<h2>Evaluation on {_e(evaluation['world'])}/{_e(evaluation['route'])}</h2>"
         f"<p>{summary} within {_fmt(evaluation.get('radius', 1.5))} m of the target.</p>"
-        '<p class="legend"><span class="ok">&#9644; success</span>'
-        '<span class="miss">&#9644; failure</span><span>&#9679; a state change</span>'
-        "<span>- - mean demonstration</span><span>&#9711; target</span></p>"
-        f'<div class="map">{_map(evaluation)}</div>'
+        + _legend()
+        + f'<div class="map">{_map(evaluation)}</div>'
         '<table class="trials"><tr><th>policy</th><th>trial</th><th>success</th>'
-        '<th>final m</th><th>ended</th><th class="f">states</th></tr>' + "".join(rows) + "</table>"
+        "<th>final error (m)</th><th>deviation (m, mean &plusmn; sd)</th><th>collisions</th>"
+        '<th>time (s)</th><th>ended</th><th class="f">boundaries crossed by</th>'
+        '<th class="f">states</th></tr>' + "".join(rows) + "</table>"
     )
 
 

@@ -53,6 +53,8 @@ def written(tmp_path_factory):
         mp.setattr(report, "report_figures", catch)
         mp.setattr(report, "PER_PAGE", PAGE)
         page = report.write_report(result, out)
+    for f in caught:  # laid out here as the saver laid it out (the files are saved by forks)
+        f.figure.draw_without_rendering()
     return result, page, {f.file: f.figure for f in caught}
 
 
