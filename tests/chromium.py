@@ -67,7 +67,8 @@ class Browser:
         port = int(port_file.read_text().split()[0])
         with urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=10) as r:
             pages = [t for t in json.load(r) if t["type"] == "page"]
-        self.ws = connect(pages[0]["webSocketDebuggerUrl"], max_size=None, open_timeout=20)
+        self._connection = connect(pages[0]["webSocketDebuggerUrl"], max_size=None, open_timeout=20)
+        self.ws = self._connection.__enter__()
         self._ids = itertools.count(1)
         self.events: list[dict[str, Any]] = []
         self.call("Page.enable")
@@ -132,9 +133,9 @@ class Browser:
         ]
 
     def close(self) -> None:
-        ws = getattr(self, "ws", None)
-        if ws is not None:
-            ws.close()
+        connection = getattr(self, "_connection", None)
+        if connection is not None:
+            connection.__exit__(None, None, None)
         self.proc.terminate()
         try:
             self.proc.wait(10)

@@ -409,9 +409,9 @@ class _MapFrame:
         out = [f'<g class="axes" font-size="11" fill="#333"><rect x="{self.left}" '
                f'y="{self.top}" width="{self.w:.1f}" height="{self.h:.1f}" fill="none" '
                'stroke="#99a"/>']  # fmt: skip
-        step = _nice_step(float(np.max(self.hi - self.lo)))
         bottom = self.top + self.h
-        for axis in (0, 1):
+        for axis in (0, 1):  # a step each: a long corridor still gets ticks across it
+            step = _nice_step(float(self.hi[axis] - self.lo[axis]))
             v = math.ceil(self.lo[axis] / step) * step
             while v <= self.hi[axis] + 1e-9:
                 label = f"{v:g}"
@@ -419,13 +419,14 @@ class _MapFrame:
                     x, _ = self.px(v, self.lo[1])
                     out.append(f'<line class="tick x" x1="{x:.1f}" y1="{bottom:.1f}" '
                                f'x2="{x:.1f}" y2="{bottom + 5:.1f}" stroke="#333"/>'
-                               f'<text x="{x:.1f}" y="{bottom + 17:.1f}" '
+                               f'<text class="tick-label x" x="{x:.1f}" y="{bottom + 17:.1f}" '
                                f'text-anchor="middle">{label}</text>')  # fmt: skip
                 else:
                     _, y = self.px(self.lo[0], v)
                     out.append(f'<line class="tick y" x1="{self.left - 5:.1f}" y1="{y:.1f}" '
                                f'x2="{self.left:.1f}" y2="{y:.1f}" stroke="#333"/>'
-                               f'<text x="{self.left - 8:.1f}" y="{y + 4:.1f}" '
+                               f'<text class="tick-label y" x="{self.left - 8:.1f}" '
+                               f'y="{y + 4:.1f}" '
                                f'text-anchor="end">{label}</text>')  # fmt: skip
                 v += step
         cx, cy = self.left + self.w / 2, self.top + self.h / 2
