@@ -25,6 +25,12 @@ def register(subparsers: Any) -> None:
     p.add_argument("--min-separation", type=float, default=None, help="0 disables")
     p.add_argument("--no-report", action="store_true", help="skip the figures and report.md")
     p.add_argument(
+        "--figures",
+        choices=("svg", "png"),
+        default="svg",
+        help="the report's figures: svg, drawn directly (fast), or png through matplotlib",
+    )
+    p.add_argument(
         "--robot",
         default=None,
         help="robot description to read the trials with (default: the one each trial names)",
@@ -69,7 +75,9 @@ def run(args: argparse.Namespace) -> int:
             if not figures.live:
                 print(f"[learn] figure {done}/{total}: {file}", file=sys.stderr, flush=True)
 
-        write_model(result, out, report=not args.no_report, progress=drawn)
+        write_model(
+            result, out, report=not args.no_report, progress=drawn, figures=args.figures
+        )
     triggers = {
         k: [u.feature for u in result.selection.triggers(k)] for k in result.selection.salient
     }

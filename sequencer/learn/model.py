@@ -36,6 +36,7 @@ def write_model(
     *,
     report: bool = True,
     progress: Callable[[int, int, str], None] | None = None,
+    figures: str = "svg",
 ) -> Path:
     """Write the model folder for a learned route; returns the FSM file's path. ``progress``
     hears ``(done, total, file)`` as each of the report's figures is written."""
@@ -45,8 +46,8 @@ def write_model(
     to_csv(result, out / SCORES_FILE)
     write_exemplar(out, exemplar_path(result))
     if report:
-        from sequencer.learn.report import write_report  # matplotlib only when a report is wanted
+        from sequencer.learn.report import write_report  # matplotlib only for PNG figures
 
-        write_report(result, out, progress)
+        write_report(result, out, progress, figures)
         write_report_html(out, result)
     return fsm

@@ -23,18 +23,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.transforms import blended_transform_factory
 
 from sequencer.learn.units import MOTOR_UNITS, feature_unit
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # matplotlib is imported only to draw PNG figures: SVG ones need none of it
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
     from matplotlib.typing import RcKeyType
 
     from sequencer.learn.pipeline import LearnResult
@@ -71,6 +66,12 @@ class ReportFigure:
 
 
 def _figure(width: float, height: float) -> Figure:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(width, height), dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
@@ -145,6 +146,8 @@ def _mark_boundaries(ax: Axes, boundaries: dict[int, int], label: str = BOUNDARY
     """A dashed line at every boundary B_k (k: first sample after it) with one legend entry for
     them all, named just above the panel, in the strip TITLE_PAD keeps free, where no curve
     can hide the name."""
+    from matplotlib.transforms import blended_transform_factory
+
     above = blended_transform_factory(ax.transData, ax.transAxes)
     for i, (k, b) in enumerate(boundaries.items()):
         ax.axvline(b - 0.5, color=BOUNDARY_COLOUR, ls="--", lw=1.1, label=None if i else label)
@@ -246,6 +249,8 @@ def consistency_figure(result: LearnResult, k: int) -> Figure:
         ax.axvline(cfg.ci_threshold, color="tab:blue", ls="--", lw=1.2, label="CI threshold"),
         ax.axvline(cfg.vi_threshold, color="tab:orange", ls="--", lw=1.2, label="VI threshold"),
     ]
+    from matplotlib.transforms import blended_transform_factory
+
     left = blended_transform_factory(ax.transAxes, ax.transData)
     for row in np.flatnonzero((ci <= 0) & (vi <= 0)):  # no bar on a log axis: say why
         ax.text(0.01, float(row), "0: every trial on the mean", transform=left, va="center")
@@ -287,6 +292,8 @@ def paths_figure(result: LearnResult) -> Figure | None:
 
 def report_figures(result: LearnResult) -> Iterator[ReportFigure]:
     """Every figure of the report, in the page's order, built one at a time."""
+    import matplotlib
+
     with matplotlib.rc_context(STYLE):
         fig = paths_figure(result)
     if fig is not None:
@@ -356,6 +363,22 @@ def sensors_section(result: LearnResult) -> list[str]:
     return md
 
 
+def _svg_figures(
+    result: LearnResult, folder: Path, progress: Callable[[int, int, str], None] | None
+) -> list[str]:
+    """The figures written as SVG; the page's lines linking them."""
+    from sequencer.learn.report_svg import report_figures as svg_figures
+
+    built = list(svg_figures(result))
+    md: list[str] = []
+    for i, f in enumerate(built, 1):
+        (folder / f.file).write_text(f.svg, encoding="utf-8")
+        md += [f"![{f.alt}](figures/{f.file})", "", f"*{f.caption}*", ""]
+        if progress is not None:
+            progress(i, len(built), f.file)
+    return md
+
+
 _SAVING: list[tuple[Figure, Path]] = []  # the figures a forked saver inherits
 
 
@@ -414,9 +437,20 @@ def write_report(
     result: LearnResult,
     out: str | Path,
     progress: Callable[[int, int, str], None] | None = None,
+    figures: str = "svg",
 ) -> Path:
     """Figures under ``out/figures`` and ``out/report.md``; returns the report's path.
-    ``progress`` hears ``(done, total, file)`` after each figure is saved."""
+
+    Args:
+        result: what was learned.
+        out: the model folder.
+        progress: hears ``(done, total, file)`` after each figure is saved.
+        figures: ``svg``, drawn directly (:mod:`.report_svg`, fast), or ``png`` through
+            matplotlib (pages of at most PER_PAGE panels).
+
+    Returns:
+        The path of ``report.md``.
+    """
     out = Path(out)
     figs = out / "figures"
     figs.mkdir(parents=True, exist_ok=True)
@@ -477,10 +511,13 @@ def write_report(
                 f"{'-' if u is None else u.unique} | {trig} |"
             )
     md += ["", "Every score of every feature: [scores.csv](scores.csv).", "", "## Figures", ""]
-    built = list(report_figures(result))
-    for f in built:
-        md += [f"![{f.alt}](figures/{f.file})", "", f"*{f.caption}*", ""]
-    save_figures(built, figs, progress)
+    if figures == "png":
+        built = list(report_figures(result))
+        for f in built:
+            md += [f"![{f.alt}](figures/{f.file})", "", f"*{f.caption}*", ""]
+        save_figures(built, figs, progress)
+    else:
+        md += _svg_figures(result, figs, progress)
     path = out / "report.md"
     path.write_text("\n".join(md))
     return path

@@ -29,7 +29,7 @@ def test_ima_learn_writes_fsm_scores_and_report(tmp_path, monkeypatch, capsys):
     rows = list(csv.DictReader((out / "scores.csv").open()))
     assert {r["boundary"] for r in rows} == {"1", "2"}
     report = (out / "report.md").read_text()
-    assert "figures/paths.png" in report and (out / "figures" / "paths.png").exists()
+    assert "figures/paths.svg" in report and (out / "figures" / "paths.svg").exists()
     assert "laser.longest_segment" in report
     err = capsys.readouterr().err
     assert "\r" not in err  # no progress bar when stderr is not a terminal

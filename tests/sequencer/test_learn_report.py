@@ -52,7 +52,7 @@ def written(tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(report, "report_figures", catch)
         mp.setattr(report, "PER_PAGE", PAGE)
-        page = report.write_report(result, out)
+        page = report.write_report(result, out, figures="png")
     for f in caught:  # laid out here as the saver laid it out (the files are saved by forks)
         f.figure.draw_without_rendering()
     return result, page, {f.file: f.figure for f in caught}
