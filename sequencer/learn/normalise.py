@@ -15,7 +15,6 @@ from dataclasses import dataclass
 from math import gcd
 
 import numpy as np
-from scipy.signal import resample_poly
 
 from ima.errors import ImaError
 from ima.geometry import wrap_positive
@@ -69,6 +68,8 @@ def resample(
         out = x2[i0] * (1.0 - frac) + x2[i0 + 1] * frac
     elif method == "poly":
         g = gcd(length, n)
+        from scipy.signal import resample_poly  # only for this method: a slow import
+
         out = resample_poly(
             x2, length // g, n // g, axis=0, window=("kaiser", 5.0), padtype="line"
         )[:length]
