@@ -194,6 +194,9 @@ def record_trial(
     if plan.foxglove is not None:
         data = graph.to_dict()
         attach_foxglove(data, plan.foxglove)  # to watch: the operator drives
+        owner = data["agents"].get(data.get("clock_owner") or "", {})
+        if owner.get("kind") == "simulator":  # a person watches: in real time
+            owner.setdefault("params", {})["realtime"] = True
         graph = Graph.from_dict(data)
     seed = plan.seed + index
     poses: list[tuple[float, float]] = []

@@ -156,32 +156,24 @@ def summary(ep: EntryPoint) -> str:
     """A command's one-line help, read from its module's source without importing it: the
     ``help=`` of the ``add_parser`` call that names it, else the module docstring's first line.
     """
-    import ast
     import importlib.util
+    import re
 
     module, _, _ = ep.value.partition(":")
     try:
         spec = importlib.util.find_spec(module)
         origin = spec.origin if spec is not None else None
-        tree = ast.parse(Path(origin).read_text(encoding="utf-8")) if origin else None
-    except (ImportError, OSError, SyntaxError, ValueError):
-        tree = None
-    if tree is None:
-        return f"(from {ep.value})"
-    for node in ast.walk(tree):
-        if (
-            isinstance(node, ast.Call)
-            and isinstance(node.func, ast.Attribute)
-            and node.func.attr == "add_parser"
-            and node.args
-            and isinstance(node.args[0], ast.Constant)
-            and node.args[0].value == ep.name
-        ):
-            for kw in node.keywords:
-                if kw.arg == "help" and isinstance(kw.value, ast.Constant):
-                    return str(kw.value.value)
-    doc = ast.get_docstring(tree) or ""
-    return doc.strip().splitlines()[0] if doc.strip() else f"(from {ep.value})"
+        source = Path(origin).read_text(encoding="utf-8") if origin else ""
+    except (ImportError, OSError, ValueError):
+        source = ""
+    call = re.search(
+        r"add_parser\(\s*[\"']" + re.escape(ep.name) + r"[\"'][^)]*?\bhelp\s*=\s*\"([^\"\n]*)\"",
+        source,
+    )
+    if call:
+        return call.group(1)
+    doc = re.match(r'\s*(?:#[^\n]*\n\s*)*[rRuU]?"""\s*([^\n]*)', source)
+    return doc.group(1).strip() if doc and doc.group(1).strip() else f"(from {ep.value})"
 
 
 def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
