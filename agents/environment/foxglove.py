@@ -15,9 +15,9 @@ Foxglove app, pages of this machine and the origins the graph lists (``origins``
 binds loopback; another address is refused unless the graph says ``remote: true``, and then it
 is said loudly at start.
 
-Teleop is off unless asked for (``teleop: true``: ``--foxglove-teleop``, or ``ima teach
---foxglove``, where the person drives from the app). Then clients may publish on one topic only,
-the robot's teleop topic (``/teleop``): what the app's Teleop panel sends there (a
+Teleop is off unless asked for (``teleop: true``: ``--foxglove-teleop``, or ``ima teach --link
+zenoh --foxglove``, where the person drives from the app). Then clients may publish on one
+topic only, the robot's teleop topic (``/teleop``): what the app's Teleop panel sends there (a
 ``geometry_msgs/Twist``, as JSON or CDR) comes out on ``teleop``, which :func:`attach_foxglove`
 wires to the drive's teleop layer, so a person drives through the arbiter, its deadman and the
 emergency stop, and nothing else. A client channel on another topic, a payload that is not a
@@ -205,20 +205,23 @@ class FoxgloveAgent(Agent):
             message_encoding="json",
             context=self.context,
         )
-        inner = hidden_loopback()
-        try:
-            self.server = foxglove.start_server(
-                name=p.name,
-                host=inner,
-                port=0,
-                capabilities=[Capability.ClientPublish] if p.teleop else [],
-                supported_encodings=["json", "cdr"],
-                # the callbacks of the capabilities advertised; the protocol lists them all
-                server_listener=_Listener(self),  # type: ignore[arg-type]
-                context=self.context,
-            )
-        except Exception as exc:  # the SDK raises its own error types
-            raise ImaError(f"cannot start the Foxglove server: {exc}", key="--foxglove") from None
+        for inner in (hidden_loopback(), "127.0.0.1"):  # where 127/8 is not all loopback
+            try:
+                self.server = foxglove.start_server(
+                    name=p.name,
+                    host=inner,
+                    port=0,
+                    capabilities=[Capability.ClientPublish] if p.teleop else [],
+                    supported_encodings=["json", "cdr"],
+                    # the callbacks of the capabilities advertised; the protocol lists them all
+                    server_listener=_Listener(self),  # type: ignore[arg-type]
+                    context=self.context,
+                )
+                break
+            except Exception as exc:  # the SDK raises its own error types
+                error = exc
+        else:
+            raise ImaError(f"cannot start the Foxglove server: {error}", key="--foxglove")
         self.door = FrontDoor(
             p.host,
             p.port,

@@ -25,7 +25,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sequencer.learn.units import MOTOR_UNITS, feature_unit
+from sequencer.learn.report_curves import MEAN, _curves, time_label, value_label
+from sequencer.learn.units import MOTOR_UNITS
 
 if TYPE_CHECKING:  # matplotlib is imported only to draw PNG figures: SVG ones need none of it
     from matplotlib.axes import Axes
@@ -49,7 +50,6 @@ STYLE: dict[RcKeyType, float] = {
     "legend.fontsize": 8,
     "figure.titlesize": 11,
 }
-MEAN = "mean of the trials (exemplar)"
 BOUNDARY = "episode boundary"
 BOUNDARY_COLOUR = "0.3"
 TITLE_PAD = 16  # points between a panel and its title: room for the boundary names
@@ -104,42 +104,6 @@ def pages(features: Sequence[str], per_page: int | None = None) -> list[list[str
 def page_name(stem: str, i: int, count: int) -> str:
     """``stem.png`` for a figure of one page, ``stem_p<i>.png`` for page i of several."""
     return f"{stem}.png" if count == 1 else f"{stem}_p{i}.png"
-
-
-def time_label(tau: float) -> str:
-    return f"normalised time (samples at tau = {tau:.3g} s)"
-
-
-def value_label(feature: str, period: float) -> str:
-    unit = feature_unit(feature)
-    return f"{feature} ({unit}, unwrapped)" if np.isfinite(period) else f"{feature} ({unit})"
-
-
-def unwrapped(mean: np.ndarray, trials: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
-    """A circular feature's mean (L,) and trials (M, L) unwrapped along time, for plotting.
-
-    The mean keeps its recorded turn when it fits one (a compass steady at 200 deg stays there),
-    else it is centred on zero (a heading dithering about north is drawn about 0, not split
-    between 0 and 360); each trial is put on the mean's turn, so they overlay.
-    """
-    m = np.unwrap(mean, period=period)
-    shift = math.ceil(-float(m.min()) / period)
-    if m.max() + shift * period >= period:
-        shift = -round(float(m.max() + m.min()) / 2 / period)
-    m = m + shift * period
-    t = np.unwrap(trials, period=period, axis=-1)
-    t = t - period * np.round((t - m).mean(axis=-1, keepdims=True) / period)
-    return m, t
-
-
-def _curves(result: LearnResult, feature: str) -> tuple[np.ndarray, np.ndarray, float]:
-    """(mean (L,), trials (M, L), period) of a feature as plotted: circular ones unwrapped."""
-    nz = result.normalised
-    j = nz.column(feature)
-    mean, trials, period = result.exemplar.mean[:, j], nz.data[:, :, j], float(nz.periods[j])
-    if np.isfinite(period):
-        mean, trials = unwrapped(mean, trials, period)
-    return mean, trials, period
 
 
 def _mark_boundaries(ax: Axes, boundaries: dict[int, int], label: str = BOUNDARY) -> None:

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from sequencer.learn.report_curves import MEAN, _curves, time_label, value_label
 from sequencer.learn.units import MOTOR_UNITS
 
 if TYPE_CHECKING:
@@ -383,17 +384,9 @@ def consistency_figure(result: LearnResult, k: int) -> SvgFigure:
     )
 
 
-def _curves(result: LearnResult, feature: str) -> tuple[np.ndarray, np.ndarray, float]:
-    from sequencer.learn.report import _curves as curves  # the same unwrapping as the PNGs
-
-    return curves(result, feature)
-
-
 def against_motor_figure(result: LearnResult, k: int, features: Sequence[str]) -> SvgFigure:
     """Figs. 56-58: each salient feature of B_k against the motor component that changes there,
     a window width either side of W_k."""
-    from sequencer.learn.report import time_label, value_label
-
     bs = result.scores.boundaries[k - 1]
     ex, nz, sel = result.exemplar, result.normalised, result.selection
     lo = max(0, bs.window[0] - result.scores.width)
@@ -441,8 +434,6 @@ def against_motor_figure(result: LearnResult, k: int, features: Sequence[str]) -
 
 def signals_figure(result: LearnResult, features: Sequence[str]) -> SvgFigure:
     """Figs. 50-55: every trial's episode-normalised feature, their mean, the boundaries."""
-    from sequencer.learn.report import MEAN, time_label, value_label
-
     nz = result.normalised
     cols, rows, width = _grid(len(features))
     body = []
