@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if not args.no_report:
         print("[learn] writing the model and its report", file=sys.stderr, flush=True)
-    with Progress(1, "report", sys.stderr, unit="figure") as figures:
+    with Progress(1, "report", sys.stderr, unit="figure", quiet=args.no_report) as figures:
 
         def drawn(done: int, total: int, file: str) -> None:
             figures.retotal(total)
@@ -75,9 +75,7 @@ def run(args: argparse.Namespace) -> int:
             if not figures.live:
                 print(f"[learn] figure {done}/{total}: {file}", file=sys.stderr, flush=True)
 
-        write_model(
-            result, out, report=not args.no_report, progress=drawn, figures=args.figures
-        )
+        write_model(result, out, report=not args.no_report, progress=drawn, figures=args.figures)
     triggers = {
         k: [u.feature for u in result.selection.triggers(k)] for k in result.selection.salient
     }
