@@ -2,16 +2,17 @@
 ``ima.commands`` (a ``register(subparsers)`` function that adds a parser and sets ``func``).
 
 Only the entry point named on the command line is imported, so ``ima launch`` does not pay for
-the others; ``ima --help`` imports them all to list them. A user's mistake (:class:`ImaError`)
-prints one line and exits 2; Ctrl-C exits 130.
+the others; ``ima --help`` imports none: it reads each command's one-line help from its source.
+A user's mistake (:class:`ImaError`) prints one line and exits 2; Ctrl-C exits 130.
 """
 
 from __future__ import annotations
 
 import argparse
-import logging
 import sys
 from collections.abc import Sequence
+from importlib.metadata import EntryPoint
+from pathlib import Path
 from typing import Any
 
 from ima.errors import ImaError
@@ -39,8 +40,13 @@ def _launch(args: argparse.Namespace) -> int:
 
     graph = load_graph(args.graph, overrides=_parse_set(args.set))
     if args.foxglove is not None:
-        graph = _with_foxglove(graph, args.foxglove)
+        graph = _with_foxglove(graph, args.foxglove, args.foxglove_teleop)
+    realtime = args.realtime if args.realtime is not None else args.foxglove is not None
+    if realtime:
+        graph = _paced(graph)
     if args.inline:
+        import logging
+
         from ima.inline import InlineRunner
 
         logging.basicConfig(level=logging.INFO, format="[%(name)s] %(levelname)s %(message)s")
@@ -55,13 +61,31 @@ def _launch(args: argparse.Namespace) -> int:
     return result.exit_code
 
 
-def _with_foxglove(graph: Any, port: int) -> Any:
+def _with_foxglove(graph: Any, port: int, teleop: bool) -> Any:
     """The graph with a Foxglove server agent (kind ``foxglove``) watching it."""
     from ima.graph import Graph
     from ima.registry import resolve_kind
 
     data = graph.to_dict()
-    resolve_kind("foxglove").attach(data, port)  # type: ignore[attr-defined]
+    resolve_kind("foxglove").attach(data, port, teleop=teleop)  # type: ignore[attr-defined]
+    return Graph.from_dict(data)
+
+
+def _paced(graph: Any) -> Any:
+    """The graph with its simulated clock's owner paced to the wall clock (``realtime``), when
+    it has a simulated clock and its owner takes that parameter."""
+    import dataclasses
+
+    from ima.graph import Graph
+
+    owner = graph.clock_owner
+    if graph.clock != "sim" or owner is None:
+        return graph
+    params = graph.agents[owner].cls.Params
+    if "realtime" not in {f.name for f in dataclasses.fields(params)}:
+        return graph
+    data = graph.to_dict()
+    data["agents"][owner].setdefault("params", {})["realtime"] = True
     return Graph.from_dict(data)
 
 
@@ -96,6 +120,17 @@ def _register_launch(sub: Any) -> None:
         metavar="PORT",
         help="serve the graph's topics on a Foxglove WebSocket server, ws://127.0.0.1:PORT",
     )
+    p.add_argument(
+        "--foxglove-teleop",
+        action="store_true",
+        help="with --foxglove: the app's Teleop panel may drive, through the drive's arbiter",
+    )
+    p.add_argument(
+        "--realtime",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="pace a simulated clock to the wall clock (default: on with --foxglove)",
+    )
     p.set_defaults(func=_launch)
 
 
@@ -117,6 +152,30 @@ def _register_keys(sub: Any) -> None:
     p.set_defaults(func=_keys)
 
 
+def summary(ep: EntryPoint) -> str:
+    """A command's one-line help, read from its module's source without importing it: the
+    ``help=`` of the ``add_parser`` call that names it, else the module docstring's first line.
+    """
+    import importlib.util
+    import re
+
+    module, _, _ = ep.value.partition(":")
+    try:
+        spec = importlib.util.find_spec(module)
+        origin = spec.origin if spec is not None else None
+        source = Path(origin).read_text(encoding="utf-8") if origin else ""
+    except (ImportError, OSError, ValueError):
+        source = ""
+    call = re.search(
+        r"add_parser\(\s*[\"']" + re.escape(ep.name) + r"[\"'][^)]*?\bhelp\s*=\s*\"([^\"\n]*)\"",
+        source,
+    )
+    if call:
+        return call.group(1)
+    doc = re.match(r'\s*(?:#[^\n]*\n\s*)*[rRuU]?"""\s*([^\n]*)', source)
+    return doc.group(1).strip() if doc and doc.group(1).strip() else f"(from {ep.value})"
+
+
 def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
     from ima.registry import COMMAND_GROUP, group
 
@@ -126,13 +185,16 @@ def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
     _register_keys(sub)
     eps = group(COMMAND_GROUP)
     wanted = next((a for a in argv if not a.startswith("-")), None)
-    builtin = wanted in ("launch", "keys")
-    chosen = [eps[wanted]] if wanted in eps else ([] if builtin else list(eps.values()))
-    for ep in chosen:
-        try:
-            ep.load()(sub)
-        except Exception as exc:  # one broken plug-in must not take the others down
-            print(f"warning: command '{ep.name}' failed to load: {exc}", file=sys.stderr)
+    if wanted in ("launch", "keys"):
+        return parser
+    if wanted not in eps:  # the listing (``ima --help``, a typo): names and summaries only
+        for ep in eps.values():
+            sub.add_parser(ep.name, help=summary(ep))
+        return parser
+    try:
+        eps[wanted].load()(sub)
+    except Exception as exc:  # a broken plug-in says so and the others still list
+        print(f"warning: command '{wanted}' failed to load: {exc}", file=sys.stderr)
     return parser
 
 

@@ -16,6 +16,7 @@ experiments all leave the same folder behind:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -32,8 +33,16 @@ FSM_FILE = "fsm.yaml"
 SCORES_FILE = "scores.csv"
 
 
-def write_model(result: LearnResult, out: str | Path, *, report: bool = True) -> Path:
-    """Write the model folder for a learned route; returns the FSM file's path."""
+def write_model(
+    result: LearnResult,
+    out: str | Path,
+    *,
+    report: bool = True,
+    progress: Callable[[int, int, str], None] | None = None,
+    figures: str = "svg",
+) -> Path:
+    """Write the model folder for a learned route; returns the FSM file's path. ``progress``
+    hears ``(done, total, file)`` as each of the report's figures is written."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     fsm = write_fsm(out / FSM_FILE, result.chain)
@@ -41,8 +50,8 @@ def write_model(result: LearnResult, out: str | Path, *, report: bool = True) ->
     write_exemplar(out, exemplar_path(result))
     write_learned_on(out, list(result.trials.values()))
     if report:
-        from sequencer.learn.report import write_report  # matplotlib only when a report is wanted
+        from sequencer.learn.report import write_report  # matplotlib only for PNG figures
 
-        write_report(result, out)
+        write_report(result, out, progress, figures)
         write_report_html(out, result)
     return fsm

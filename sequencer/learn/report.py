@@ -18,23 +18,19 @@ unwrapped along time, so a heading that passes north is drawn as the turn it is.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.transforms import blended_transform_factory
 
-from sequencer.learn.units import MOTOR_UNITS, feature_unit
+from sequencer.learn.report_curves import MEAN, _curves, time_label, value_label
+from sequencer.learn.units import MOTOR_UNITS
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # matplotlib is imported only to draw PNG figures: SVG ones need none of it
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
     from matplotlib.typing import RcKeyType
 
     from sequencer.learn.pipeline import LearnResult
@@ -54,7 +50,6 @@ STYLE: dict[RcKeyType, float] = {
     "legend.fontsize": 8,
     "figure.titlesize": 11,
 }
-MEAN = "mean of the trials (exemplar)"
 BOUNDARY = "episode boundary"
 BOUNDARY_COLOUR = "0.3"
 TITLE_PAD = 16  # points between a panel and its title: room for the boundary names
@@ -71,6 +66,12 @@ class ReportFigure:
 
 
 def _figure(width: float, height: float) -> Figure:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(width, height), dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
@@ -105,46 +106,12 @@ def page_name(stem: str, i: int, count: int) -> str:
     return f"{stem}.png" if count == 1 else f"{stem}_p{i}.png"
 
 
-def time_label(tau: float) -> str:
-    return f"normalised time (samples at tau = {tau:.3g} s)"
-
-
-def value_label(feature: str, period: float) -> str:
-    unit = feature_unit(feature)
-    return f"{feature} ({unit}, unwrapped)" if np.isfinite(period) else f"{feature} ({unit})"
-
-
-def unwrapped(mean: np.ndarray, trials: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
-    """A circular feature's mean (L,) and trials (M, L) unwrapped along time, for plotting.
-
-    The mean keeps its recorded turn when it fits one (a compass steady at 200 deg stays there),
-    else it is centred on zero (a heading dithering about north is drawn about 0, not split
-    between 0 and 360); each trial is put on the mean's turn, so they overlay.
-    """
-    m = np.unwrap(mean, period=period)
-    shift = math.ceil(-float(m.min()) / period)
-    if m.max() + shift * period >= period:
-        shift = -round(float(m.max() + m.min()) / 2 / period)
-    m = m + shift * period
-    t = np.unwrap(trials, period=period, axis=-1)
-    t = t - period * np.round((t - m).mean(axis=-1, keepdims=True) / period)
-    return m, t
-
-
-def _curves(result: LearnResult, feature: str) -> tuple[np.ndarray, np.ndarray, float]:
-    """(mean (L,), trials (M, L), period) of a feature as plotted: circular ones unwrapped."""
-    nz = result.normalised
-    j = nz.column(feature)
-    mean, trials, period = result.exemplar.mean[:, j], nz.data[:, :, j], float(nz.periods[j])
-    if np.isfinite(period):
-        mean, trials = unwrapped(mean, trials, period)
-    return mean, trials, period
-
-
 def _mark_boundaries(ax: Axes, boundaries: dict[int, int], label: str = BOUNDARY) -> None:
     """A dashed line at every boundary B_k (k: first sample after it) with one legend entry for
     them all, named just above the panel, in the strip TITLE_PAD keeps free, where no curve
     can hide the name."""
+    from matplotlib.transforms import blended_transform_factory
+
     above = blended_transform_factory(ax.transData, ax.transAxes)
     for i, (k, b) in enumerate(boundaries.items()):
         ax.axvline(b - 0.5, color=BOUNDARY_COLOUR, ls="--", lw=1.1, label=None if i else label)
@@ -246,6 +213,8 @@ def consistency_figure(result: LearnResult, k: int) -> Figure:
         ax.axvline(cfg.ci_threshold, color="tab:blue", ls="--", lw=1.2, label="CI threshold"),
         ax.axvline(cfg.vi_threshold, color="tab:orange", ls="--", lw=1.2, label="VI threshold"),
     ]
+    from matplotlib.transforms import blended_transform_factory
+
     left = blended_transform_factory(ax.transAxes, ax.transData)
     for row in np.flatnonzero((ci <= 0) & (vi <= 0)):  # no bar on a log axis: say why
         ax.text(0.01, float(row), "0: every trial on the mean", transform=left, va="center")
@@ -291,6 +260,8 @@ def paths_figure(result: LearnResult) -> Figure | None:
 
 def report_figures(result: LearnResult) -> Iterator[ReportFigure]:
     """Every figure of the report, in the page's order, built one at a time."""
+    import matplotlib
+
     with matplotlib.rc_context(STYLE):
         fig = paths_figure(result)
     if fig is not None:
@@ -360,8 +331,94 @@ def sensors_section(result: LearnResult) -> list[str]:
     return md
 
 
-def write_report(result: LearnResult, out: str | Path) -> Path:
-    """Figures under ``out/figures`` and ``out/report.md``; returns the report's path."""
+def _svg_figures(
+    result: LearnResult, folder: Path, progress: Callable[[int, int, str], None] | None
+) -> list[str]:
+    """The figures written as SVG; the page's lines linking them."""
+    from sequencer.learn.report_svg import report_figures as svg_figures
+
+    built = list(svg_figures(result))
+    md: list[str] = []
+    for i, f in enumerate(built, 1):
+        (folder / f.file).write_text(f.svg, encoding="utf-8")
+        md += [f"![{f.alt}](figures/{f.file})", "", f"*{f.caption}*", ""]
+        if progress is not None:
+            progress(i, len(built), f.file)
+    return md
+
+
+_SAVING: list[tuple[Figure, Path]] = []  # the figures a forked saver inherits
+
+
+def _save_one(i: int) -> str:
+    fig, path = _SAVING[i]
+    fig.savefig(path, dpi=fig.dpi)
+    return path.name
+
+
+def save_figures(
+    figures: Sequence[ReportFigure],
+    folder: Path,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> None:
+    """Save every figure under ``folder``, on as many cores as there are (forked savers that
+    inherit the built figures, so nothing is pickled; one process where fork is not available).
+    Drawing text is most of a report's time, and each figure is drawn on its own.
+
+    Args:
+        figures: what :func:`report_figures` built.
+        folder: where the files go.
+        progress: hears ``(done, total, file)`` as each file is written.
+    """
+    import multiprocessing
+    import os
+
+    jobs = [(f.figure, folder / f.file) for f in figures]
+    total = len(jobs)
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+    workers = min(cores, total)
+    if workers < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        for i in range(total):
+            name = _save_one_of(jobs, i)
+            if progress is not None:
+                progress(i + 1, total, name)
+        return
+    _SAVING[:] = jobs
+    try:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            # the costliest first, so the last one finishing is a short one
+            order = sorted(range(total), key=lambda i: -len(jobs[i][0].axes))
+            for done, name in enumerate(pool.imap_unordered(_save_one, order), 1):
+                if progress is not None:
+                    progress(done, total, name)
+    finally:
+        _SAVING.clear()
+
+
+def _save_one_of(jobs: list[tuple[Figure, Path]], i: int) -> str:
+    fig, path = jobs[i]
+    fig.savefig(path, dpi=fig.dpi)
+    return path.name
+
+
+def write_report(
+    result: LearnResult,
+    out: str | Path,
+    progress: Callable[[int, int, str], None] | None = None,
+    figures: str = "svg",
+) -> Path:
+    """Figures under ``out/figures`` and ``out/report.md``; returns the report's path.
+
+    Args:
+        result: what was learned.
+        out: the model folder.
+        progress: hears ``(done, total, file)`` after each figure is saved.
+        figures: ``svg``, drawn directly (:mod:`.report_svg`, fast), or ``png`` through
+            matplotlib (pages of at most PER_PAGE panels).
+
+    Returns:
+        The path of ``report.md``.
+    """
     out = Path(out)
     figs = out / "figures"
     figs.mkdir(parents=True, exist_ok=True)
@@ -422,9 +479,13 @@ def write_report(result: LearnResult, out: str | Path) -> Path:
                 f"{'-' if u is None else u.unique} | {trig} |"
             )
     md += ["", "Every score of every feature: [scores.csv](scores.csv).", "", "## Figures", ""]
-    for f in report_figures(result):
-        f.figure.savefig(figs / f.file, dpi=f.figure.dpi)
-        md += [f"![{f.alt}](figures/{f.file})", "", f"*{f.caption}*", ""]
+    if figures == "png":
+        built = list(report_figures(result))
+        for f in built:
+            md += [f"![{f.alt}](figures/{f.file})", "", f"*{f.caption}*", ""]
+        save_figures(built, figs, progress)
+    else:
+        md += _svg_figures(result, figs, progress)
     path = out / "report.md"
     path.write_text("\n".join(md))
     return path
