@@ -8,6 +8,7 @@ sees a socket, so its logic can be tested with plain calls.
 
 from __future__ import annotations
 
+import builtins
 import copy
 import dataclasses
 import enum
@@ -16,7 +17,7 @@ import operator
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal, Protocol
+from typing import Any, ClassVar, Generic, Literal, Protocol
 
 from ima.errors import ImaError
 from ima.messages import Clock, Header, M, Message
@@ -36,15 +37,25 @@ class AgentKind(enum.Enum):
 
 
 @dataclass(frozen=True, slots=True)
-class Input:
+class Input(Generic[M]):
     """A declared input: its message type and how a backlog is handled.
 
     ``latest`` keeps only the newest message (a camera frame, a scan for a reflex); ``queue`` is a
     bounded FIFO of ``depth`` messages for consumers that need every one (the recorder).
-    ``Input(Message)`` accepts any message type.
+    ``Input(LaserScan)`` is an ``Input[LaserScan]`` to the type checker; ``Input(Message)``
+    accepts any message type.
+
+    Args:
+        type: the message class this input takes.
+        policy: ``"latest"`` or ``"queue"``.
+        depth: how many messages a queue holds (0: 1 for latest, 1000 for a queue).
+        required: the graph refuses to start when nothing is wired to it.
+
+    Raises:
+        ValueError: for a policy other than ``"latest"`` or ``"queue"``.
     """
 
-    type: type[Message] = Message
+    type: builtins.type[M] = Message  # type: ignore[assignment]
     policy: Policy = "latest"
     depth: int = 0
     required: bool = False
@@ -57,20 +68,33 @@ class Input:
 
 
 class Port(Protocol):
-    """What a runner gives an agent: sending, time, queries and the stop request."""
+    """What a runner gives an agent: sending, time, queries and the stop request.
 
-    def send(self, output: str, msg: Message) -> None: ...
-    def now(self) -> float: ...
-    def request(self, address: str, msg: Message, timeout: float) -> Message: ...
-    def stop_graph(self, reason: str, code: str | None = None) -> None: ...
-    def advance(self, time: float) -> None: ...
+    A port may also have ``attach(agent)``, called once from :class:`Agent`'s constructor, when
+    it feeds the agent itself (:class:`ima.testing.TestPort` does); a runner's port need not.
+    """
+
+    def send(self, output: str, msg: Message) -> None:
+        """Send ``msg`` (already stamped) on the agent's ``output``."""
+
+    def now(self) -> float:
+        """The graph clock, in seconds."""
+
+    def request(self, address: str, msg: Message, timeout: float) -> Message:
+        """Ask the service at ``agent/service`` and return its answer."""
+
+    def stop_graph(self, reason: str, code: str | None = None) -> None:
+        """Ask the runner to end the graph cleanly, with a reason and a stop code."""
+
+    def advance(self, time: float) -> None:
+        """Move the graph clock to ``time`` (the clock owner's publish of a Clock)."""
 
 
 class Agent:
     """Base class of every agent; subclasses override the lifecycle hooks they need."""
 
     kind: ClassVar[AgentKind] = AgentKind.BEHAVIOR
-    inputs: ClassVar[dict[str, Input]] = {}
+    inputs: ClassVar[dict[str, Input[Any]]] = {}
     outputs: ClassVar[dict[str, type[Message]]] = {}
     services: ClassVar[dict[str, str]] = {}
 
@@ -100,6 +124,9 @@ class Agent:
             if method is None and generic is not None:
                 method = _bind_generic(generic, n)
             self._handlers[n] = method if method is not None else _ignore
+        attach = getattr(port, "attach", None)
+        if attach is not None:  # a port that feeds its agent (a test's) learns whom
+            attach(self)
 
     # --- lifecycle hooks --------------------------------------------------------------------
     def setup(self) -> None:

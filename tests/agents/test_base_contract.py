@@ -23,7 +23,7 @@ def test_the_simulated_base_drives_no_step_past_cmd_timeout_of_the_last_command(
                                                "camera": False})  # fmt: skip
     sim = SimulatorAgent("sim", params, port)
     sim.setup()
-    sim._deliver("cmd", Twist(Header(sent, 0, "drive"), 0.4, 0.0))
+    port.deliver("cmd", Twist(Header(sent, 0, "drive"), 0.4, 0.0))
     moving: list[float] = []
     for _ in range(40):
         x0 = sim.sim.pose[0]

@@ -152,8 +152,8 @@ def drive_alone(**params: Any) -> tuple[DriveAgent, TestPort]:
     return agent, port
 
 
-def offer(agent: DriveAgent, layer: str, v: float, omega: float, t: float) -> None:
-    agent._deliver(layer, Twist(Header(t, 0, "src"), v, omega))
+def offer(port: TestPort, layer: str, v: float, omega: float, t: float) -> None:
+    port.deliver(layer, Twist(Header(t, 0, "src"), v, omega))
 
 
 finite = st.floats(-5, 5, allow_nan=False)
@@ -164,7 +164,7 @@ anything = st.one_of(finite, st.just(math.nan), st.just(math.inf), st.just(-math
 @given(v=anything, omega=anything)
 def test_any_offer_gives_a_finite_command_within_the_limits(v: float, omega: float) -> None:
     agent, port = drive_alone(layers=["auto"], estop=False)
-    offer(agent, "auto", v, omega, 0.0)
+    offer(port, "auto", v, omega, 0.0)
     agent.tick()
     cmd = port.sent[0][1]
     assert isinstance(cmd, Twist)
@@ -180,16 +180,16 @@ def clear_scan() -> np.ndarray:
 
 
 def test_a_lone_short_sonar_echo_does_not_stop_the_base_but_a_repeated_one_does() -> None:
-    agent, _ = drive_alone(layers=["auto"])
-    agent._deliver("laser", laser_scan(SCOOTER.sensors.laser, clear_scan()))
+    agent, port = drive_alone(layers=["auto"])
+    port.deliver("laser", laser_scan(SCOOTER.sensors.laser, clear_scan()))
     ring = np.full(17, 10.0, dtype=np.float32)
     short = ring.copy()
     short[6] = 0.5  # straight ahead at the sonar's shortest range: 0.48 m from the bumper
-    agent._deliver("sonar", sonar_ring(SCOOTER.sensors.sonar, ring))
-    agent._deliver("sonar", sonar_ring(SCOOTER.sensors.sonar, short))  # cross-talk: one sweep
-    offer(agent, "auto", 0.4, 0.0, 0.0)
+    port.deliver("sonar", sonar_ring(SCOOTER.sensors.sonar, ring))
+    port.deliver("sonar", sonar_ring(SCOOTER.sensors.sonar, short))  # cross-talk: one sweep
+    offer(port, "auto", 0.4, 0.0, 0.0)
     assert agent.decide(0.0).command.v == 0.4
-    agent._deliver(
+    port.deliver(
         "sonar", sonar_ring(SCOOTER.sensors.sonar, short)
     )  # the echo repeats: a real obstacle
     state = agent.decide(0.0)
@@ -197,16 +197,16 @@ def test_a_lone_short_sonar_echo_does_not_stop_the_base_but_a_repeated_one_does(
 
 
 def test_the_laser_stops_the_base_at_once_without_waiting_for_a_second_scan() -> None:
-    agent, _ = drive_alone(layers=["auto"])
-    agent._deliver("sonar", sonar_ring(SCOOTER.sensors.sonar, np.full(17, 10.0, np.float32)))
+    agent, port = drive_alone(layers=["auto"])
+    port.deliver("sonar", sonar_ring(SCOOTER.sensors.sonar, np.full(17, 10.0, np.float32)))
     scan = clear_scan()
     scan[85:96] = 0.2 + 0.45  # 0.45 m in front of the bumper (laser 0.3 m ahead of 0.5)
-    agent._deliver("laser", laser_scan(SCOOTER.sensors.laser, scan))
-    offer(agent, "auto", 0.5, 0.2, 0.0)
+    port.deliver("laser", laser_scan(SCOOTER.sensors.laser, scan))
+    offer(port, "auto", 0.5, 0.2, 0.0)
     state = agent.decide(0.1)
     assert (state.command.v, state.command.omega, state.estop) == (0.0, 0.2, True)
     scan[85:96] = 0.2 + 0.6
-    agent._deliver("laser", laser_scan(SCOOTER.sensors.laser, scan))
+    port.deliver("laser", laser_scan(SCOOTER.sensors.laser, scan))
     assert agent.decide(0.1).command.v == 0.5
 
 
@@ -258,28 +258,28 @@ def test_a_box_drawn_level_with_the_rear_still_blocks_the_corner_swing_with_odom
     swings the rear right corner onto it, and lets the right turn pass."""
     from ima.messages import Odometry
 
-    agent, _ = drive_alone(layers=["auto"], estop=True)
+    agent, port = drive_alone(layers=["auto"], estop=True)
     sonar = sonar_ring(SCOOTER.sensors.sonar, np.full(17, 10.0, dtype=np.float32))
     sonar.header.stamp = 2.8  # the sonar heard when the turn is decided
-    agent._deliver("sonar", sonar)
-    agent._deliver("sonar", sonar)
+    port.deliver("sonar", sonar)
+    port.deliver("sonar", sonar)
     scan = clear_scan()
     scan[55] = 0.87  # 35 degrees right of the laser: the box at (1.01, -0.50) from the centre
     if wired:
-        agent._deliver("odom", Odometry(Header(0.0, 0, "sim"), 0.0, 0.0, 0.0))
+        port.deliver("odom", Odometry(Header(0.0, 0, "sim"), 0.0, 0.0, 0.0))
     first = laser_scan(SCOOTER.sensors.laser, scan)
     first.header.stamp = 0.0
-    agent._deliver("laser", first)
+    port.deliver("laser", first)
     if wired:
-        agent._deliver("odom", Odometry(Header(2.8, 0, "sim"), 1.4, 0.0, 0.0))
+        port.deliver("odom", Odometry(Header(2.8, 0, "sim"), 1.4, 0.0, 0.0))
     later = laser_scan(SCOOTER.sensors.laser, clear_scan())
     later.header.stamp = 2.8
-    agent._deliver("laser", later)
-    offer(agent, "auto", 0.0, 1.0, 2.8)
+    port.deliver("laser", later)
+    offer(port, "auto", 0.0, 1.0, 2.8)
     left = agent.decide(2.8)
     assert left.turn_blocked == wired
     assert left.command.omega == (0.0 if wired else 1.0)
-    offer(agent, "auto", 0.0, -1.0, 2.8)
+    offer(port, "auto", 0.0, -1.0, 2.8)
     right = agent.decide(2.8)
     assert not right.turn_blocked and right.command.omega == -1.0
 
@@ -293,18 +293,18 @@ def test_a_remembered_echo_the_laser_sees_again_is_taken_from_the_new_scan(
     does: in front of the laser, memory never overrides a fresh measurement."""
     from ima.messages import Odometry
 
-    agent, _ = drive_alone(layers=["auto"], estop=True)
+    agent, port = drive_alone(layers=["auto"], estop=True)
     sonar = sonar_ring(SCOOTER.sensors.sonar, np.full(17, 10.0, dtype=np.float32))
-    agent._deliver("sonar", sonar)
-    agent._deliver("sonar", sonar)
+    port.deliver("sonar", sonar)
+    port.deliver("sonar", sonar)
     near = clear_scan()
     near[26] = 0.47  # 64 degrees right of the laser: (0.51, -0.42) from the centre
     for t in (0.0, 0.1):
-        agent._deliver("odom", Odometry(Header(t, 0, "sim"), 0.0, 0.0, 0.0))
+        port.deliver("odom", Odometry(Header(t, 0, "sim"), 0.0, 0.0, 0.0))
         scan = laser_scan(SCOOTER.sensors.laser, near if t == 0.0 or still_there else clear_scan())
         scan.header.stamp = t
-        agent._deliver("laser", scan)
-    offer(agent, "auto", 0.0, -1.0, 0.1)
+        port.deliver("laser", scan)
+    offer(port, "auto", 0.0, -1.0, 0.1)
     right = agent.decide(0.1)
     assert right.turn_blocked == still_there
     assert right.command.omega == (0.0 if still_there else -1.0)

@@ -90,14 +90,14 @@ def test_with_nothing_near_the_desired_command_passes_through() -> None:
     import numpy as np
 
     agent, port = schema()
-    agent._deliver("laser", laser_scan(load_robot("scooter").sensors.laser, np.full(181, 8.0)))
-    agent._deliver("odom", Odometry(x=0.0, y=0.0, theta=0.0))
-    agent._deliver("desired", Twist(Header(0.0, 0, "seq"), 0.4, 0.0))
+    port.deliver("laser", laser_scan(load_robot("scooter").sensors.laser, np.full(181, 8.0)))
+    port.deliver("odom", Odometry(x=0.0, y=0.0, theta=0.0))
+    port.deliver("desired", Twist(Header(0.0, 0, "seq"), 0.4, 0.0))
     agent.tick()
     assert isinstance(port.on("cmd")[-1], Twist)
     assert (port.on("cmd")[-1].v, port.on("cmd")[-1].omega) == pytest.approx((0.4, 0.0))
     # a turn asked for now is turned at the rate asked, a little slower along the arc
-    agent._deliver("desired", Twist(Header(0.1, 1, "seq"), 0.4, 0.3))
+    port.deliver("desired", Twist(Header(0.1, 1, "seq"), 0.4, 0.3))
     port.t = 0.1
     agent.tick()
     assert port.on("cmd")[-1].omega == pytest.approx(0.3 + 1.5 * 0.3 * 0.1, abs=1e-9)  # type: ignore[attr-defined]
@@ -105,11 +105,11 @@ def test_with_nothing_near_the_desired_command_passes_through() -> None:
 
 def test_a_stale_desired_command_sends_one_stop_then_nothing() -> None:
     agent, port = schema(timeout=0.5)
-    agent._deliver("odom", Odometry())
+    port.deliver("odom", Odometry())
     port.t = 0.6
     agent.tick()
     assert port.on("cmd") == []  # never driving: nothing to stop
-    agent._deliver("desired", Twist(Header(0.6, 0, "seq"), 0.4, 0.0))
+    port.deliver("desired", Twist(Header(0.6, 0, "seq"), 0.4, 0.0))
     agent.tick()
     assert port.on("cmd")[-1].v == pytest.approx(0.4)  # type: ignore[attr-defined]
     for t in (1.2, 1.3, 1.4):  # the layer above fell silent
@@ -123,11 +123,11 @@ def test_a_broken_odometry_steers_blind_and_the_heading_comes_back_after_it() ->
     import numpy as np
 
     agent, port = schema()
-    agent._deliver("laser", laser_scan(load_robot("scooter").sensors.laser, np.full(181, 8.0)))
+    port.deliver("laser", laser_scan(load_robot("scooter").sensors.laser, np.full(181, 8.0)))
     for i, theta in enumerate([0.0, math.nan, math.nan, 0.2]):
         port.t = 0.1 * i
-        agent._deliver("odom", Odometry(x=0.1 * i, y=0.0, theta=theta))
-        agent._deliver("desired", Twist(Header(port.t, i, "seq"), 0.4, 0.0))
+        port.deliver("odom", Odometry(x=0.1 * i, y=0.0, theta=theta))
+        port.deliver("desired", Twist(Header(port.t, i, "seq"), 0.4, 0.0))
         agent.tick()
     omegas = [c.omega for c in port.on("cmd")]  # type: ignore[attr-defined]
     assert len(omegas) == 4 and all(math.isfinite(w) for w in omegas)
@@ -136,7 +136,7 @@ def test_a_broken_odometry_steers_blind_and_the_heading_comes_back_after_it() ->
 
 def test_backing_up_and_turning_on_the_spot_pass_through_unchanged() -> None:
     agent, port = schema()
-    agent._deliver("desired", Twist(Header(0.0, 0, "seq"), -0.2, 0.5))
+    port.deliver("desired", Twist(Header(0.0, 0, "seq"), -0.2, 0.5))
     agent.tick()
     assert (port.on("cmd")[-1].v, port.on("cmd")[-1].omega) == (-0.2, 0.5)  # type: ignore[attr-defined]
 

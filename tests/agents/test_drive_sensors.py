@@ -44,7 +44,7 @@ def sweep(t: float, ranges: Any = 10.0) -> RangeArray:
 def drive_at(agent: DriveAgent, port: TestPort, t: float) -> tuple[Twist, Status]:
     """Offer a fresh 0.4 m/s on ``auto`` and tick the drive at ``t``."""
     port.t = t
-    agent._deliver("auto", Twist(Header(t, 0, "seq"), 0.4, 0.0))
+    port.deliver("auto", Twist(Header(t, 0, "seq"), 0.4, 0.0))
     agent.tick()
     return port.on("cmd")[-1], port.on("status")[-1]
 
@@ -52,9 +52,9 @@ def drive_at(agent: DriveAgent, port: TestPort, t: float) -> tuple[Twist, Status
 def test_a_laser_silent_past_the_timeout_stops_the_base_and_a_new_scan_frees_it() -> None:
     agent, port = drive_alone(layers=["auto"])
     assert agent.watched == ("laser", "sonar")
-    agent._deliver("laser", scan(0.0))
+    port.deliver("laser", scan(0.0))
     for t in (0.0, 0.1, 0.2, 0.29, 0.31, 0.4, 0.5):
-        agent._deliver("sonar", sweep(t))  # the sonar is fine throughout
+        port.deliver("sonar", sweep(t))  # the sonar is fine throughout
         cmd, status = drive_at(agent, port, t)
         if t < 0.3:
             assert cmd.v == 0.4 and status.data["halt"] is None and status.data["blind"] == {}
@@ -62,7 +62,7 @@ def test_a_laser_silent_past_the_timeout_stops_the_base_and_a_new_scan_frees_it(
             assert (cmd.v, cmd.omega) == (0.0, 0.0)
             assert status.data["blind"] == {"laser": Blind.SILENT.value}
             assert status.data["halt"] == Halt.BLIND.value and status.level == "warn"
-    agent._deliver("laser", scan(0.6))
+    port.deliver("laser", scan(0.6))
     assert drive_at(agent, port, 0.6)[0].v == 0.4
 
 
@@ -80,10 +80,10 @@ def test_a_drive_that_never_heard_its_sensors_does_not_move() -> None:
 )
 def test_a_scan_with_no_valid_reading_stops_the_base_at_once(ranges: float, range_min: Any) -> None:
     agent, port = drive_alone(layers=["auto"])
-    agent._deliver("sonar", sweep(0.0))
-    agent._deliver("laser", scan(0.0))
+    port.deliver("sonar", sweep(0.0))
+    port.deliver("laser", scan(0.0))
     assert drive_at(agent, port, 0.0)[0].v == 0.4
-    agent._deliver("laser", scan(0.05, ranges, range_min))
+    port.deliver("laser", scan(0.05, ranges, range_min))
     cmd, status = drive_at(agent, port, 0.05)
     assert (cmd.v, cmd.omega) == (0.0, 0.0)
     assert status.data["blind"] == {"laser": Blind.INVALID.value}
@@ -99,19 +99,19 @@ def test_an_open_scan_of_infinities_and_a_scan_with_one_good_beam_are_valid() ->
 
 def test_an_invalid_sonar_sweep_stops_the_base_too() -> None:
     agent, port = drive_alone(layers=["auto"])
-    agent._deliver("laser", scan(0.0))
-    agent._deliver("sonar", sweep(0.0, math.nan))
+    port.deliver("laser", scan(0.0))
+    port.deliver("sonar", sweep(0.0, math.nan))
     cmd, status = drive_at(agent, port, 0.0)
     assert cmd.v == 0.0 and status.data["blind"] == {"sonar": "invalid"}
 
 
 def test_watching_only_the_laser_or_nothing() -> None:
     agent, port = drive_alone(layers=["auto"], sensors=["laser"])
-    agent._deliver("laser", scan(0.0))
+    port.deliver("laser", scan(0.0))
     assert drive_at(agent, port, 0.0)[0].v == 0.4  # no sonar, and none watched
     off, off_port = drive_alone(layers=["auto"], sensor_timeout=0.0)
-    off._deliver("laser", scan(0.0))
-    off._deliver("sonar", sweep(0.0))
+    off_port.deliver("laser", scan(0.0))
+    off_port.deliver("sonar", sweep(0.0))
     assert off.watched == () and drive_at(off, off_port, 5.0)[0].v == 0.4  # stale, unwatched
 
 
@@ -138,8 +138,8 @@ reading = st.one_of(
 @given(ranges=st.lists(reading, min_size=181, max_size=181))
 def test_any_scan_either_lets_the_command_through_the_estop_or_stops(ranges: list[float]) -> None:
     agent, port = drive_alone(layers=["auto"])
-    agent._deliver("sonar", sweep(0.0))
-    agent._deliver("laser", scan(0.0, ranges))
+    port.deliver("sonar", sweep(0.0))
+    port.deliver("laser", scan(0.0, ranges))
     cmd, status = drive_at(agent, port, 0.0)
     assert math.isfinite(cmd.v) and math.isfinite(cmd.omega)
     if not has_valid_reading(np.asarray(ranges), 0.0):

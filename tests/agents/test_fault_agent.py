@@ -21,7 +21,7 @@ def run(mode: str) -> list[LaserScan]:
     agent.setup()
     for t in (0.5, 1.0, 1.5, 2.0, 2.5):
         port.t = t
-        agent._deliver("in", LaserScan(Header(t, int(t * 10), "sim"), ranges=np.ones(3)))
+        port.deliver("in", LaserScan(Header(t, int(t * 10), "sim"), ranges=np.ones(3)))
     return port.on("out")
 
 

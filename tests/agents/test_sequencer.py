@@ -94,11 +94,11 @@ def _scan(front: float) -> LaserScan:
 _seq = 0
 
 
-def _deliver(agent: Any, name: str, msg: Message, t: float) -> None:
+def _feed(port: TestPort, name: str, msg: Message, t: float) -> None:
     global _seq
     _seq += 1
     msg.header = Header(t, _seq, "test")
-    agent._deliver(name, msg)
+    port.deliver(name, msg)
 
 
 def _drive(
@@ -108,10 +108,10 @@ def _drive(
     for k, front in enumerate(fronts):
         t = k / 3
         port.t = t
-        _deliver(agent, "odom", Odometry(x=speed * t), t)
-        _deliver(agent, "laser", _scan(front), t)
+        _feed(port, "odom", Odometry(x=speed * t), t)
+        _feed(port, "laser", _scan(front), t)
         names = ["laser.front", "compass"]
-        _deliver(agent, "features", Features(names=names, values=np.array([front, compass])), t)
+        _feed(port, "features", Features(names=names, values=np.array([front, compass])), t)
         for _ in range(3):
             agent.tick()
 
@@ -206,9 +206,9 @@ def test_the_features_agent_computes_what_the_learner_computes():
         "camera": Image(data=frame),
     }
     for name, msg in msgs.items():
-        _deliver(agent, name, msg, 0.0)
+        _feed(port, name, msg, 0.0)
     for theta in (3.0, -3.0):  # the odometry yaw crosses pi: unwrapped, as the dataset does
-        _deliver(agent, "odom", Odometry(x=1.0, y=2.0, theta=theta), 0.0)
+        _feed(port, "odom", Odometry(x=1.0, y=2.0, theta=theta), 0.0)
     agent.tick()
     (out,) = port.on("features")
     live = dict(zip(out.names, out.values, strict=True))
@@ -307,18 +307,18 @@ def test_a_straight_with_a_learned_heading_steers_to_it_in_the_open(tmp_path: Pa
     omegas = {}
     for name, text in (("held", held), ("plain", FSM)):
         agent, port = _sequencer(_fsm(tmp_path, text, f"{name}.yaml"))
-        _deliver(agent, "dmu", Dmu(values=np.zeros(15)), 0.0)
-        _deliver(agent, "compass", Compass(heading_deg=100.0), 0.0)
+        _feed(port, "dmu", Dmu(values=np.zeros(15)), 0.0)
+        _feed(port, "compass", Compass(heading_deg=100.0), 0.0)
         scan = LaserScan(
             angle_min=-math.pi / 2,
             angle_increment=math.pi / 180,
             range_max=8.0,
             ranges=np.full(181, 8.0),
         )
-        _deliver(agent, "laser", scan, 0.0)
-        _deliver(agent, "odom", Odometry(), 0.0)
+        _feed(port, "laser", scan, 0.0)
+        _feed(port, "odom", Odometry(), 0.0)
         values = np.array([8.0, 100.0])
-        _deliver(agent, "features", Features(names=["laser.front", "compass"], values=values), 0)
+        _feed(port, "features", Features(names=["laser.front", "compass"], values=values), 0)
         agent.tick()
         omegas[name] = port.on("cmd")[-1].omega
     assert omegas["held"] == pytest.approx(1.5 * math.radians(10.0))
