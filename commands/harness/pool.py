@@ -54,8 +54,11 @@ class TrialPool:
         try:
             from dask.distributed import Client, LocalCluster
         except ImportError:
+            key = "--scheduler" if self.scheduler is not None else "--workers"
             raise ImaError(
-                "parallel trials need dask[distributed]", hint="pip install 'dask[distributed]'"
+                "trials in parallel need Dask, which is not installed",
+                key=key,
+                hint=f"pip install 'ima-scooter[scale]', or leave {key} out for one worker",
             ) from None
         if self.scheduler is not None:
             try:

@@ -31,7 +31,7 @@ def robot_and_operator():
 
 def send_until_heard(robot: StandinRobot, operator, payload: bytes) -> None:
     before = robot.counts.commands + robot.counts.bad_commands
-    deadline = time.monotonic() + 5.0
+    deadline = time.monotonic() + 30.0
     while robot.counts.commands + robot.counts.bad_commands == before:
         assert time.monotonic() < deadline, "the stand-in never heard the command"
         operator.put("cmd", payload)

@@ -91,7 +91,7 @@ def run_while(runner: InlineRunner, seconds: float, action) -> None:
 def wait_connected(bridge: Bridge, runner: InlineRunner) -> None:
     """Until the link's subscriber is matched (Zenoh needs a moment after connecting)."""
     link = runner.agents["link"]
-    deadline = time.monotonic() + 5.0
+    deadline = time.monotonic() + 30.0
     while link.counts.received["laser"] == 0 and time.monotonic() < deadline:
         bridge.put("laser", bridge.good_scan(WARM))
         time.sleep(0.05)
@@ -192,7 +192,7 @@ def test_the_pose_is_odometry_placed_at_the_start_without_truth(bridge):
     with InlineRunner(graph) as runner:
         runner.subscribe("link/pose", got.append)
         runner.run(max_time=0.1)
-        deadline = time.monotonic() + 5.0
+        deadline = time.monotonic() + 30.0
         while not got and time.monotonic() < deadline:
             bridge.put("odom", odom.encode(Odometry(x=1.0, y=0.0, theta=0.0)))
             runner.run(max_time=0.1)

@@ -7,7 +7,6 @@ never a traceback, never a hang, never memory eaten by an alias bomb.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import pytest
@@ -15,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ima.config import read_yaml
-from ima.config.yaml import MAX_BYTES
+from ima.config.yaml import MAX_BYTES, MAX_VALUES, _Reader
 from ima.errors import ImaError
 from ima.graph import load_graph
 from sequencer.fsm.spec import read_fsm
@@ -47,27 +46,43 @@ HOSTILE = {
 def test_hostile_files_give_one_error_naming_the_file(tmp_path: Path, loader: str, case: str):
     path = tmp_path / "bad.yaml"
     path.write_bytes(HOSTILE[case])
-    t0 = time.monotonic()
     with pytest.raises(ImaError) as err:
         LOADERS[loader](path)
-    assert time.monotonic() - t0 < 5.0
     assert err.value.file == str(path)
 
 
-def test_an_alias_bomb_is_refused_quickly_with_its_line() -> None:
-    t0 = time.monotonic()
-    with pytest.raises(ImaError, match="expands to more than") as err:
+def test_an_alias_bomb_is_refused_after_a_bounded_amount_of_work(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Counted in values made, not seconds: the bomb's 10**9 values stop at the budget."""
+    made: list[int] = []
+    convert = _Reader.convert
+
+    def counting(self: _Reader, *args: object) -> object:
+        made.append(1)
+        return convert(self, *args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(_Reader, "convert", counting)
+    with pytest.raises(ImaError, match=f"expands to more than {MAX_VALUES} values") as err:
         read_yaml(BOMB, "bomb.yaml")
-    assert time.monotonic() - t0 < 2.0 and err.value.line is not None
+    assert err.value.line is not None
+    assert MAX_VALUES <= len(made) <= MAX_VALUES + 1
 
 
-def test_a_file_too_big_is_refused_before_it_is_read(tmp_path: Path) -> None:
+def test_a_file_too_big_is_refused_before_it_is_read(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     path = tmp_path / "big.yaml"
     path.write_bytes(b"# padding\n" * (MAX_BYTES // 10 + 1))
-    t0 = time.monotonic()
+
+    def no_reading(*args: object, **kwargs: object) -> bytes:
+        raise AssertionError("the file was read")
+
+    monkeypatch.setattr(Path, "read_bytes", no_reading)
+    monkeypatch.setattr(Path, "read_text", no_reading)
+    monkeypatch.setattr(Path, "open", no_reading)
     with pytest.raises(ImaError, match="MB a graph file may have"):
         load_graph(path)
-    assert time.monotonic() - t0 < 1.0
 
 
 def test_non_utf8_names_the_line(tmp_path: Path) -> None:

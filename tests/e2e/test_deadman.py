@@ -61,7 +61,7 @@ def test_killing_the_commanding_agent_stops_the_simulated_base_within_the_timeou
     result: list[LaunchResult] = []
     thread = threading.Thread(target=lambda: result.append(launcher.run(timeout=12.0)))
     thread.start()
-    deadline = time.monotonic() + 30.0
+    deadline = time.monotonic() + 120.0  # a loaded machine starts processes slowly
     cruise = launcher.workers["cruise"]
     while not (launcher.started and cruise.proc is not None) and time.monotonic() < deadline:
         time.sleep(0.05)

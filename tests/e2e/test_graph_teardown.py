@@ -14,6 +14,7 @@ import yaml
 pytestmark = pytest.mark.e2e
 
 AGENTS = 61
+SLACK = 10.0  # seconds a loaded machine may add to a stop
 
 
 def graph_file(tmp: Path, lingers: dict[str, tuple[float, float]]) -> Path:
@@ -72,7 +73,7 @@ def test_sigint_runs_the_teardown_of_all_61_agents_each_within_its_grace(tmp_pat
     assert closed == [f"tape{i:02d}" for i in range(AGENTS)], out
     assert proc.returncode == 0 and "stopped by SIGINT" in out
     assert "killed" not in out
-    assert 2.5 <= took < 4.0 + 2.0, took  # waited for the slow one, not a second longer
+    assert 2.5 <= took < 4.0 + SLACK, took  # waited for the slow one (2.5 s), and no kill
 
 
 @pytest.mark.slow

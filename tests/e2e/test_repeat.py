@@ -72,7 +72,7 @@ def test_killing_the_sequencer_leaves_the_base_stopped_by_the_deadman(
     result: list[LaunchResult] = []
     thread = threading.Thread(target=lambda: result.append(launcher.run(timeout=20.0)))
     thread.start()
-    deadline = time.monotonic() + 30.0
+    deadline = time.monotonic() + 120.0  # a loaded machine starts processes slowly
     seq = launcher.workers["sequencer"]
     while not (launcher.started and seq.proc is not None) and time.monotonic() < deadline:
         time.sleep(0.05)

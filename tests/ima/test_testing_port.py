@@ -70,7 +70,7 @@ def test_a_message_of_another_type_is_an_error() -> None:
 
 def test_a_port_feeds_one_agent() -> None:
     port = TestPort()
-    with pytest.raises(ImaError, match="before any agent|with no agent"):
+    with pytest.raises(ImaError, match="with no agent"):
         port.deliver("words", Status(text="x"))
     Listener("a", Listener.Params(quiet=True), port)
     with pytest.raises(ImaError, match="its own TestPort"):

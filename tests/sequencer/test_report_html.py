@@ -1,18 +1,25 @@
 """``report.html``: the learned FSM as a self-contained page, checked in a real browser.
 
-The browser is Debian's ``chromium`` driven by playwright; the test installs nothing and skips,
-saying why, when either is missing (CI installs both: see ``.ci/run``)."""
+The browser is Debian's ``chromium``, driven over its DevTools protocol with ``websockets``; the
+test downloads no browser and skips, saying why, when chromium is missing (CI installs it: see
+``.ci/run``)."""
 
 from __future__ import annotations
 
+import base64
 import json
 import shutil
+import subprocess
 import tempfile
+import time
+import urllib.request
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+import websockets.sync.client
 from synthetic import make_trials
 
 from sequencer.learn.pipeline import LearnConfig, learn
@@ -103,45 +110,100 @@ def test_evaluation_redraws_the_page_from_the_model_folder(learned, tmp_path):
     assert page.count('class="trial"') == 2 and page.count('class="change"') == 2
 
 
-def _browser():
-    sync = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
+class Chromium:
+    """Debian's chromium, headless, driven over the DevTools protocol on a loopback port.
+
+    The page's own requests are recorded (``Network.requestWillBeSent``); the browser's
+    background traffic is sent to a closed loopback proxy, so nothing leaves the machine."""
+
+    def __init__(self, profile: Path) -> None:
+        self.proc = subprocess.Popen(
+            [CHROMIUM, *FLAGS, "--remote-debugging-address=127.0.0.1",
+             "--remote-debugging-port=0", f"--user-data-dir={profile}",
+             "--proxy-server=http://127.0.0.1:9",
+            "--hide-scrollbars", "--window-size=1400,900", "about:blank"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        port_file = profile / "DevToolsActivePort"
+        deadline = time.monotonic() + 60.0
+        while not port_file.exists() or not port_file.read_text().strip():
+            if self.proc.poll() is not None or time.monotonic() > deadline:
+                self.close()
+                pytest.skip("chromium would not start here")
+            time.sleep(0.1)
+        port = int(port_file.read_text().split()[0])
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=30) as reply:
+            page = next(t for t in json.load(reply) if t["type"] == "page")
+        self.ws = websockets.sync.client.connect(page["webSocketDebuggerUrl"], max_size=None)
+        self.next_id = 0
+        self.events: list[dict[str, Any]] = []
+
+    def call(self, method: str, **params: Any) -> dict[str, Any]:
+        self.next_id += 1
+        self.ws.send(json.dumps({"id": self.next_id, "method": method, "params": params}))
+        while True:
+            msg = json.loads(self.ws.recv(timeout=60))
+            if msg.get("id") == self.next_id:
+                assert "error" not in msg, msg
+                return msg["result"]
+            self.events.append(msg)
+
+    def wait_for(self, event: str) -> None:
+        while not any(e.get("method") == event for e in self.events):
+            self.events.append(json.loads(self.ws.recv(timeout=60)))
+
+    def evaluate(self, expression: str) -> Any:
+        return self.call("Runtime.evaluate", expression=expression, returnByValue=True)["result"][
+            "value"
+        ]
+
+    def close(self) -> None:
+        if hasattr(self, "ws"):
+            self.ws.close()
+        self.proc.kill()
+        self.proc.wait(30)
+
+
+def _browser(profile: Path) -> Chromium:
     if shutil.which(CHROMIUM) is None and not Path(CHROMIUM).exists():
         pytest.skip(f"no browser: {CHROMIUM} missing (apt-get install -y chromium)")
-    return sync
+    return Chromium(profile)
 
 
 def test_the_page_renders_in_chromium(learned, tmp_path):
-    sync = _browser()
     data = report_data(learned)
     write_report_html(tmp_path, learned)
     (tmp_path / EVALUATION_DATA).write_text(json.dumps(evaluation(data)))
     page_file = write_report_html(tmp_path)
-    requests: list[str] = []
-    profile = tempfile.mkdtemp(prefix="chromium-")
+    profile = Path(tempfile.mkdtemp(prefix="chromium-"))
+    browser = _browser(profile)
     try:
-        with sync.sync_playwright() as p:
-            try:
-                ctx = p.chromium.launch_persistent_context(
-                    profile, executable_path=CHROMIUM, headless=True, args=FLAGS,
-                    viewport={"width": 1400, "height": 900},
-                )  # fmt: skip
-            except Exception as exc:  # a browser that will not start here
-                pytest.skip(f"chromium would not start: {exc}")
-            page = ctx.new_page()
-            page.on("request", lambda r: requests.append(r.url))
-            page.goto(page_file.as_uri())
-            states = page.locator("g.state")
-            assert states.count() == len(data["states"])
-            assert page.locator("g.edge").count() == len(data["transitions"])
-            n_guards = sum(len(t["guards"]) for t in data["transitions"])
-            assert page.locator("table.guards tr.guard").count() == n_guards
-            assert page.locator("polyline.trial").count() == 2
-            assert page.locator("g.state.accepting").count() == 1
-            first = states.first.bounding_box()
-            assert first is not None and first["width"] > 100  # laid out, not collapsed
-            shot = page.screenshot(full_page=True)
-            ctx.close()
+        browser.call("Network.enable")
+        browser.call("Page.enable")
+        browser.call("Emulation.setDeviceMetricsOverride", width=1400, height=900,
+                     deviceScaleFactor=1, mobile=False)  # fmt: skip
+        browser.events.clear()
+        browser.call("Page.navigate", url=page_file.as_uri())
+        browser.wait_for("Page.loadEventFired")
+        count = lambda css: browser.evaluate(f"document.querySelectorAll('{css}').length")  # noqa: E731
+        assert count("g.state") == len(data["states"])
+        assert count("g.edge") == len(data["transitions"])
+        n_guards = sum(len(t["guards"]) for t in data["transitions"])
+        assert count("table.guards tr.guard") == n_guards
+        assert count("polyline.trial") == 2
+        assert count("g.state.accepting") == 1
+        width = browser.evaluate("document.querySelector('g.state').getBoundingClientRect().width")
+        assert width > 100  # laid out, not collapsed
+        requests = [
+            e["params"]["request"]["url"]
+            for e in browser.events
+            if e.get("method") == "Network.requestWillBeSent"
+        ]
+        shot = base64.b64decode(
+            browser.call("Page.captureScreenshot", format="png", captureBeyondViewport=True)["data"]
+        )
     finally:
+        browser.close()
         shutil.rmtree(profile, ignore_errors=True)
     assert requests == [page_file.as_uri()]  # the page itself, and nothing fetched
     import cv2
