@@ -75,23 +75,60 @@ class Port(Protocol):
     """
 
     def send(self, output: str, msg: Message) -> None:
-        """Send ``msg`` (already stamped) on the agent's ``output``."""
+        """Send a message the agent published.
+
+        Args:
+            output: the agent's declared output.
+            msg: the message, already stamped.
+        """
 
     def now(self) -> float:
-        """The graph clock, in seconds."""
+        """The graph clock.
+
+        Returns:
+            Seconds: wall time, or the simulator's time.
+        """
 
     def request(self, address: str, msg: Message, timeout: float) -> Message:
-        """Ask the service at ``agent/service`` and return its answer."""
+        """Ask a service and wait for its answer.
+
+        Args:
+            address: ``agent/service``.
+            msg: the question.
+            timeout: seconds to wait.
+
+        Returns:
+            The answer.
+        """
 
     def stop_graph(self, reason: str, code: str | None = None) -> None:
-        """Ask the runner to end the graph cleanly, with a reason and a stop code."""
+        """Ask the runner to end the graph cleanly.
+
+        Args:
+            reason: what a person reads.
+            code: what a program tests (checked by :func:`ima.stop.check_code`).
+        """
 
     def advance(self, time: float) -> None:
-        """Move the graph clock to ``time`` (the clock owner's publish of a Clock)."""
+        """Move the graph clock (the clock owner's publish of a Clock does).
+
+        Args:
+            time: the new graph time, in seconds.
+        """
 
 
 class Agent:
-    """Base class of every agent; subclasses override the lifecycle hooks they need."""
+    """Base class of every agent; subclasses override the lifecycle hooks they need.
+
+    A subclass declares ``inputs``, ``outputs``, ``services`` and a ``Params`` dataclass, and
+    handles input ``x`` in ``on_x(msg)`` (or every input in ``on_input(name, msg)``).
+
+    Args:
+        name: the agent's name in its graph (the source of what it publishes).
+        params: an instance of its ``Params``, validated by the graph loader.
+        port: what moves its messages and tells the time: a runner's, or a
+            :class:`ima.testing.TestPort` in a unit test.
+    """
 
     kind: ClassVar[AgentKind] = AgentKind.BEHAVIOR
     inputs: ClassVar[dict[str, Input[Any]]] = {}
@@ -140,7 +177,18 @@ class Agent:
 
     # --- what an agent may call -------------------------------------------------------------
     def publish(self, output: str, msg: Message) -> None:
-        """Send ``msg`` on ``output``, stamped by the graph clock with the next sequence number."""
+        """Send ``msg`` on ``output``, stamped by the graph clock with the next sequence number.
+
+        A message published once already is copied before it is stamped, so one kept by a
+        receiver never changes under it.
+
+        Args:
+            output: one of the agent's declared ``outputs``.
+            msg: a message of the output's declared type.
+
+        Raises:
+            ImaError: for an undeclared output, or a message of another type than declared.
+        """
         try:
             seq = self._seq[output]
         except KeyError:
@@ -163,17 +211,40 @@ class Agent:
         self._port.send(output, msg)
 
     def last(self, name: str, cls: type[M]) -> M | None:
-        """The newest message on input ``name`` if it is a ``cls`` (None before the first, or
-        for another type): ``self.last("laser", LaserScan)`` is typed for the checker."""
+        """The newest message on an input, typed for the checker.
+
+        Args:
+            name: one of the agent's declared ``inputs``.
+            cls: the type expected: ``self.last("laser", LaserScan)`` is a ``LaserScan | None``.
+
+        Returns:
+            The newest message, or None before the first or when it is of another type.
+        """
         msg = self.latest.get(name)
         return msg if isinstance(msg, cls) else None
 
     def now(self) -> float:
-        """The graph clock: wall time, or the simulator's time."""
+        """The graph clock.
+
+        Returns:
+            Seconds: wall time, or the simulator's time.
+        """
         return self._port.now()
 
     def request(self, address: str, msg: Message, timeout: float = 1.0) -> Message:
-        """Ask ``agent/service`` and wait for its answer (raises ImaError on timeout)."""
+        """Ask another agent's service and wait for its answer.
+
+        Args:
+            address: ``agent/service``.
+            msg: the question.
+            timeout: seconds to wait.
+
+        Returns:
+            The answer.
+
+        Raises:
+            ImaError: on a timeout or an unknown service (raised by the runner's port).
+        """
         return self._port.request(address, msg, timeout)
 
     def stop_graph(self, reason: str, code: str | None = None) -> None:

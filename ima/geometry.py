@@ -20,14 +20,16 @@ Pose = tuple[float, float, float]
 
 def wrap(angle: A, period: float = TAU) -> A:
     """An angle in [-period/2, period/2): [-pi, pi) for radians."""
-    return (angle + period / 2) % period - period / 2
+    out: A = (angle + period / 2) % period - period / 2
+    return out
 
 
 def wrap_positive(angle: A, period: float = TAU) -> A:
     """An angle in [0, period) (a tiny negative one maps to 0, never to the period itself)."""
-    out = angle % period
+    out: A = angle % period
     if isinstance(out, np.ndarray):
-        return np.where(out >= period, 0.0, out)
+        positive: A = np.where(out >= period, 0.0, out)
+        return positive
     return out if out < period else 0.0 * out
 
 
@@ -38,7 +40,8 @@ def wrap_degrees(degrees: A) -> A:
 
 def angle_diff(a: A, b: A) -> A:
     """``a - b`` the short way round, in [-pi, pi)."""
-    return wrap(a - b)
+    diff: A = a - b
+    return wrap(diff)
 
 
 def unwrap(angles: Any, period: float = TAU) -> np.ndarray:

@@ -101,7 +101,8 @@ class InlineRunner:
         target = self.agents.get(agent)
         if target is None or service not in target.services:
             raise ImaError(f"no service '{address}' in graph '{self.graph.name}'", key=address)
-        return getattr(target, target.services[service])(msg)
+        answer: Message = getattr(target, target.services[service])(msg)
+        return answer
 
     # --- running ----------------------------------------------------------------------------
     def run(self, until: Callable[[], bool] | None = None, max_time: float | None = None) -> Stop:

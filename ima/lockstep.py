@@ -51,8 +51,8 @@ class StepHost(Protocol):
     is_owner: bool
     restarted: bool
     inputs: list[InputSocket]
-    clock_sub: zmq.Socket | None
-    control: zmq.Socket
+    clock_sub: zmq.Socket[bytes] | None
+    control: zmq.Socket[bytes]
     schedule: TickSchedule | None
     log: logging.Logger
     stop_request: tuple[str, str | None] | None
@@ -65,7 +65,7 @@ class StepHost(Protocol):
 class Lockstep:
     """The step protocol of one agent's process (see the module doc)."""
 
-    def __init__(self, runtime: StepHost, acks: zmq.Socket) -> None:
+    def __init__(self, runtime: StepHost, acks: zmq.Socket[bytes]) -> None:
         self.rt = runtime
         self.acks = acks
         self.owner = runtime.is_owner

@@ -175,7 +175,7 @@ class Laser(_Sensor):
     def bearings(self) -> np.ndarray:
         """Beam i's direction in ``base_link`` (rad, in [-pi, pi)): its angle plus the
         mount's yaw."""
-        b = np.remainder(self.angles + self.mount.yaw + math.pi, math.tau) - math.pi
+        b: np.ndarray = np.remainder(self.angles + self.mount.yaw + math.pi, math.tau) - math.pi
         b.setflags(write=False)
         return b
 

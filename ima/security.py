@@ -104,15 +104,17 @@ class Curve:
     servers: dict[str, bytes]  # host (or key) name -> its public key
     allowed: frozenset[bytes]
     authenticators: list[ThreadAuthenticator] = field(default_factory=list, compare=False)
-    watched: list[tuple[zmq.Socket, zmq.Socket, str]] = field(default_factory=list, compare=False)
+    watched: list[tuple[zmq.Socket[bytes], zmq.Socket[bytes], str]] = field(
+        default_factory=list, compare=False
+    )
 
-    def serve(self, sock: zmq.Socket) -> None:
+    def serve(self, sock: zmq.Socket[bytes]) -> None:
         """Make a binding socket a CURVE server with this host's key."""
         sock.curve_secretkey = self.secret
         sock.curve_publickey = self.public
         sock.curve_server = True
 
-    def connect(self, sock: zmq.Socket, server: str, endpoint: str) -> None:
+    def connect(self, sock: zmq.Socket[bytes], server: str, endpoint: str) -> None:
         """Connect ``sock`` to ``endpoint`` as a CURVE client of the host called ``server``,
         watching its handshakes (see :meth:`heal`)."""
         sock.curve_secretkey = self.secret
@@ -143,7 +145,7 @@ class Curve:
                 healed += 1
         return healed
 
-    def start(self, ctx: zmq.Context) -> ThreadAuthenticator:
+    def start(self, ctx: zmq.Context[zmq.Socket[bytes]]) -> ThreadAuthenticator:
         """The ZAP handler of ``ctx``: only the allowed client keys get in."""
         auth = ThreadAuthenticator(ctx)
         auth.start()

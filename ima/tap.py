@@ -21,7 +21,7 @@ from ima.security import Curve, server_of
 from ima.transport import MARK, connect_options, read, topic_prefix, unpack
 
 Callback = Callable[[Message], None]
-Configure = Callable[[zmq.Socket], None]
+Configure = Callable[[zmq.Socket[bytes]], None]
 
 
 class Tap:
@@ -43,8 +43,8 @@ class Tap:
         self._curve = curve
         self._graph = graph
         self._ctx = zmq.Context()
-        self._socks: dict[zmq.Socket, tuple[int, list[Callback]]] = {}
-        self._by_address: dict[str, zmq.Socket] = {}
+        self._socks: dict[zmq.Socket[bytes], tuple[int, list[Callback]]] = {}
+        self._by_address: dict[str, zmq.Socket[bytes]] = {}
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self.received = 0

@@ -94,15 +94,32 @@ class TestPort:
         agent._deliver(input, msg)
 
     def send(self, output: str, msg: Message) -> None:
-        """Remember ``msg`` as published on ``output``."""
+        """Remember a message as published.
+
+        Args:
+            output: the output it was published on.
+            msg: the message, stamped by the agent.
+        """
         self.sent.append((output, msg))
 
     def now(self) -> float:
-        """The clock the test sets (``port.t``)."""
+        """The clock the test sets.
+
+        Returns:
+            ``port.t``, in seconds.
+        """
         return self.t
 
     def request(self, address: str, msg: Message, timeout: float) -> Message:
         """Services need a runner: always raises.
+
+        Args:
+            address: the service asked, ``agent/service``.
+            msg: the question.
+            timeout: seconds a runner would wait.
+
+        Returns:
+            Never.
 
         Raises:
             ImaError: always, naming the address.
@@ -113,12 +130,21 @@ class TestPort:
         )
 
     def stop_graph(self, reason: str, code: str | None = None) -> None:
-        """Remember a stop request and its code."""
+        """Remember a stop request (in ``stopped`` and ``stop_codes``).
+
+        Args:
+            reason: what a person reads.
+            code: what a program tests, or None.
+        """
         self.stopped.append(reason)
         self.stop_codes.append(code)
 
     def advance(self, time: float) -> None:
-        """Move the clock, as the clock owner's publish does."""
+        """Move the clock, as the clock owner's publish does.
+
+        Args:
+            time: the new time, in seconds.
+        """
         self.t = time
 
     def on(self, output: str) -> list[Any]:

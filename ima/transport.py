@@ -50,7 +50,9 @@ def marker(prefix: bytes, step: int, time: float) -> bytes:
     return prefix + TIME.pack(time) + HEAD.pack(step, MARK, 0)
 
 
-def read(sock: zmq.Socket, offset: int, copy: bool, flags: int = _NOBLOCK) -> tuple[int, int, Any]:
+def read(
+    sock: zmq.Socket[bytes], offset: int, copy: bool, flags: int = _NOBLOCK
+) -> tuple[int, int, Any]:
     """One message from a socket: (step, ordinal, payload to :func:`unpack`) or, for a step
     marker, (step, MARK, time). ``flags=0`` blocks (up to the socket's receive timeout).
     Without ``copy`` every frame is read in place: the message's arrays are views on the
@@ -125,7 +127,7 @@ def _address(host: str) -> str:
 BIND_PATIENCE = 5.0  # s a restarted agent waits for its address to come free
 
 
-def bind(sock: zmq.Socket, endpoint: str, patience: float = BIND_PATIENCE) -> None:
+def bind(sock: zmq.Socket[bytes], endpoint: str, patience: float = BIND_PATIENCE) -> None:
     """Bind ``endpoint``, waiting up to ``patience`` seconds while it is still in use (the
     agent's previous process dying, or another process holding the port), then a clear error
     instead of a crash loop."""
@@ -160,7 +162,7 @@ def free_ports(host: str, n: int) -> list[int]:
             s.close()
 
 
-def connect_options(sock: zmq.Socket) -> None:
+def connect_options(sock: zmq.Socket[bytes]) -> None:
     """Quick reconnects, so a restarted publisher is found again within tens of milliseconds."""
     sock.setsockopt(zmq.RECONNECT_IVL, 20)
     sock.setsockopt(zmq.RECONNECT_IVL_MAX, 200)
@@ -174,7 +176,7 @@ class InputSocket:
     __slots__ = ("conn", "copy", "offset", "producer_index", "slot", "sock")
 
     def __init__(
-        self, conn: Connection, sock: zmq.Socket, producer_index: int, copy: bool, slot: int
+        self, conn: Connection, sock: zmq.Socket[bytes], producer_index: int, copy: bool, slot: int
     ) -> None:
         self.conn = conn
         self.slot = slot  # the input's place in the agent's declaration, a lockstep tie-break

@@ -117,7 +117,7 @@ class AgentProcess:
             curve.start(ctx)  # before the first bind: the ZAP handler must be there
         here = self.spec.host
 
-        self.pubs: dict[str, tuple[zmq.Socket, bytes]] = {}
+        self.pubs: dict[str, tuple[zmq.Socket[bytes], bytes]] = {}
         self.expected: dict[str, int] = {}
         for output in self.spec.cls.outputs:
             sock = ctx.socket(zmq.XPUB)
@@ -152,7 +152,7 @@ class AgentProcess:
             inp = InputSocket(conn, sock, index[conn.agent], True, slot)
             self.inputs.append(inp)
 
-        self.clock_sub: zmq.Socket | None = None
+        self.clock_sub: zmq.Socket[bytes] | None = None
         if self.sim and not self.is_owner:
             self.clock_sub = ctx.socket(zmq.SUB)
             connect_options(self.clock_sub)
@@ -163,13 +163,13 @@ class AgentProcess:
             else:
                 self.clock_sub.connect(clock_end)
 
-        self.service_sock: zmq.Socket | None = None
+        self.service_sock: zmq.Socket[bytes] | None = None
         if self.spec.cls.services:
             self.service_sock = ctx.socket(zmq.ROUTER)
             if curve is not None:
                 curve.serve(self.service_sock)
             bind(self.service_sock, ends[service_key(name)])
-        self._requesters: dict[str, zmq.Socket] = {}
+        self._requesters: dict[str, zmq.Socket[bytes]] = {}
 
         self.control = ctx.socket(zmq.DEALER)
         self.control.setsockopt(zmq.IDENTITY, name.encode())

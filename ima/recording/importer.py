@@ -326,7 +326,9 @@ def _check(stream: str, msgs: list[Any], robot: Robot, topic: str, said: list[st
     return msgs
 
 
-def _sweeps(readings: list[RangeReading], robot: Robot, topic: str, said: list[str]):
+def _sweeps(
+    readings: list[RangeReading], robot: Robot, topic: str, said: list[str]
+) -> list[RangeArray]:
     """``Range`` readings, one per transducer, as ring sweeps: a sweep closes when a transducer
     it already holds reads again; a transducer not heard in a sweep keeps its last reading."""
     sonar = robot.sensors.sonar

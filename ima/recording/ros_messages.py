@@ -349,4 +349,5 @@ def reader_for(stream: str, msgtype: str) -> Convert:
 
 
 def to_ima(stream: str, msgtype: str, obj: Any, log_time: float) -> Message | RangeReading:
-    return reader_for(stream, msgtype)(as_object(obj), log_time)
+    out: Message | RangeReading = reader_for(stream, msgtype)(as_object(obj), log_time)
+    return out

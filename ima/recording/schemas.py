@@ -573,7 +573,8 @@ def _generic(cls: type[Message]) -> Codec:
             for n in fields
             if n in obj
         }
-        return typing.cast(Any, cls)(header=header, **kwargs)  # a registered dataclass
+        msg: Message = typing.cast(Any, cls)(header=header, **kwargs)  # a registered dataclass
+        return msg
 
     return Codec(schema_name, schema, encode, decode)
 

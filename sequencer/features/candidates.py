@@ -152,6 +152,17 @@ def _width(value: Any, default: int) -> int:
 
 @dataclass(frozen=True)
 class Candidate:
+    """A registered candidate feature: how it is computed and what it needs.
+
+    Args:
+        name: the feature's name in feature tables and FSM guards (``laser.front``).
+        fn: ``fn(sources) -> (T,)``, one value per frame.
+        needs: the signals it reads (``laser``, ``odom``, ...).
+        circular: its period when it is an angle (360 for a compass heading), else None.
+        relative: an integrated quantity whose zero is wherever the robot started.
+        present: whether a robot's sensors give it; None: whenever its needs are there.
+    """
+
     name: str
     fn: Callable[[Sources], np.ndarray]
     needs: tuple[str, ...]
@@ -160,14 +171,27 @@ class Candidate:
     present: Callable[[SensorLayout], bool] | None = None  # None: whenever its needs are there
 
     def on(self, layout: SensorLayout) -> bool:
-        """Whether a robot of ``layout`` has what this candidate derives from."""
+        """Whether a robot of ``layout`` has what this candidate derives from.
+
+        Args:
+            layout: the robot's sensors, as the features need them.
+
+        Returns:
+            True when the candidate can be computed on that robot.
+        """
         return self.present is None or self.present(layout)
 
 
 @dataclass(frozen=True)
 class Family:
     """Candidates ``prefix0`` .. ``prefix<n-1>``, one per element of a sensor of ``count``
-    elements (a sonar ring's transducers)."""
+    elements (a sonar ring's transducers).
+
+    Args:
+        prefix: the members' common name before their index (``sonar.``).
+        count: how many members a robot of a layout has.
+        make: the candidate of member ``i``.
+    """
 
     prefix: str
     count: Callable[[SensorLayout], int]
@@ -187,9 +211,24 @@ def candidate(
     relative: bool = False,
     present: Callable[[SensorLayout], bool] | None = None,
 ) -> Callable[[Callable[[Sources], np.ndarray]], Callable[[Sources], np.ndarray]]:
-    """Register ``fn(sources) -> (T,)`` as candidate ``name``; ``circular`` is its period,
-    ``relative`` marks an integrated quantity whose zero is wherever the robot started,
-    ``present`` says whether a robot's sensors give it (always, when its needs are there)."""
+    """Register the decorated ``fn(sources) -> (T,)`` as the candidate feature ``name``::
+
+        @candidate("laser.front", needs=("laser",))
+        def laser_front(src: Sources) -> np.ndarray: ...
+
+    Args:
+        name: the feature's name in feature tables and FSM guards.
+        needs: the signals it reads.
+        circular: its period when it is an angle, else None.
+        relative: an integrated quantity whose zero is wherever the robot started.
+        present: whether a robot's sensors give it (None: whenever its needs are there).
+
+    Returns:
+        The decorator, which registers the function and returns it unchanged.
+
+    Raises:
+        ValueError: when ``name`` is registered already (on decoration).
+    """
 
     def register(fn: Callable[[Sources], np.ndarray]) -> Callable[[Sources], np.ndarray]:
         if name in _REGISTRY:
@@ -202,8 +241,19 @@ def candidate(
     return register
 
 
-def family(prefix: str, count: Callable[[SensorLayout], int], make: Callable[[int], Candidate]):
-    """Register the candidates ``prefix<i>`` for each element ``i`` a robot's sensor has."""
+def family(
+    prefix: str, count: Callable[[SensorLayout], int], make: Callable[[int], Candidate]
+) -> None:
+    """Register the candidates ``prefix<i>`` for each element ``i`` a robot's sensor has.
+
+    Args:
+        prefix: the members' common name before their index.
+        count: how many members a robot of a layout has.
+        make: the candidate of member ``i``, made when it is first looked up.
+
+    Raises:
+        ValueError: when ``prefix`` is registered already.
+    """
     if prefix in _FAMILIES:
         raise ValueError(f"candidate family '{prefix}' registered twice")
     f = Family(prefix, count, make)
@@ -212,7 +262,14 @@ def family(prefix: str, count: Callable[[SensorLayout], int], make: Callable[[in
 
 
 def lookup(name: str) -> Candidate | None:
-    """The candidate of that name, a member of a family included; None if there is none."""
+    """The candidate of that name, a member of a family included.
+
+    Args:
+        name: a feature name (``laser.front``, ``sonar.3``).
+
+    Returns:
+        The candidate, or None if there is none of that name.
+    """
     c = _REGISTRY.get(name) or _MEMBERS.get(name)
     if c is not None:
         return c
@@ -225,8 +282,15 @@ def lookup(name: str) -> Candidate | None:
 
 
 def candidates(layout: SensorLayout | None = None) -> dict[str, Candidate]:
-    """The candidates of a robot of ``layout``, in registration order; without a layout, every
-    candidate of a fixed name (families have no members without a sensor to count)."""
+    """The candidates of a robot, in registration order.
+
+    Args:
+        layout: the robot's sensors; None for every candidate of a fixed name (families have no
+            members without a sensor to count).
+
+    Returns:
+        The candidates by name.
+    """
     out: dict[str, Candidate] = {}
     for entry in _ORDER:
         if isinstance(entry, Family):
@@ -240,16 +304,44 @@ def candidates(layout: SensorLayout | None = None) -> dict[str, Candidate]:
 
 
 def is_candidate(name: str) -> bool:
+    """Whether ``name`` is a registered candidate.
+
+    Args:
+        name: a feature name.
+
+    Returns:
+        True for a candidate or a family member.
+    """
     return lookup(name) is not None
 
 
 def period_of(name: str) -> float | None:
-    """The circular period of a registered candidate (None for a linear one)."""
+    """The circular period of a registered candidate.
+
+    Args:
+        name: a registered feature name.
+
+    Returns:
+        Its period, or None for a linear one.
+
+    Raises:
+        KeyError: for a name that is no candidate.
+    """
     return _get(name).circular
 
 
 def is_relative(name: str) -> bool:
-    """Whether a registered candidate is relative (guarded only as a change since entry)."""
+    """Whether a registered candidate is relative (guarded only as a change since entry).
+
+    Args:
+        name: a registered feature name.
+
+    Returns:
+        True for an integrated quantity whose zero is wherever the robot started.
+
+    Raises:
+        KeyError: for a name that is no candidate.
+    """
     return _get(name).relative
 
 

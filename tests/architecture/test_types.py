@@ -1,4 +1,5 @@
-"""The packages type-check: mypy over the files ``[tool.mypy]`` in ``pyproject.toml`` names.
+"""The packages type-check: mypy over the files ``[tool.mypy]`` in ``pyproject.toml`` names, and
+``ima/`` under ``--strict``.
 
 Slow (a cold mypy run reads numpy's and OpenCV's stubs), so it runs in the marked suite and in
 CI. A second case shows the check can fail: a module with a wrong annotation is reported.
@@ -23,6 +24,21 @@ def _mypy(*args: str) -> tuple[str, int]:
 def test_the_packages_type_check() -> None:
     report, code = _mypy(*(str(ROOT / p) for p in _configured()))
     assert code == 0, report
+
+
+def test_the_framework_is_clean_under_strict() -> None:
+    """``ima/``, what every agent and command builds on, passes ``mypy --strict``."""
+    report, code = _mypy("--strict", str(ROOT / "ima"))
+    assert code == 0, report
+
+
+def test_strict_refuses_what_the_default_lets_through(tmp_path: Path) -> None:
+    loose = tmp_path / "loose.py"
+    loose.write_text("import json\n\ndef parse(text: str) -> dict[str, int]:\n"
+                     "    return json.loads(text)\n")  # fmt: skip
+    assert _mypy(str(loose))[1] == 0
+    report, code = _mypy("--strict", str(loose))
+    assert code == 1 and "no-any-return" in report, report
 
 
 def test_a_wrong_annotation_is_reported(tmp_path: Path) -> None:
