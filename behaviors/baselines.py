@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ima.geometry import arclength
+from ima.geometry import arclength, to_body
 
 # --- the two baseline controllers -----------------------------------------------------------
 
@@ -67,9 +67,7 @@ def pure_pursuit(
         # past the end of the path: aim at the goal itself, slowing within the last lookahead
     else:
         tx, ty = xy[j]
-    dx, dy = tx - x, ty - y
-    c, sn = math.cos(theta), math.sin(theta)
-    lx, ly = c * dx + sn * dy, -sn * dx + c * dy
+    lx, ly = to_body((x, y, theta), (tx, ty))
     dist2 = lx * lx + ly * ly
     v = float(np.clip(abs(speeds[progress]), p.min_v, p.max_v))
     remaining = math.hypot(goal[0] - x, goal[1] - y)

@@ -55,6 +55,7 @@ from behaviors.keep_distance import Track, follow_cap, objects, update_tracks
 from behaviors.perception import Perception
 from ima.config import ParamError
 from ima.errors import ImaError
+from ima.geometry import angle_diff, to_body, to_world
 
 
 @dataclass(frozen=True)
@@ -157,9 +158,7 @@ def attraction(perception: Perception, params: FieldParams) -> tuple[np.ndarray,
     if perception.odom is None:
         raise ImaError("a goal point needs odometry in the perception", key="goal_x")
     x, y, theta = perception.odom
-    dx, dy = params.goal_x - x, params.goal_y - y  # type: ignore[operator]
-    c, s = math.cos(theta), math.sin(theta)
-    g = np.array([c * dx + s * dy, -s * dx + c * dy])
+    g = np.array(to_body((x, y, theta), (params.goal_x, params.goal_y)), dtype=float)
     dist = float(np.hypot(*g))
     if dist == 0.0:
         return np.zeros(2), 0.0
@@ -329,7 +328,7 @@ def _schemas(
         heading = perception.odom[2] if perception.odom is not None else None
         turned = state.turned
         if heading is not None and state.heading is not None:
-            turned += math.remainder(heading - state.heading, 2.0 * math.pi)
+            turned += angle_diff(heading, state.heading)
         circled = abs(turned) > params.max_turn
         timed_out = steps >= params.escape_steps
         if not (done or timed_out or lost or circled):
@@ -365,15 +364,11 @@ def _schemas(
 
 
 def _to_odom(points: np.ndarray, odom: tuple[float, float, float]) -> np.ndarray:
-    x, y, theta = odom
-    c, s = math.cos(theta), math.sin(theta)
-    return points @ np.array([[c, s], [-s, c]]) + (x, y)
+    return np.asarray(to_world(odom, np.asarray(points, dtype=float).reshape(-1, 2)))
 
 
 def _from_odom(points: np.ndarray, odom: tuple[float, float, float]) -> np.ndarray:
-    x, y, theta = odom
-    c, s = math.cos(theta), math.sin(theta)
-    return (points - (x, y)) @ np.array([[c, -s], [s, c]])
+    return np.asarray(to_body(odom, np.asarray(points, dtype=float).reshape(-1, 2)))
 
 
 def _clear_toward(points: np.ndarray, goal: np.ndarray, params: FieldParams) -> bool:

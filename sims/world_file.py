@@ -20,6 +20,7 @@ from pydantic import Field
 from ima.config import KeyPath, Located, read_yaml, validate
 from ima.config.types import Distance, Fraction, NonNegative, Positive
 from ima.errors import ImaError
+from ima.geometry import to_world
 from sims.lighting import Lighting, LightZone
 from sims.world import MATERIALS, Anomaly, GroundArea, PersonSpec, Post, Route, Wall, World
 
@@ -322,9 +323,8 @@ def _box(doc: Located, b: _Box, path: KeyPath) -> list[Wall]:
 
 def box_corners(x: float, y: float, width: float, height: float, angle: float) -> np.ndarray:
     """Corners (4, 2) of a ``width`` (along its x) by ``height`` box centred at (x, y)."""
-    c, s = math.cos(angle), math.sin(angle)
     half = np.array([[-width, -height], [width, -height], [width, height], [-width, height]]) / 2
-    return half @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+    return np.asarray(to_world((x, y, angle), half))
 
 
 def _lighting(name: str, d: _Lighting) -> Lighting:

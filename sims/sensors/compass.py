@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ima.geometry import wrap_degrees
 from sims.world import Anomaly
 
 NOISE_DEG = 0.3
@@ -22,7 +23,7 @@ RESOLUTION_DEG = 0.1
 
 def true_heading_deg(theta: float) -> float:
     """Compass heading of world angle ``theta`` without disturbance."""
-    return (90.0 - math.degrees(theta)) % 360.0
+    return wrap_degrees(90.0 - math.degrees(theta))
 
 
 def deflection(anomalies: Sequence[Anomaly], x: float, y: float) -> float:
@@ -47,4 +48,4 @@ class Compass:
         deg = true_heading_deg(theta) + math.degrees(deflection(self.anomalies, x, y))
         deg += self.noise_deg * float(self.rng.standard_normal())
         deg = round(deg / RESOLUTION_DEG) * RESOLUTION_DEG
-        return deg % 360.0
+        return wrap_degrees(deg)
