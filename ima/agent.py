@@ -8,6 +8,7 @@ sees a socket, so its logic can be tested with plain calls.
 
 from __future__ import annotations
 
+import builtins
 import copy
 import dataclasses
 import enum
@@ -16,7 +17,7 @@ import operator
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal, Protocol
+from typing import Any, ClassVar, Generic, Literal, Protocol
 
 from ima.errors import ImaError
 from ima.messages import Clock, Header, M, Message, shape_problem
@@ -36,15 +37,25 @@ class AgentKind(enum.Enum):
 
 
 @dataclass(frozen=True, slots=True)
-class Input:
+class Input(Generic[M]):
     """A declared input: its message type and how a backlog is handled.
 
     ``latest`` keeps only the newest message (a camera frame, a scan for a reflex); ``queue`` is a
     bounded FIFO of ``depth`` messages for consumers that need every one (the recorder).
-    ``Input(Message)`` accepts any message type.
+    ``Input(LaserScan)`` is an ``Input[LaserScan]`` to the type checker; ``Input(Message)``
+    accepts any message type.
+
+    Args:
+        type: the message class this input takes.
+        policy: ``"latest"`` or ``"queue"``.
+        depth: how many messages a queue holds (0: 1 for latest, 1000 for a queue).
+        required: the graph refuses to start when nothing is wired to it.
+
+    Raises:
+        ValueError: for a policy other than ``"latest"`` or ``"queue"``.
     """
 
-    type: type[Message] = Message
+    type: builtins.type[M] = Message  # type: ignore[assignment]
     policy: Policy = "latest"
     depth: int = 0
     required: bool = False
@@ -57,20 +68,70 @@ class Input:
 
 
 class Port(Protocol):
-    """What a runner gives an agent: sending, time, queries and the stop request."""
+    """What a runner gives an agent: sending, time, queries and the stop request.
 
-    def send(self, output: str, msg: Message) -> None: ...
-    def now(self) -> float: ...
-    def request(self, address: str, msg: Message, timeout: float) -> Message: ...
-    def stop_graph(self, reason: str, code: str | None = None) -> None: ...
-    def advance(self, time: float) -> None: ...
+    A port may also have ``attach(agent)``, called once from :class:`Agent`'s constructor, when
+    it feeds the agent itself (:class:`ima.testing.TestPort` does); a runner's port need not.
+    """
+
+    def send(self, output: str, msg: Message) -> None:
+        """Send a message the agent published.
+
+        Args:
+            output: the agent's declared output.
+            msg: the message, already stamped.
+        """
+
+    def now(self) -> float:
+        """The graph clock.
+
+        Returns:
+            Seconds: wall time, or the simulator's time.
+        """
+
+    def request(self, address: str, msg: Message, timeout: float) -> Message:
+        """Ask a service and wait for its answer.
+
+        Args:
+            address: ``agent/service``.
+            msg: the question.
+            timeout: seconds to wait.
+
+        Returns:
+            The answer.
+        """
+
+    def stop_graph(self, reason: str, code: str | None = None) -> None:
+        """Ask the runner to end the graph cleanly.
+
+        Args:
+            reason: what a person reads.
+            code: what a program tests (checked by :func:`ima.stop.check_code`).
+        """
+
+    def advance(self, time: float) -> None:
+        """Move the graph clock (the clock owner's publish of a Clock does).
+
+        Args:
+            time: the new graph time, in seconds.
+        """
 
 
 class Agent:
-    """Base class of every agent; subclasses override the lifecycle hooks they need."""
+    """Base class of every agent; subclasses override the lifecycle hooks they need.
+
+    A subclass declares ``inputs``, ``outputs``, ``services`` and a ``Params`` dataclass, and
+    handles input ``x`` in ``on_x(msg)`` (or every input in ``on_input(name, msg)``).
+
+    Args:
+        name: the agent's name in its graph (the source of what it publishes).
+        params: an instance of its ``Params``, validated by the graph loader.
+        port: what moves its messages and tells the time: a runner's, or a
+            :class:`ima.testing.TestPort` in a unit test.
+    """
 
     kind: ClassVar[AgentKind] = AgentKind.BEHAVIOR
-    inputs: ClassVar[dict[str, Input]] = {}
+    inputs: ClassVar[dict[str, Input[Any]]] = {}
     outputs: ClassVar[dict[str, type[Message]]] = {}
     services: ClassVar[dict[str, str]] = {}
     # the input that moves the wheels (a base's ``cmd``): every path to it must pass a gate
@@ -114,6 +175,9 @@ class Agent:
             if method is None and generic is not None:
                 method = _bind_generic(generic, n)
             self._handlers[n] = method if method is not None else _ignore
+        attach = getattr(port, "attach", None)
+        if attach is not None:  # a port that feeds its agent (a test's) learns whom
+            attach(self)
 
     # --- lifecycle hooks --------------------------------------------------------------------
     def setup(self) -> None:
@@ -127,7 +191,18 @@ class Agent:
 
     # --- what an agent may call -------------------------------------------------------------
     def publish(self, output: str, msg: Message) -> None:
-        """Send ``msg`` on ``output``, stamped by the graph clock with the next sequence number."""
+        """Send ``msg`` on ``output``, stamped by the graph clock with the next sequence number.
+
+        A message published once already is copied before it is stamped, so one kept by a
+        receiver never changes under it.
+
+        Args:
+            output: one of the agent's declared ``outputs``.
+            msg: a message of the output's declared type.
+
+        Raises:
+            ImaError: for an undeclared output, or a message of another type than declared.
+        """
         try:
             seq = self._seq[output]
         except KeyError:
@@ -150,13 +225,24 @@ class Agent:
         self._port.send(output, msg)
 
     def last(self, name: str, cls: type[M]) -> M | None:
-        """The newest message on input ``name`` if it is a ``cls`` (None before the first, or
-        for another type): ``self.last("laser", LaserScan)`` is typed for the checker."""
+        """The newest message on an input, typed for the checker.
+
+        Args:
+            name: one of the agent's declared ``inputs``.
+            cls: the type expected: ``self.last("laser", LaserScan)`` is a ``LaserScan | None``.
+
+        Returns:
+            The newest message, or None before the first or when it is of another type.
+        """
         msg = self.latest.get(name)
         return msg if isinstance(msg, cls) else None
 
     def now(self) -> float:
-        """The graph clock: wall time, or the simulator's time."""
+        """The graph clock.
+
+        Returns:
+            Seconds: wall time, or the simulator's time.
+        """
         return self._port.now()
 
     def monotonic(self) -> float:
@@ -165,7 +251,19 @@ class Agent:
         return self._monotonic()
 
     def request(self, address: str, msg: Message, timeout: float = 1.0) -> Message:
-        """Ask ``agent/service`` and wait for its answer (raises ImaError on timeout)."""
+        """Ask another agent's service and wait for its answer.
+
+        Args:
+            address: ``agent/service``.
+            msg: the question.
+            timeout: seconds to wait.
+
+        Returns:
+            The answer.
+
+        Raises:
+            ImaError: on a timeout or an unknown service (raised by the runner's port).
+        """
         return self._port.request(address, msg, timeout)
 
     def stop_graph(self, reason: str, code: str | None = None) -> None:
