@@ -77,14 +77,20 @@ def features() -> tuple[FeaturesAgent, TestPort]:
     ids=["short-laser", "laser-2d", "short-imu", "4-channel-frame", "sonar-lengths"],
 )
 def test_the_features_agent_drops_a_malformed_message_counts_it_logs_once_and_lives_on(
-    name: str, msg: object, caplog: pytest.LogCaptureFixture
+    name: str, msg: object
 ) -> None:
     agent, port = features()
-    with caplog.at_level(logging.WARNING):
-        for _ in range(3):
-            agent._deliver(name, msg)  # type: ignore[arg-type]
+    records: list[logging.LogRecord] = []
+    handler = logging.Handler()
+    handler.emit = records.append  # type: ignore[method-assign]
+    agent.log = logging.getLogger(f"features-under-test-{name}")  # whatever logging says
+    agent.log.disabled, agent.log.propagate = False, False
+    agent.log.setLevel(logging.WARNING)
+    agent.log.addHandler(handler)
+    for _ in range(3):
+        agent._deliver(name, msg)  # type: ignore[arg-type]
     assert agent.bad_messages[name] == 3 and name not in agent.latest
-    assert sum("malformed" in r.message for r in caplog.records) == 1
+    assert sum("malformed" in r.getMessage() for r in records) == 1
     agent.tick()  # nothing good heard: nothing published, and no crash
     assert port.on("features") == []
 
