@@ -247,7 +247,11 @@ class Agent:
 
     def monotonic(self) -> float:
         """A clock that never goes back, for freshness by receipt: ``time.monotonic`` under a
-        wall clock, the graph clock itself in simulation (where it is deterministic)."""
+        wall clock, the graph clock itself in simulation (where it is deterministic).
+
+        Returns:
+            Seconds on that clock.
+        """
         return self._monotonic()
 
     def request(self, address: str, msg: Message, timeout: float = 1.0) -> Message:
@@ -279,9 +283,18 @@ class Agent:
             self._port.stop_graph(reason, check_code(code))
 
     def check(self, name: str, msg: Message) -> str | None:
-        """Why a message on input ``name`` is malformed and must be dropped (``None``: it is
-        not). The default checks the arrays' shapes (:func:`ima.messages.shape_problem`); an
-        agent that knows more (the robot's beam count) extends it."""
+        """Why a message on an input is malformed and must be dropped.
+
+        The default checks the arrays' shapes (:func:`ima.messages.shape_problem`); an agent
+        that knows more (the robot's beam count) extends it.
+
+        Args:
+            name: the input it arrived on.
+            msg: the message.
+
+        Returns:
+            What is wrong with it, or ``None`` when nothing is.
+        """
         return shape_problem(msg)
 
     # --- called by runners ------------------------------------------------------------------

@@ -71,9 +71,9 @@ def feed(agent: DriveAgent, port: TestPort, t: float, **over: Any) -> tuple[floa
     if isinstance(port, ClockPort):
         port.mono += t - port.t
     port.t = t
-    agent._deliver("laser", over.get("laser", scan(t)))
-    agent._deliver("sonar", over.get("sonar", sweep(t)))
-    agent._deliver("auto", over.get("auto", Twist(Header(t, 0, "seq"), 0.4, 0.0)))
+    port.deliver("laser", over.get("laser", scan(t)))
+    port.deliver("sonar", over.get("sonar", sweep(t)))
+    port.deliver("auto", over.get("auto", Twist(Header(t, 0, "seq"), 0.4, 0.0)))
     agent.tick()
     return port.on("cmd")[-1].v, port.on("status")[-1].data
 
@@ -108,7 +108,7 @@ def test_after_a_nan_stamped_scan_a_dead_sensor_still_stops_the_base() -> None:
     # then both range sensors die: only commands come
     for t in np.arange(0.3, 3.0, 0.05):
         port.t = float(t)
-        agent._deliver("auto", Twist(Header(float(t), 0, "seq"), 0.4, 0.0))
+        port.deliver("auto", Twist(Header(float(t), 0, "seq"), 0.4, 0.0))
         agent.tick()
         if t > 0.2 + agent.sensor_timeout + 1e-9:
             assert port.on("cmd")[-1].v == 0.0
@@ -126,8 +126,8 @@ def test_a_command_stamped_nan_inf_or_far_future_never_keeps_the_base_driving(
     # the sender then falls silent: the base stops within the deadman of the last good one
     for t in (0.2, 0.4, 0.55, 0.7):
         port.t = t
-        agent._deliver("laser", scan(t))
-        agent._deliver("sonar", sweep(t))
+        port.deliver("laser", scan(t))
+        port.deliver("sonar", sweep(t))
         agent.tick()
         # NaN or inf poisons the layer (stopped at once); a future stamp is refused, and the
         # last good command lives out its timeout, no longer
@@ -144,8 +144,8 @@ def test_a_wall_clock_stepped_back_does_not_stretch_the_deadman() -> None:
     for k in range(1, 20):
         port.mono = last_mono + 0.05 * k
         port.t += 0.05
-        agent._deliver("laser", scan(port.t))
-        agent._deliver("sonar", sweep(port.t))
+        port.deliver("laser", scan(port.t))
+        port.deliver("sonar", sweep(port.t))
         agent.tick()
         if port.mono - last_mono > agent.params.timeout + 1e-9:  # (scans going back are
             assert port.on("cmd")[-1].v == 0.0  # stale too: it stops sooner, never later)
@@ -155,7 +155,7 @@ def test_a_backward_stamp_on_a_command_is_refused_not_held() -> None:
     agent, port = drive()
     feed(agent, port, 1.0)
     port.t = 1.05
-    agent._deliver("auto", Twist(Header(0.9, 1, "seq"), 0.1, 0.0))
+    port.deliver("auto", Twist(Header(0.9, 1, "seq"), 0.1, 0.0))
     assert agent.last_rejection is not None and "back" in agent.last_rejection["reason"]
 
 
@@ -210,8 +210,8 @@ def test_the_same_scan_while_the_base_stands_still_is_not_frozen() -> None:
     for k in range(12):
         t = 0.1 * k
         port.t = t
-        agent._deliver("laser", scan(t, still.ranges))
-        agent._deliver("sonar", sweep(t))
+        port.deliver("laser", scan(t, still.ranges))
+        port.deliver("sonar", sweep(t))
         agent.tick()  # no command: the base stands
     assert port.on("status")[-1].data["blind"] == {}
 
@@ -245,11 +245,11 @@ def test_one_hertz_teleop_holds_the_route_off_and_stops_between_its_messages() -
     for k in range(0, 120):  # 6 s at 20 Hz; the route's command every tick
         t = round(0.05 * k, 3)
         port.t = t
-        agent._deliver("laser", scan(t))
-        agent._deliver("sonar", sweep(t))
-        agent._deliver("auto", Twist(Header(t, 0, "seq"), 0.4, 0.0))
+        port.deliver("laser", scan(t))
+        port.deliver("sonar", sweep(t))
+        port.deliver("auto", Twist(Header(t, 0, "seq"), 0.4, 0.0))
         if k % 20 == 0 and t <= 2.0:  # a person's Twist at 1 Hz: 0 s, 1 s, 2 s
-            agent._deliver("teleop", Twist(Header(t, 0, "panel"), 0.2, 0.1))
+            port.deliver("teleop", Twist(Header(t, 0, "panel"), 0.2, 0.1))
         agent.tick()
         sent.append((t, port.on("cmd")[-1].v, port.on("status")[-1].data["halt"]))
     for t, v, halt in sent:

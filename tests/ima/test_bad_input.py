@@ -88,7 +88,7 @@ def test_the_features_agent_drops_a_malformed_message_counts_it_logs_once_and_li
     agent.log.setLevel(logging.WARNING)
     agent.log.addHandler(handler)
     for _ in range(3):
-        agent._deliver(name, msg)  # type: ignore[arg-type]
+        port.deliver(name, msg)  # type: ignore[arg-type]
     assert agent.bad_messages[name] == 3 and name not in agent.latest
     assert sum("malformed" in r.getMessage() for r in records) == 1
     agent.tick()  # nothing good heard: nothing published, and no crash
@@ -96,7 +96,7 @@ def test_the_features_agent_drops_a_malformed_message_counts_it_logs_once_and_li
 
 
 def test_an_agent_counts_its_producer_starting_again() -> None:
-    agent, _ = features()
+    agent, port = features()
     for seq in (0, 1, 2, 0, 1):  # the producer restarted after seq 2
-        agent._deliver("dmu", Dmu(Header(0.1 * seq, seq, "sim"), np.zeros(15)))
+        port.deliver("dmu", Dmu(Header(0.1 * seq, seq, "sim"), np.zeros(15)))
     assert agent.producer_restarts["dmu"] == 1 and agent.producer_restarts["laser"] == 0
