@@ -18,6 +18,9 @@ with a person's variation on top. The model is a person watching the robot and p
   onset error, hold a sustained turn rate, and release it when the heading looks right, early
   (under-steer) or late (over-steer) by a trial's own error; corrections follow.
 - **The end**: slow down and press stop near the target; the stop is the last event.
+- **A robot that stopped**: when the reflexes hold the robot still just short of a corner (a
+  wall ahead in a narrow corridor) while the operator still drives forward, the operator
+  begins the turn there rather than wait for the robot to reach a point it cannot.
 
 Corners sharper than :data:`MIN_TURN_ANGLE` are turned; gentler bends are followed by corrections
 alone, as a person would. All randomness is drawn from ``np.random.default_rng(seed)``, so a seed
@@ -43,6 +46,8 @@ MIN_TURN_ANGLE = math.radians(25.0)
 MAX_TURN_ANGLE = math.radians(150.0)  # sharper corners are planned as this one (tan blows up)
 LOOK_PERIOD = 0.2  # s between two glances, each with its own perception error
 MOTION_WINDOW = 0.5  # s over which the operator judges speed and turn rate
+STALL_TIME = 1.5  # s of a robot standing still though driven forward before the operator acts
+STALL_REACH = 0.75  # m: a robot stopped this far short of its turn's onset is turned there
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,6 +151,7 @@ class ScriptedOperator:
         self._next_correction = -math.inf
         self._next_fidget = math.inf
         self._t_last = -math.inf
+        self._still_since: float | None = None
         self._events: list[KeyPress] = []
 
     def _draw_speeds(self, max_v: float, max_omega: float) -> None:
@@ -265,6 +271,17 @@ class ScriptedOperator:
         dt = t1 - t0
         return float(np.hypot(*(p1[:2] - p0[:2]))) / dt, wrap(p1[2] - p0[2]) / dt
 
+    def _held_still(self, t: float) -> bool:
+        """Whether the robot has stood still for :data:`STALL_TIME` though driven forward."""
+        v, _ = self._seen_motion()
+        moving = v >= 0.2 * self._v_step or self._kv <= 0 or self._kw != 0
+        if moving or len(self._seen) < 2:
+            self._still_since = None
+            return False
+        if self._still_since is None:
+            self._still_since = t
+        return t - self._still_since >= STALL_TIME
+
     def _decide(self, t: float, seen: np.ndarray) -> None:
         route, k, xy = self.route, self._leg, seen[:2]
         if self._phase == "turn":
@@ -290,8 +307,10 @@ class ScriptedOperator:
             near_end = to_go <= self.style.approach_distance
             self._want_kv = self._approach_kv if near_end else self._cruise_kv
         elif self._turns[k]:
-            if to_go <= self._onset[k]:
+            held = self._held_still(t) and to_go <= self._onset[k] + STALL_REACH
+            if to_go <= self._onset[k] or held:
                 self._phase = "turn"
+                self._still_since = None
                 self._tap_end = None
                 self._want_kv = self._turn_kv
                 self._want_kw = int(math.copysign(self._turn_kw, route.corner_angles[k]))

@@ -24,7 +24,7 @@ ground:
     - {polygon: [[14.8, -13.2], [33, -13.2], [33, -10.8], [14.8, -10.8]], colour: [178, 164, 138]}
     - {polygon: [[9.4, -4.5], [10.6, -4.5], [10.6, 5], [9.4, 5]], colour: [150, 130, 100]}
     - {polygon: [[12, -8.6], [20, -8.6], [20, -7.4], [12, -7.4]], colour: [150, 130, 100]}
-    - {polygon: [[25.4, -17], [26.6, -17], [26.6, -8], [25.4, -8]], colour: [150, 130, 100]}
+    - {polygon: [[20.9, -17], [22.1, -17], [22.1, -8], [20.9, -8]], colour: [150, 130, 100]}
 
 walls:
   - label: hedge, left of the path and round the first turn
@@ -40,7 +40,7 @@ walls:
     colour: [52, 98, 44]
     height: 1.1
     openings:
-      - {at: 11.6, width: 1.2}               # the footpath crossing at x = 26
+      - {at: 7.1, width: 1.2}                # the footpath crossing at x = 21.5
   - label: library
     points: [[-6.0, -5.0], [8.0, -5.0], [8.0, -20.0], [-6.0, -20.0]]
     material: brick
@@ -54,7 +54,7 @@ posts:
   - {at: [12.0, -2.8], radius: 0.3, label: tree}
   - {at: [13.5, -9.5], radius: 0.35, label: tree}
   - {at: [19.5, -9.6], radius: 0.3, label: tree}
-  - {at: [21.5, -10.0], radius: 0.3, label: tree}
+  - {at: [24.5, -9.8], radius: 0.3, label: tree}
   - {at: [28.5, -9.6], radius: 0.35, label: tree}
   - {at: [8.0, -1.8], radius: 0.1, material: metal, height: 4.0, label: lamp post}
   - {at: [14.2, -4.0], radius: 0.1, material: metal, height: 4.0, label: lamp post}
@@ -78,7 +78,7 @@ lightings:
 people:
   - {path: [[10.0, -4.5], [10.0, 5.0]], speed: 0.9, colour: [170, 50, 50]}
   - {path: [[12.0, -8.0], [19.6, -8.0]], speed: 0.8, colour: [40, 60, 140]}
-  - {path: [[26.0, -17.0], [26.0, -8.0]], speed: 1.0, colour: [60, 120, 60]}
+  - {path: [[21.5, -17.0], [21.5, -8.0]], speed: 1.0, colour: [60, 120, 60]}
 
 routes:
   hedge_path:

@@ -434,3 +434,30 @@ def test_fgh3_route3_turns_right_in_the_simulator():
     assert op.done and np.hypot(*(path[-1] - route.target)) < 0.5
     turns = [e for e in op.events if e.key == "right" and e.omega <= -TURN]
     assert turns and not [e for e in op.events if e.key == "left" and e.omega >= TURN]
+
+
+def _held(style, wall: float, t_max: float = 200.0) -> tuple[ScriptedOperator, np.ndarray]:
+    """Drive l_route(1) on a unicycle whose reflexes stop it going forward past x = wall while
+    it faces the corner's wall (turning on the spot stays allowed), as a 1 m maze does."""
+    wp, target = l_route(1)
+    op = ScriptedOperator(wp, target, style, seed=0)
+    pose, t, path = np.array([0.0, 0.0, 0.0]), 0.0, []
+    while t < t_max and not op.done:
+        v, w = op.command(t, pose)
+        if pose[0] >= wall and math.cos(pose[2]) > 0.5:
+            v = 0.0
+        pose = pose + DT * np.array([v * math.cos(pose[2]), v * math.sin(pose[2]), w])
+        path.append(pose.copy())
+        t += DT
+    return op, np.array(path)
+
+
+def test_a_robot_held_short_of_its_corner_is_turned_there():
+    late = replace(get_style("careful"), name="late", turn_onset_bias=-1.0)  # onset at 0.05 m
+    op, path = _held(late, wall=9.6)
+    assert op.done and np.hypot(*(path[-1, :2] - (10.0, 8.0))) < 0.5
+    turned = path[np.argmax(path[:, 2] > 0.3)]
+    assert 9.5 <= turned[0] <= 9.62  # the turn began where the robot was held
+    # held farther back than the operator's reach, they do not turn into the wall early
+    op, path = _held(late, wall=8.5, t_max=60.0)
+    assert not op.done and path[:, 2].max() < 0.05
