@@ -117,7 +117,8 @@ def _keep(out: Path, results: dict[str, Any]) -> None:
 
 def _header(quick: bool, seconds: float) -> str:
     mode = "quick smoke run (trial counts shrunk; figures not comparable)" if quick else "full run"
-    return f"{mode}, {seconds:.0f} s of wall time. Simulated Scooter; thesis figures from Ch. VIII."
+    robots = "Simulated Scooter (in the maze, a TurtleBot 3)"
+    return f"{mode}, {seconds:.0f} s of wall time. {robots}; thesis figures from Ch. VIII."
 
 
 def _run(args: argparse.Namespace) -> int:
