@@ -37,10 +37,11 @@ OPERATORS = ("careful", "hasty", "jerky", "joystick")
 SUCCESS = re.compile(r"^learned\s+(\d+)/(\d+)", re.MULTILINE)
 
 
-def ima(*args: str) -> str:
+def ima(*args: str, ok: tuple[int, ...] = (0,)) -> str:
+    """Run an ima command; its output (``ok``: the exit codes that are not a failure)."""
     out = subprocess.run(["ima", *args], capture_output=True, text=True, check=False)
-    if out.returncode != 0:
-        raise SystemExit(f"ima {' '.join(args)} failed:\n{out.stderr[-2000:]}")
+    if out.returncode not in ok:
+        raise SystemExit(f"ima {' '.join(args)} failed:\n{(out.stdout + out.stderr)[-2000:]}")
     return out.stdout
 
 
@@ -65,7 +66,8 @@ def run_case(
     else:
         fsm = str(model / "fsm.yaml")
         text = ima("evaluate", "--world", world, "--route", route, "--fsm", fsm,
-                   "--trials", str(evals), "--policy", "learned", "--robot", robot)  # fmt: skip
+                   "--trials", str(evals), "--policy", "learned", "--robot", robot,
+                   ok=(0, 1))  # fmt: skip
         m = SUCCESS.search(text)
         if m is None:
             raise SystemExit(f"no success line in the evaluation of {case.name}:\n{text[-2000:]}")
