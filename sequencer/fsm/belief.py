@@ -10,8 +10,9 @@ a probability for every cell of every leg, and one for ``done`` (past the route'
   mean, and odometry's increment moves the mass along it; what passes its end begins the next
   leg. The place spreads as it goes, as a random walk whose spread at the leg's end is the
   leg's s.d. (the demonstrations', floored for slip and changed geometry). A small share of the
-  mass is spread over the whole chain every step, so the belief can recover from any mistake, a
-  corner turned by the behaviour early included.
+  mass near each leg's end goes on into the next leg every step, so the belief recovers when the
+  behaviour carries the robot through an event early (a corner turned by the corridor
+  following), and a tiny share is spread over the whole chain (a robot picked up and put down).
 - **Observation** (:meth:`ChainBelief.observe`): each cell expects the exemplar's features and
   yaw at its place (the FSM file's ``profile``, interpolated), with the trials' spread as noise.
   Each feature is a robust likelihood (a Gaussian with a floor, so a person occluding the laser
@@ -35,11 +36,12 @@ import numpy as np
 from ima.geometry import wrap
 
 FLOOR = 0.1  # a feature's likelihood floor: how much one outlying feature can cost, at most
-HEADING_FLOOR = 1e-4  # the yaw's: it is the most reliable evidence of all
+HEADING_FLOOR = 1e-1  # the yaw's: it is the most reliable evidence of all
 HEADING_NOISE = 0.35  # rad, the yaw's noise about the trials' mean (a wander, a heading error)
 TEMPER = 0.5  # successive samples are not independent: each counts for this much
 FEATURES_IN_FULL = 100  # beyond this many live features, their sum is scaled down to this many
-KIDNAP = 2e-4  # the share of the mass spread over the whole chain every step
+KIDNAP = 1e-6  # the share of the mass spread over the whole chain every step (picked up)
+JUMP = 2e-3  # the share of a leg's late mass that goes on into the next leg every step
 SPREAD_FLOOR = 0.1  # of a feature's range along the route: the least noise it is given
 RESOLUTION = {"m": 0.05, "rad": 0.03, "s": 0.2}  # cell sizes
 MAX_CELLS = 600
@@ -90,6 +92,13 @@ def leg_grid(mean: float, unit: Unit) -> np.ndarray:
     """Cell centres from the leg's start (0) to its end (its mean length)."""
     n = int(min(MAX_CELLS, max(10, math.ceil(mean / RESOLUTION[unit]) + 1)))
     return np.linspace(0.0, max(mean, 1e-6), n)
+
+
+def reach(leg: Leg) -> float:
+    """How far before a leg's end the robot's behaviour may carry it into the next leg."""
+    if leg.unit == Unit.METRES:
+        return max(1.5, 0.25 * leg.mean)
+    return 0.5 * leg.mean
 
 
 def interpolate(
@@ -220,11 +229,31 @@ class ChainBelief:
             self.mass[k] = m
         if spill is not None:
             self.done += float(spill.sum())
+        self._jump()
         k = self.kidnap
         for i, u in enumerate(self._uniform):
             self.mass[i] = (1 - k) * self.mass[i] + k * u
         self.done *= 1 - k
         self._normalise()
+
+    def _jump(self) -> None:
+        """A share :data:`JUMP` of the mass near each leg's end (within its :func:`reach`) goes
+        on into the first half of the next leg: the robot's own behaviour may carry it through
+        an event early (a corridor follower turning a corner by itself), but not from anywhere,
+        so a swerve round a person in the middle of a straight is never taken for the turn."""
+        moved: list[float] = []
+        for g, m in zip(self.legs, self.mass, strict=True):
+            late = g.cells >= g.mean - reach(g)
+            share = JUMP * float(m[late].sum())
+            m[late] *= 1 - JUMP
+            moved.append(share)
+        for k, share in enumerate(moved):
+            if k + 1 < len(self.legs):
+                nxt = self.legs[k + 1]
+                early = (nxt.cells <= 0.5 * nxt.mean + 1e-9).astype(float)
+                self.mass[k + 1] += share * early / early.sum()
+            else:
+                self.done += share
 
     def observe(self, x: np.ndarray, yaw: float | None = None) -> float:
         """Weigh the belief by how well every cell explains the live features ``x`` (F,), NaN
