@@ -36,7 +36,7 @@ import numpy as np
 from ima.geometry import wrap
 
 FLOOR = 0.1  # a feature's likelihood floor: how much one outlying feature can cost, at most
-HEADING_FLOOR = 1e-1  # the yaw's: it is the most reliable evidence of all
+HEADING_FLOOR = 1e-2  # the yaw's: it is the most reliable evidence of all
 HEADING_NOISE = 0.35  # rad, the yaw's noise about the trials' mean (a wander, a heading error)
 TEMPER = 0.5  # successive samples are not independent: each counts for this much
 FEATURES_IN_FULL = 100  # beyond this many live features, their sum is scaled down to this many
