@@ -164,8 +164,6 @@ class SequencerAgent(Agent):
         self._last_xy: tuple[float, float] | None = None
         self._ended = False
         self.recovery = TurnRecovery(RecoveryParams())
-        self._asked = 0.0  # rad asked of the base since the last features sample
-        self._last_tick: float | None = None
 
     def load_fsm(self, msg: Message) -> Status:
         """Service: load another FSM file into the running graph and start its route."""
@@ -240,8 +238,7 @@ class SequencerAgent(Agent):
                 self._begin(sample, yaw)
             before = rt.state
             if isinstance(rt, FilterRuntime):
-                asked, self._asked = self._asked, 0.0
-                event = rt.update(sample, self._distance, self.now(), yaw=yaw, commanded=asked)
+                event = rt.update(sample, self._distance, self.now(), yaw=yaw)
             else:
                 event = rt.update(sample, self._distance, self.now())
             if event is not None:
@@ -269,10 +266,6 @@ class SequencerAgent(Agent):
         else:
             self.recovery.reset()
         self.publish("cmd", Twist(v=cmd.v, omega=cmd.omega))
-        now = self.now()
-        if self._last_tick is not None:  # the rotation the behaviour asked for, for the filter
-            self._asked += cmd.omega * max(0.0, now - self._last_tick)
-        self._last_tick = now
         dt, dd = rt.elapsed
         heartbeat: dict[str, Any] = {
             "elapsed": round(dt, 4),

@@ -60,8 +60,8 @@ TRACK_GATE = 0.1  # rad: a yaw further than this from the expected is news, not 
 DEFAULT_NOISE = 0.25  # of a feature's range along the route, where the file has no spread
 MIN_NOISE = 0.2  # of that range, the least noise a feature is given
 LENGTH_SPREAD = 0.15  # of a straight's length: how far odometry may be off by its end (slip)
-DISTURBED = 0.35  # rad of rotation not asked for: beyond it, the robot is turned away
-LEAK = 0.95  # per sample: the asked-for rotation is only roughly what the base turns
+DISTURBED = 0.5  # rad off a straight's heading: the robot is turned away
+PERSIST = 5.0  # s: turned away longer than this, it is the way the robot now goes
 PLACED_SPREAD = 0.03  # of the state's length: how sure a start at a given place is
 
 
@@ -184,7 +184,8 @@ class FilterRuntime:
         self.failure: Failure | None = None
         self.offset: float | None = None  # odometry's yaw less the route's
         self.surprise = 0.0  # the last sample's log likelihood
-        self.unasked = 0.0  # rad the robot turned that its behaviour did not ask for (leaky)
+        self.swerve = False  # turned off the straight's heading, not for long: no evidence
+        self._away_since: float | None = None
         self._last: tuple[float, float, float | None] | None = None
         self._entry_time = 0.0
         self._entry_distance = 0.0
@@ -224,7 +225,7 @@ class FilterRuntime:
             "unit": str(self.legs[self.current].unit),
             "offset": None if self.offset is None else round(self.offset, 4),
             "surprise": round(self.surprise, 3),
-            "unasked": round(self.unasked, 3),
+            "swerve": self.swerve,
         }
 
     # --- starting ---------------------------------------------------------------------------
@@ -352,7 +353,6 @@ class FilterRuntime:
         distance: float,
         time: float,
         yaw: float | None = None,
-        commanded: float | None = None,
     ) -> Transition | None:
         """One feature sample.
 
@@ -360,12 +360,11 @@ class FilterRuntime:
             features: the live features by name.
             distance: the path length travelled so far (odometry).
             time: the graph clock.
-            yaw: the heading (DMU or odometry frame), None when unknown.
-            commanded: how far the sequencer's own behaviour asked the robot to turn since the
-                last sample (rad), None when unknown. Rotation it did not ask for (the
-                obstacle avoidance swerving round a person, a reflex) is no evidence of place:
-                while the robot is turned away by more than :data:`DISTURBED`, the sample
-                weighs nothing and a turn does not count it as turning.
+            yaw: the heading (DMU or odometry frame), None when unknown. On a straight, a yaw
+                more than :data:`DISTURBED` off the state's for less than :data:`PERSIST` s is
+                a swerve (round a person, by a reflex), not a new place: meanwhile the samples
+                weigh nothing and a turn does not count the rotation as turning. Longer, it is
+                the way the robot now goes, and the evidence counts again.
 
         Returns:
             The state change (or the end) it made, else None; after the end or a failure it
@@ -401,22 +400,34 @@ class FilterRuntime:
             Unit.SECONDS: self.time - t0,
             Unit.RADIANS: turned,
         }
-        if commanded is not None and math.isfinite(commanded):
-            self.unasked = LEAK * self.unasked + turned - commanded
-        disturbed = abs(self.unasked) > DISTURBED
+        route_yaw = None
+        if good_yaw is not None and self.offset is not None:
+            route_yaw = float(wrap(good_yaw - self.offset))
+        disturbed = self._swerving(route_yaw)
         if disturbed:
-            by_unit[Unit.RADIANS] = 0.0 if commanded is None else commanded
+            by_unit[Unit.RADIANS] = 0.0
         steps = [by_unit[g.unit] * d for g, d in zip(self.legs, self._directions, strict=True)]
         for b in (self.belief, self.prior):
             b.predict(steps)
         if disturbed:  # turned away by something else: what it sees is no evidence of place
             return self._decide()
-        route_yaw = None
-        if good_yaw is not None and self.offset is not None:
-            route_yaw = float(wrap(good_yaw - self.offset))
         self.surprise = self.belief.observe(self._vector(features), route_yaw)
         self._settle_offset(good_yaw)
         return self._decide()
+
+    def _swerving(self, route_yaw: float | None) -> bool:
+        """Whether the robot is turned off its straight's heading, and not for long yet."""
+        expected = None
+        if self.legs[self.current].unit == Unit.METRES:
+            expected = self.belief.heading(self.current)
+        if route_yaw is None or expected is None or abs(wrap(route_yaw - expected)) <= DISTURBED:
+            self._away_since = None
+            self.swerve = False
+            return False
+        if self._away_since is None:
+            self._away_since = self.time
+        self.swerve = self.time - self._away_since <= PERSIST
+        return self.swerve
 
     def _decide(self) -> Transition | None:
         k = len(self.legs)
