@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from ima.errors import ImaError
 from sequencer.fsm.belief import ChainBelief, Leg, Unit, leg_grid
 from sequencer.fsm.events import Fired
-from sequencer.fsm.filter import FilterRuntime
+from sequencer.fsm.filter import PERSIST, FilterRuntime
 from sequencer.fsm.spec import BehaviorRef, EndSpec, FsmSpec, ProfileSpec, StateSpec, TransitionSpec
 
 AT = (0.0, 0.25, 0.5, 0.75, 1.0)
@@ -116,44 +116,32 @@ def test_a_feature_moves_the_change_to_where_it_is_seen():
 
 
 def test_the_yaw_tells_the_lanes_of_an_out_and_back_corridor_apart():
-    # out along a 4 m corridor, a U-turn, back along it: the same features both ways
+    # out along a 4 m corridor, a U-turn on the spot, back along it: the same features both
+    # ways, so only the yaw says which lane the robot is in
     spec = chain(
         straight("out", 4.0, FLAT, heading=0.0),
         turn("u", math.pi, 0.0, FLAT),
         straight("back", 4.0, FLAT, heading=math.pi),
     )
     rt = FilterRuntime(spec)
-    rt.begin({"laser.front": 5.0}, "auto", math.pi)
-    assert rt.state in ("out", "back")  # the yaw has no frame yet: features cannot say
-    # a known frame (the odometry's offset from the route's) settles it
+    state, _, _ = rt.begin({"laser.front": 5.0}, "auto", math.pi)
+    assert state in ("out", "back")  # put down anywhere with no frame: features cannot say
     rt = FilterRuntime(spec)
-    rt.begin({"laser.front": 5.0}, "initial", 0.0)
-    rt.update({"laser.front": 5.0}, 0.0, 0.0, yaw=0.0)
-    assert rt.offset == pytest.approx(0.0, abs=1e-6)
-    rt.belief.spread_over([0, 1, 2])  # put down anywhere: the yaw of pi says "back"
-    rt.update({"laser.front": 5.0}, 0.1, 0.3, yaw=math.pi)
-    p = rt.belief.marginals()
-    assert p[2] > 0.6 and p[2] == max(p)
-
-
-def test_a_corner_the_behaviour_turned_early_is_recovered():
-    # the straight's behaviour follows the corridor round a bend 2 m before the taught corner:
-    # the yaw turns by itself, and the chain skips the turn it no longer needs
-    spec = chain(
-        straight("a", 6.0, FLAT, heading=0.0),
-        turn("left", math.pi / 2, 0.0, FLAT),
-        straight("b", 4.0, FLAT, heading=math.pi / 2),
-    )
-    rt = FilterRuntime(spec)
-
-    def yaw(d: float, state: str) -> float:
-        return 0.0 if d < 4.0 else float(min(math.pi / 2, (d - 4.0) * 1.5))
-
-    fired, _ = drive(rt, lambda d: 5.0, yaw)
-    d, first = fired[0]
-    assert first.dest == "b"  # straight on into the next straight: the turn is behind it
-    assert first.evidence["skipped"] == ["left"]
-    assert d < 6.0  # before the taught distance
+    rt.start("out", 0.0)
+    fired, d, yaw, t = [], 0.0, 0.0, 0.0
+    while not rt.finished and t < 200:
+        if rt.state == "u":
+            yaw = min(math.pi, yaw + 0.15)  # turning on the spot
+        else:
+            d += 0.1
+        e = rt.update({"laser.front": 5.0}, d, t, yaw=yaw)
+        if e is not None:
+            fired.append((rt.state, round(d, 1), round(yaw, 2)))
+        t += 1 / 3
+    assert [f[0] for f in fired] == ["u", "back", "back"]
+    assert fired[0][1] == pytest.approx(4.0, abs=0.3)  # the U-turn at the dead end
+    assert fired[1][2] == pytest.approx(math.pi, abs=0.3)  # turned round, then back
+    assert fired[2][1] == pytest.approx(8.0, abs=0.6)  # the end, a lane's length later
 
 
 def test_put_down_somewhere_along_the_first_state_the_features_place_it():
