@@ -143,8 +143,8 @@ def _log_spans(src: Any) -> dict[str, tuple[float, float, int]]:
             t = log_ns * 1e-9
             first, last, n = spans.get(topic, (t, t, 0))
             spans[topic] = (min(first, t), max(last, t), n + 1)
-    except ImaError:
-        pass
+    except (ImaError, ValueError, EOFError, OSError, KeyError, IndexError):
+        pass  # damaged bytes (UnicodeDecodeError is a ValueError) end the count where they begin
     return spans
 
 

@@ -153,6 +153,7 @@ def decode_text(raw: bytes, file: str | Path | None, what: str = "file") -> str:
 
 
 _LINE = re.compile(r"line (\d+)")
+MAX_DEPTH = 64  # levels of nesting a data file may have
 
 
 def read_yaml(
@@ -221,6 +222,12 @@ class _Reader:
             )
         if isinstance(node, yaml.ScalarNode):
             return self.scalar(node)
+        if len(path) > MAX_DEPTH:
+            raise self.fail(
+                f"the document nests deeper than {MAX_DEPTH} levels",
+                node,
+                hint="these files are a few levels deep: a mapping of lists of mappings",
+            )
         if id(node) in self.open:
             raise self.fail("an alias refers to a value that contains it", node)
         self.open.add(id(node))

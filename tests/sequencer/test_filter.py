@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from ima.errors import ImaError
 from sequencer.fsm.belief import ChainBelief, Leg, Unit, leg_grid
 from sequencer.fsm.events import Fired
-from sequencer.fsm.filter import PERSIST, FilterRuntime
+from sequencer.fsm.filter import FilterRuntime
 from sequencer.fsm.spec import BehaviorRef, EndSpec, FsmSpec, ProfileSpec, StateSpec, TransitionSpec
 
 AT = (0.0, 0.25, 0.5, 0.75, 1.0)

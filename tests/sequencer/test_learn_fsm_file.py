@@ -36,7 +36,9 @@ def test_round_trip(data, tmp_path):
     assert again == spec
     profile = spec.states[0].profile
     assert profile is not None
-    assert profile.at == pytest.approx([(2 * i + 1) / 16 for i in range(8)], abs=0.02)
+    # the two ends of the episode, and eight bins between them placed by distance driven
+    assert profile.at[0] == 0.0 and profile.at[-1] == pytest.approx(1.0, abs=1e-3)
+    assert profile.at[1:-1] == pytest.approx([(2 * i + 1) / 16 for i in range(8)], abs=0.06)
     assert set(profile.features) == set(spec.states[0].signature)
     # a learned vote needs two of its guards wherever it has two
     assert [t.agree for t in spec.transitions] == [min(2, len(t.guards)) for t in spec.transitions]

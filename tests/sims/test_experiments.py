@@ -251,6 +251,7 @@ def test_the_comparison_is_kept_at_the_top_of_the_summary(tmp_path):
 
 def test_the_comparison_covers_every_case_and_policy_the_goal_names():
     from commands.experiments.comparison import POLICIES, cases
+    from commands.harness.trial import DEFAULT_SEQUENCER
 
     names = [c.name for c in cases()]
     assert names == [
@@ -258,7 +259,15 @@ def test_the_comparison_covers_every_case_and_policy_the_goal_names():
         "slip", "changed_geometry", "hasty", "jerky",
         "threeturn", "deadend", "panel", "park", "maze", "loop",
     ]  # fmt: skip
-    assert set(POLICIES) == {"learned", "replay", "odometry", "odometry-oracle", "distance-chain"}
+    other = "learned-fsm" if DEFAULT_SEQUENCER == "filter" else "learned-filter"
+    assert set(POLICIES) == {
+        "learned",
+        other,
+        "replay",
+        "odometry",
+        "odometry-oracle",
+        "distance-chain",
+    }
     longer = next(c for c in cases() if c.name == "changed_geometry")
     assert [s.factor for s in longer.options["stretch"]] == [1.3, 1.3]
 
