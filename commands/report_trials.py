@@ -31,6 +31,10 @@ def _scores(t: Any) -> dict[str, Any]:
         "deviation_std": round(float(t.deviation_std), 3),
         "collisions": int(t.collisions),
         "time": round(float(t.time), 1),
+        "belief": [
+            [round(float(stamp), 2), {k: round(float(v), 3) for k, v in p.items()}]
+            for stamp, p in getattr(t, "beliefs", [])
+        ],
     }
 
 

@@ -120,10 +120,12 @@ class TrialOutcome:
     wall_seconds: float = 0.0
     changes: list[StateChange] = field(default_factory=list)
     trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
+    beliefs: list[tuple[float, dict[str, float]]] = field(default_factory=list, repr=False)
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d.pop("trajectory")
+        d.pop("beliefs")
         d["ending"] = str(self.ending)
         d["changes"] = [str(c) for c in self.changes]
         d["start"] = [round(v, 4) for v in self.start]
@@ -153,6 +155,7 @@ def score(index: int, run: TrialRun, path: np.ndarray) -> TrialOutcome:
         wall_seconds=run.wall_seconds,
         changes=list(run.changes),
         trajectory=traj,
+        beliefs=list(run.beliefs),
     )
 
 

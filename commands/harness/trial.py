@@ -92,6 +92,7 @@ def ending_of(stop: Stop) -> Ending:
     return Ending.INTERRUPTED
 
 
+BELIEF_PERIOD = 0.5  # s between the sequencer's beliefs a trial keeps
 SEQUENCERS = ("fsm", "filter")  # how the learned FSM is run: its guards, or its belief
 DEFAULT_SEQUENCER = "fsm"
 
@@ -293,6 +294,7 @@ class Watch:
     poses: list[tuple[float, float, float, float]] = field(default_factory=list)  # t, x, y, th
     collisions: int = 0
     changes: list[StateChange] = field(default_factory=list)
+    beliefs: list[tuple[float, dict[str, float]]] = field(default_factory=list)  # t, p by state
 
     def taps(self, graph: Graph) -> dict[str, Callable[[Message], None]]:
         robot = "simulator" if "simulator" in graph.agents else "link"
@@ -312,6 +314,12 @@ class Watch:
             self.collisions += 1
 
     def state(self, msg: Message) -> None:
+        if isinstance(msg, StateEvent) and not msg.trigger:
+            belief = msg.evidence.get("belief")  # the filter sequencer's heartbeat
+            stamp = msg.header.stamp
+            due = not self.beliefs or stamp - self.beliefs[-1][0] >= BELIEF_PERIOD
+            if due and isinstance(belief, dict) and isinstance(belief.get("p"), dict):
+                self.beliefs.append((stamp, {k: float(v) for k, v in belief["p"].items()}))
         if isinstance(msg, StateEvent):
             change = state_change(msg)
             if change is not None:
@@ -340,6 +348,7 @@ class TrialRun:
     wall_seconds: float
     target: tuple[float, float]
     checkpoint: tuple[float, float] | None = None  # a loop's point to pass (Route.checkpoint)
+    beliefs: list[tuple[float, dict[str, float]]] = field(default_factory=list)  # the filter's
 
     @property
     def final(self) -> Pose | None:
@@ -412,6 +421,7 @@ def run_trial(
         stop=stop,
         trajectory=watch.trajectory,
         changes=watch.changes,
+        beliefs=watch.beliefs,
         collisions=watch.collisions,
         time=duration,
         wall_seconds=time.monotonic() - wall0,

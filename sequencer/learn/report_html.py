@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sequencer.learn.report_belief import belief_chart
 from sequencer.learn.units import MOTOR_UNITS, feature_unit
 
 if TYPE_CHECKING:
@@ -579,6 +580,17 @@ def _evaluation(evaluation: Json) -> str:
         f"{_e(p['policy'])} {sum(t['success'] for t in p['trials'])}/{len(p['trials'])}"
         for p in evaluation["policies"]
     )
+    charts = "".join(
+        belief_chart(t["belief"], f"{p['policy']} trial {t['index']}")
+        for p in evaluation["policies"]
+        for t in p["trials"]
+        if t.get("belief")
+    )
+    if charts:
+        charts = (
+            "<h3>The filter sequencer's belief</h3><p>Each state's probability over the "
+            f'trial, and the end\'s (<code>done</code>).</p><div class="beliefs">{charts}</div>'
+        )
     return (
         f"<h2>Evaluation on {_e(evaluation['world'])}/{_e(evaluation['route'])}</h2>"
         f"<p>{summary} within {_fmt(evaluation.get('radius', 1.5))} m of the target.</p>"
@@ -587,7 +599,7 @@ def _evaluation(evaluation: Json) -> str:
         '<table class="trials"><tr><th>policy</th><th>trial</th><th>success</th>'
         "<th>final error (m)</th><th>deviation (m, mean &plusmn; sd)</th><th>collisions</th>"
         '<th>time (s)</th><th>ended</th><th class="f">boundaries crossed by</th>'
-        '<th class="f">states</th></tr>' + "".join(rows) + "</table>"
+        '<th class="f">states</th></tr>' + "".join(rows) + "</table>" + charts
     )
 
 
