@@ -109,7 +109,7 @@ class SequencerAgent(Agent):
         watchdog: Annotated[float, Field(gt=0, le=1000)] = WATCHDOG_FACTOR
         stop_graph: bool = True
         guards: bool = True
-        sequencer: Literal["fsm", "filter"] = "fsm"
+        sequencer: Literal["fsm", "filter"] = "filter"
 
         def __post_init__(self) -> None:
             if not self.fsm:

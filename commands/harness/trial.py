@@ -94,7 +94,7 @@ def ending_of(stop: Stop) -> Ending:
 
 BELIEF_PERIOD = 0.5  # s between the sequencer's beliefs a trial keeps
 SEQUENCERS = ("fsm", "filter")  # how the learned FSM is run: its guards, or its belief
-DEFAULT_SEQUENCER = "fsm"
+DEFAULT_SEQUENCER = "filter"
 
 
 @dataclass(frozen=True)

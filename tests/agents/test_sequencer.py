@@ -78,6 +78,7 @@ def _fsm(tmp_path: Path, text: str = FSM, name: str = "fsm.yaml") -> Path:
 
 def _sequencer(path: Path, **params: Any) -> tuple[SequencerAgent, TestPort]:
     port = TestPort()
+    params.setdefault("sequencer", "fsm")  # these drive the guards' votes by known samples
     agent = SequencerAgent("sequencer", SequencerAgent.Params(fsm=str(path), **params), port)
     agent.setup()
     return agent, port

@@ -16,7 +16,8 @@ from sequencer.fsm.events import Trigger, state_change
 
 def started(path: Path, restarted: bool, start: str = "initial") -> tuple[SequencerAgent, TestPort]:
     port = TestPort()
-    agent = SequencerAgent("sequencer", SequencerAgent.Params(fsm=str(path), start=start), port)
+    params = SequencerAgent.Params(fsm=str(path), start=start, sequencer="fsm")
+    agent = SequencerAgent("sequencer", params, port)
     agent.restarted = restarted  # as the worker sets it, before setup
     agent.setup()
     return agent, port
