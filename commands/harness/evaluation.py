@@ -329,7 +329,7 @@ def plan_evaluation(
     oracle_start: bool = False,
     start_state: str | None = None,
     sim: dict[str, Any] | None = None,
-    sequencer: str = "fsm",
+    sequencer: str = DEFAULT_SEQUENCER,
 ) -> EvaluationPlan:
     """The trials of one evaluation (see :func:`evaluate` for the arguments)."""
     if sequencer not in SEQUENCERS:
@@ -422,7 +422,7 @@ def evaluate(
     start_state: str | None = None,
     sim: dict[str, Any] | None = None,
     pool: TrialPool | None = None,
-    sequencer: str = "fsm",
+    sequencer: str = DEFAULT_SEQUENCER,
 ) -> EvaluationResult:
     """Run ``trials`` evaluation trials of ``policy`` on ``world``/``route``; see the module doc.
 
