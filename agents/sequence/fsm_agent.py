@@ -286,12 +286,12 @@ class SequencerAgent(Agent):
         rt = self.runtime
         start = "auto" if self.restarted else self.start  # a restart resumes mid-route
         if isinstance(rt, FilterRuntime):
-            first, progress, evidence = rt.begin(sample, start, yaw)
+            first, progress, placed = rt.begin(sample, start, yaw)
             self.started = True
-            evidence |= {"start": start, "fsm": self.fsm_path, "progress": round(progress, 4)}
+            placed |= {"start": start, "fsm": self.fsm_path, "progress": round(progress, 4)}
             if self.restarted:
-                evidence["restarted"] = True
-            self._announce(StateChange(self.now(), first, "", Trigger.START, evidence=evidence))
+                placed["restarted"] = True
+            self._announce(StateChange(self.now(), first, "", Trigger.START, evidence=placed))
             return
         if start == "auto":
             self.start_scores = rt.match_distances(sample)

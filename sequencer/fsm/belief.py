@@ -230,10 +230,10 @@ class ChainBelief:
         if spill is not None:
             self.done += float(spill.sum())
         self._jump()
-        k = self.kidnap
+        kidnap = self.kidnap
         for i, u in enumerate(self._uniform):
-            self.mass[i] = (1 - k) * self.mass[i] + k * u
-        self.done *= 1 - k
+            self.mass[i] = (1 - kidnap) * self.mass[i] + kidnap * u
+        self.done *= 1 - kidnap
         self._normalise()
 
     def _jump(self) -> None:

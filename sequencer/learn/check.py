@@ -168,7 +168,7 @@ def make_runtime(spec: FsmSpec, sequencer: str = "fsm") -> Runtime:
         return FsmRuntime(spec)
     if sequencer == "filter":
         try:
-            from sequencer.fsm.filter import FilterRuntime  # type: ignore[import-not-found]
+            from sequencer.fsm.filter import FilterRuntime
         except ModuleNotFoundError:
             raise ImaError(
                 "the filter sequencer (sequencer.fsm.filter) is not in this installation",
