@@ -31,6 +31,7 @@ def free_port() -> int:
 @pytest.fixture
 def robot():
     data = load_graph("sim-drive").to_dict()
+    data["agents"]["sim"].setdefault("params", {})["realtime"] = True  # as `--foxglove` paces it
     port = free_port()
     attach_foxglove(data, port, teleop=True)
     graph = Graph.from_dict({**data, "graph": NAME})
