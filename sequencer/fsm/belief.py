@@ -197,7 +197,7 @@ class ChainBelief:
         return math.atan2(s, c), math.hypot(s, c) / w
 
     # --- updating ---------------------------------------------------------------------------
-    def predict(self, increments: Sequence[float]) -> None:
+    def predict(self, increments: Sequence[float], floor: int = 0) -> None:
         """Move every leg's mass on by odometry's increment in its unit; what passes a leg's
         end begins the next one (the last one's: ``done``).
 
@@ -209,6 +209,9 @@ class ChainBelief:
         Args:
             increments: progress since the last step for each leg, in its unit (metres driven,
                 radians turned in the leg's own direction, seconds); negative counts as none.
+            floor: the first leg the tiny share spread over the chain may reach: a route
+                already driven past a state does not come back to it out of nothing (a long
+                swerve that looks like the turn before is not the turn again).
         """
         spill: np.ndarray | None = None
         for k, g in enumerate(self.legs):
@@ -231,8 +234,10 @@ class ChainBelief:
             self.done += float(spill.sum())
         self._jump()
         kidnap = self.kidnap
+        reach = sum(float(u.sum()) for u in self._uniform[floor:]) or 1.0
         for i, u in enumerate(self._uniform):
-            self.mass[i] = (1 - kidnap) * self.mass[i] + kidnap * u
+            share = kidnap * u / reach if i >= floor else 0.0 * u
+            self.mass[i] = (1 - kidnap) * self.mass[i] + share
         self.done *= 1 - kidnap
         self._normalise()
 

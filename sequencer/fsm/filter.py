@@ -61,7 +61,7 @@ DEFAULT_NOISE = 0.25  # of a feature's range along the route, where the file has
 MIN_NOISE = 0.2  # of that range, the least noise a feature is given
 LENGTH_SPREAD = 0.15  # of a straight's length: how far odometry may be off by its end (slip)
 DISTURBED = 0.5  # rad off a straight's heading: the robot is turned away
-PERSIST = 5.0  # s: turned away longer than this, it is the way the robot now goes
+PERSIST = 8.0  # s: turned away longer than this, it is the way the robot now goes
 PLACED_SPREAD = 0.03  # of the state's length: how sure a start at a given place is
 
 
@@ -408,7 +408,7 @@ class FilterRuntime:
             by_unit[Unit.RADIANS] = 0.0
         steps = [by_unit[g.unit] * d for g, d in zip(self.legs, self._directions, strict=True)]
         for b in (self.belief, self.prior):
-            b.predict(steps)
+            b.predict(steps, floor=self.current)
         if disturbed:  # turned away by something else: what it sees is no evidence of place
             return self._decide()
         self.surprise = self.belief.observe(self._vector(features), route_yaw)
