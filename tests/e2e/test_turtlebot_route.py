@@ -30,7 +30,9 @@ def test_the_turtlebot_teaches_learns_and_repeats_route_1(tmp_path):
     chain = result.chain
     assert [n.label for n in chain.nodes] == ["straight", "left", "straight"]
     assert all(link.guards for link in chain.links)  # the corner has a guard, not distance alone
-    ev = evaluate("fgh3", "route1", model / "fsm.yaml", trials=4, robot="turtlebot3")
+    # the guards' own runtime: what is asserted is that the corner is fired by a guard
+    fsm = model / "fsm.yaml"
+    ev = evaluate("fgh3", "route1", fsm, trials=4, robot="turtlebot3", sequencer="fsm")
     assert ev.successes == 4 and sum(t.collisions for t in ev.trials) == 0
     for t in ev.trials:
         assert t.ending is Ending.ROUTE_DONE
