@@ -49,6 +49,7 @@ from sequencer.fsm.runtime import (
     Failure,
     Transition,
     bind_behaviors,
+    outlived,
 )
 from sequencer.fsm.spec import FsmSpec, ProfileSpec, StateSpec
 
@@ -470,15 +471,10 @@ class FilterRuntime:
     def _check_watchdog(self) -> None:
         s = self.spec.states[self.current]
         dt, dd = self.elapsed
-        t_max = self.watchdog * s.duration["max"] + self.slack_time
-        d_max = self.watchdog * s.distance["max"] + self.slack_distance
-        if self.legs[self.current].unit == Unit.RADIANS:
-            d_max = math.inf  # a turn is measured by its rotation; its time still bounds it
-        reason = None
-        if dt > t_max:
-            reason = f"{dt:.1f} s in the state, demonstrated at most {s.duration['max']:.1f} s"
-        elif dd > d_max:
-            reason = f"{dd:.2f} m in the state, demonstrated at most {s.distance['max']:.2f} m"
+        turned = self.legs[self.current].unit == Unit.RADIANS  # a turn: its time bounds it
+        reason = outlived(
+            s, dt, dd, self.watchdog, self.slack_time, self.slack_distance, by_distance=not turned
+        )
         if reason is not None:
             p = self.summary()["p"]
             self.failure = Failure(

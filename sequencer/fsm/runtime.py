@@ -61,7 +61,7 @@ from sequencer.features.candidates import is_candidate, is_relative, period_of
 from sequencer.features.detectors import DIRECTIONS, FORMS, Detector, DetectorSpec
 from sequencer.features.heading import heading_setpoint
 from sequencer.fsm.events import Fired
-from sequencer.fsm.spec import FsmSpec, TransitionSpec
+from sequencer.fsm.spec import FsmSpec, StateSpec, TransitionSpec
 
 _STATE_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 WATCHDOG_FACTOR = 2.0  # "far beyond its longest demonstration"
@@ -186,6 +186,36 @@ def bind_behaviors(spec: FsmSpec) -> dict[str, tuple[BehaviorSpec, Any]]:
         if ref not in names:
             raise ImaError(f"unknown state '{ref}'", hint=f"states: {', '.join(names)}")
     return out
+
+
+def outlived(
+    s: StateSpec,
+    elapsed: float,
+    travelled: float,
+    factor: float,
+    slack_time: float,
+    slack_distance: float,
+    by_distance: bool = True,
+) -> str | None:
+    """Why a state has outlived its demonstrations (the watchdog's words), or None.
+
+    Args:
+        s: the state.
+        elapsed: seconds in it.
+        travelled: metres driven in it.
+        factor: how many times its longest demonstration it may last.
+        slack_time: seconds added to the time limit.
+        slack_distance: metres added to the distance limit.
+        by_distance: whether distance bounds it too (a turn measured by its rotation: no).
+
+    Returns:
+        The reason, or None while the state is within its limits.
+    """
+    if elapsed > factor * s.duration["max"] + slack_time:
+        return f"{elapsed:.1f} s in the state, demonstrated at most {s.duration['max']:.1f} s"
+    if by_distance and travelled > factor * s.distance["max"] + slack_distance:
+        return f"{travelled:.2f} m in the state, demonstrated at most {s.distance['max']:.2f} m"
+    return None
 
 
 def _wrapped(d: Any, period: float | None) -> Any:
@@ -544,13 +574,7 @@ class FsmRuntime:
     def _check_watchdog(self) -> None:
         s = self.spec.state(self.state)
         dt, dd = self.elapsed
-        t_max = self.watchdog * s.duration["max"] + self.slack_time
-        d_max = self.watchdog * s.distance["max"] + self.slack_distance
-        reason = None
-        if dt > t_max:
-            reason = f"{dt:.1f} s in the state, demonstrated at most {s.duration['max']:.1f} s"
-        elif dd > d_max:
-            reason = f"{dd:.2f} m in the state, demonstrated at most {s.distance['max']:.2f} m"
+        reason = outlived(s, dt, dd, self.watchdog, self.slack_time, self.slack_distance)
         if reason is None:
             return
         dets = [d for link in self._links[self.state] for d in link.detectors]
@@ -647,4 +671,4 @@ def _guards(dets: list[Detector]) -> dict[str, dict[str, Any]]:
     }
 
 
-__all__ = ["Failure", "FsmRuntime", "Transition", "bind_behaviors"]
+__all__ = ["Failure", "FsmRuntime", "Transition", "bind_behaviors", "outlived"]
