@@ -21,7 +21,7 @@ from synthetic import make_trials
 
 from ima.messages import DMU_COMPONENTS
 from sequencer.features.candidates import SensorLayout, candidates
-from sequencer.learn import report
+from sequencer.learn import report, report_curves
 from sequencer.learn.pipeline import LearnConfig, learn
 from sequencer.learn.select import SelectionConfig
 from sequencer.learn.units import UNKNOWN, feature_unit
@@ -194,10 +194,10 @@ def test_a_heading_through_the_wrap_is_drawn_without_a_jump(written, feature, pe
 
 def test_unwrapping_keeps_a_turn_that_fits_and_centres_one_that_does_not():
     steady = np.full(20, 200.0)
-    m, t = report.unwrapped(steady, np.stack([steady - 360, steady + 1]), 360.0)
+    m, t = report_curves.unwrapped(steady, np.stack([steady - 360, steady + 1]), 360.0)
     assert np.allclose(m, 200.0) and np.allclose(t, [steady, steady + 1])
     north = np.mod(np.linspace(-10, 10, 21), 360.0)  # 350 .. 359, 0 .. 10
-    m, t = report.unwrapped(north, north[None], 360.0)
+    m, t = report_curves.unwrapped(north, north[None], 360.0)
     assert np.allclose(m, np.linspace(-10, 10, 21)) and np.allclose(t[0], m)
 
 
