@@ -33,7 +33,7 @@ A straight state with a learned compass heading holds it: every tick the heading
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal
 
@@ -69,6 +69,8 @@ from sequencer.fsm.events import (
 from sequencer.fsm.filter import FilterRuntime
 from sequencer.fsm.runtime import WATCHDOG_FACTOR, Failure, FsmRuntime, Transition
 from sequencer.fsm.spec import distance_chain, read_fsm
+from sequencer.network.network_file import read_network
+from sequencer.network.runtime import NetworkRuntime
 
 FRESH_AFTER_RESTART = 3  # features samples passed over after the features agent restarted
 
@@ -92,6 +94,7 @@ class SequencerAgent(Agent):
         "status": Status,
     }
     services: ClassVar[dict[str, str]] = {"load_fsm": "load_fsm"}
+    runtime: FsmRuntime | FilterRuntime | NetworkRuntime
 
     @dataclass
     class Params:
@@ -101,7 +104,10 @@ class SequencerAgent(Agent):
         chain (:func:`~sequencer.fsm.spec.distance_chain`: the same states, every boundary
         at its mean demonstrated distance), the ablation the learned guards are measured by;
         ``sequencer``: ``filter`` runs the file by a belief over where the robot is along the
-        chain (:mod:`sequencer.fsm.filter`), ``fsm`` by its guards' votes and windows."""
+        chain (:mod:`sequencer.fsm.filter`), ``fsm`` by its guards' votes and windows.
+        ``network`` (a network file, in ``fsm``'s place) with ``goals``: go to each place in
+        turn over the network's taught routes (:mod:`sequencer.network.runtime`), ``loops``
+        times round (0: until stopped)."""
 
         fsm: str = ""
         start: str = "initial"
@@ -110,13 +116,23 @@ class SequencerAgent(Agent):
         stop_graph: bool = True
         guards: bool = True
         sequencer: Literal["fsm", "filter"] = "filter"
+        network: str = ""
+        goals: list[str] = field(default_factory=list)
+        loops: Annotated[int, Field(ge=0, le=1_000_000)] = 1
 
         def __post_init__(self) -> None:
+            if self.network:
+                if not self.goals:
+                    raise ParamError("a network run needs goals: [PLACE, ...]", "goals")
+                return
             if not self.fsm:
                 raise ParamError("the sequencer needs an FSM file (fsm: PATH.yaml)", "fsm")
 
     def setup(self) -> None:
-        self._load(self.params.fsm, self.params.start)
+        if self.params.network:
+            self._load_network(self.params.network)
+        else:
+            self._load(self.params.fsm, self.params.start)
 
     # --- what evaluation reads --------------------------------------------------------------
     @property
@@ -132,11 +148,32 @@ class SequencerAgent(Agent):
         return self.runtime.failure
 
     # --- loading ----------------------------------------------------------------------------
+    def _reset(self, start: str) -> None:
+        self.start = start
+        self.started = False
+        self.transitions: list[Transition] = []
+        self.start_scores: dict[str, float] = {}
+        self._behavior_state: Any = None
+        self._last_features = -1
+        self._stale = 0  # samples still to pass over after the features agent restarted
+        self._teleop = False  # a person holds the base (the drive's winner is its teleop layer)
+        self._distance = 0.0
+        self._last_xy: tuple[float, float] | None = None
+        self._ended = False
+        self.recovery = TurnRecovery(RecoveryParams())
+
+    def _load_network(self, path: str) -> None:
+        self.fsm_path = str(Path(path))
+        p = self.params
+        self.runtime = NetworkRuntime(
+            read_network(path), p.goals, loops=p.loops or None, watchdog=p.watchdog
+        )
+        self._reset("auto")
+
     def _load(self, path: str, start: str) -> None:
         self.fsm_path = str(Path(path))
         spec = read_fsm(path)
         guarded = self.params.guards
-        self.runtime: FsmRuntime | FilterRuntime
         if guarded and self.params.sequencer == "filter":
             self.runtime = FilterRuntime(spec, watchdog=self.params.watchdog)
         else:
@@ -152,18 +189,7 @@ class SequencerAgent(Agent):
                 key="start",
                 hint=f"use initial, auto or one of {', '.join(s.name for s in spec.states)}",
             )
-        self.start = start
-        self.started = False
-        self.transitions: list[Transition] = []
-        self.start_scores: dict[str, float] = {}
-        self._behavior_state: Any = None
-        self._last_features = -1
-        self._stale = 0  # samples still to pass over after the features agent restarted
-        self._teleop = False  # a person holds the base (the drive's winner is its teleop layer)
-        self._distance = 0.0
-        self._last_xy: tuple[float, float] | None = None
-        self._ended = False
-        self.recovery = TurnRecovery(RecoveryParams())
+        self._reset(start)
 
     def load_fsm(self, msg: Message) -> Status:
         """Service: load another FSM file into the running graph and start its route."""
@@ -236,8 +262,10 @@ class SequencerAgent(Agent):
             yaw = self._perception().heading
             if not self.started:
                 self._begin(sample, yaw)
+                if self._ended:
+                    return
             before = rt.state
-            if isinstance(rt, FilterRuntime):
+            if isinstance(rt, FilterRuntime | NetworkRuntime):
                 event = rt.update(sample, self._distance, self.now(), yaw=yaw)
             else:
                 event = rt.update(sample, self._distance, self.now())
@@ -273,7 +301,7 @@ class SequencerAgent(Agent):
             "behavior": spec.name,
             "vetoes": self.recovery.vetoes,
         }
-        if isinstance(rt, FilterRuntime):
+        if isinstance(rt, FilterRuntime | NetworkRuntime):
             heartbeat["belief"] = rt.summary()
         self.publish("state", StateEvent(state=rt.state, evidence=heartbeat))
 
@@ -285,6 +313,18 @@ class SequencerAgent(Agent):
     def _begin(self, sample: dict[str, float], yaw: float | None) -> None:
         rt = self.runtime
         start = "auto" if self.restarted else self.start  # a restart resumes mid-route
+        if isinstance(rt, NetworkRuntime):
+            try:
+                first, progress, placed = rt.begin(sample, start, yaw)
+            except ImaError as err:  # no taught way there: say so, and never move
+                self._no_way(err)
+                return
+            self.started = True
+            placed |= {"network": self.fsm_path, "progress": round(progress, 4)}
+            self._announce(StateChange(self.now(), first, "", Trigger.START, evidence=placed))
+            if rt.done is not None:  # standing at the goal already
+                self._end(rt.done)
+            return
         if isinstance(rt, FilterRuntime):
             first, progress, placed = rt.begin(sample, start, yaw)
             self.started = True
@@ -336,6 +376,14 @@ class SequencerAgent(Agent):
         self.publish("status", Status(level="info", text=reason, data=data))
         if self.params.stop_graph:
             self.stop_graph(reason, code=StopCode.ROUTE_DONE)
+
+    def _no_way(self, err: ImaError) -> None:
+        self._stop()
+        text = f"no way: {err}"
+        self.log.error("%s", text)
+        self.publish("status", Status(level="error", text=text, data={"no_way": err.what}))
+        if self.params.stop_graph:
+            self.stop_graph(text, code=StopCode.NO_WAY)
 
     def _fail(self, failure: Failure) -> None:
         self._stop()

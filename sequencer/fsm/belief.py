@@ -120,14 +120,29 @@ class ChainBelief:
         legs: the chain's states in route order.
         periods: each feature's circular period (None for a linear one), (F,).
         kidnap: the share of the mass spread over the chain every step.
+        unknown: the deviation (in noise s.d.) a feature counts as where a cell does not
+            expect it: 0, a perfect match, within one route (every state has its profile);
+            1, an ordinary match, over several routes' states, whose models learned
+            different features, so that a route is not preferred for knowing less.
+        normalised: weigh each feature's likelihood by its density's height (1 / noise), so
+            that cells of different routes, whose noise differs, compare fairly: a route is
+            not preferred either for being vague. Within one route the noise is of a piece,
+            and the filter leaves it out.
     """
 
     def __init__(
-        self, legs: Sequence[Leg], periods: Sequence[float | None], kidnap: float = KIDNAP
+        self,
+        legs: Sequence[Leg],
+        periods: Sequence[float | None],
+        kidnap: float = KIDNAP,
+        unknown: float = 0.0,
+        normalised: bool = False,
     ) -> None:
         self.legs = list(legs)
         self.periods = list(periods)
         self.kidnap = kidnap
+        self.unknown = unknown
+        self.normalised = normalised
         self.mass = [np.zeros(len(g.cells)) for g in self.legs]
         self.done = 0.0
         self._uniform = [(g.cells <= g.mean).astype(float) + 1e-12 for g in self.legs]
@@ -279,7 +294,9 @@ class ChainBelief:
                     if p is not None:
                         d[:, j] = wrap(d[:, j], float(p))
                 z = d / g.noise[:, live]
-                term = np.log(FLOOR + np.exp(-0.5 * np.nan_to_num(z, nan=0.0) ** 2))
+                term = np.log(FLOOR + np.exp(-0.5 * np.nan_to_num(z, nan=self.unknown) ** 2))
+                if self.normalised:
+                    term -= np.log(g.noise[:, live])
                 ll += scale * term.sum(axis=1)
             if yaw is not None and g.heading is not None:
                 dz = np.asarray(wrap(yaw - g.heading), dtype=float) / HEADING_NOISE

@@ -56,6 +56,7 @@ class StopCode(enum.StrEnum):
     ROUTE_DONE = "route_done"  # the learned FSM reached the end of the route
     WATCHDOG = "watchdog"  # a state outlived its demonstrations: the route failed
     POLICY_DONE = "policy_done"  # a baseline played its path or profile to the end
+    NO_WAY = "no_way"  # a network run found no taught way to its goal: the robot never moved
 
 
 @dataclass(frozen=True)

@@ -84,7 +84,8 @@ def _unit(s: StateSpec) -> tuple[Unit, float, float, float]:
     return Unit.METRES, mean, max(s.distance.get("std", 0.0), LENGTH_SPREAD * mean, 0.15), 1.0
 
 
-def _evidence_features(spec: FsmSpec) -> list[str]:
+def evidence_features(spec: FsmSpec) -> list[str]:
+    """The features the profiles of ``spec`` expect, less the robot's own motion."""
     names: set[str] = set()
     for s in spec.states:
         if s.profile is not None:
@@ -113,7 +114,8 @@ def _continued(p: ProfileSpec, before: ProfileSpec | None) -> ProfileSpec:
 
 
 def build_legs(spec: FsmSpec, names: list[str]) -> tuple[list[Leg], list[float]]:
-    """Every state of ``spec`` on its grid, expecting ``names``; and each leg's direction."""
+    """Every state of ``spec`` on its grid, expecting ``names`` (NaN where its profile lacks
+    one); and each leg's direction."""
     ranges: dict[str, float] = {}
     for f in names:
         vals = [v for s in spec.states if s.profile for v in s.profile.features.get(f, ())]
@@ -172,7 +174,7 @@ class FilterRuntime:
         self.slack_time = slack_time
         self.slack_distance = slack_distance
         self._behaviors = bind_behaviors(spec)
-        self.names = _evidence_features(spec)
+        self.names = evidence_features(spec)
         self.legs, self._directions = build_legs(spec, self.names)
         periods = [period_of(f) for f in self.names]
         self.belief = ChainBelief(self.legs, periods)
@@ -483,4 +485,4 @@ class FilterRuntime:
             )  # fmt: skip
 
 
-__all__ = ["FilterRuntime", "build_legs"]
+__all__ = ["FilterRuntime", "build_legs", "evidence_features"]
