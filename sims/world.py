@@ -123,6 +123,20 @@ class Route:
     def length(self) -> float:
         return path_length(self.waypoints)
 
+    def pose_at(self, distance: float) -> tuple[float, float, float]:
+        """The pose ``distance`` m along the route's centre line (clipped to it), facing along
+        the leg it is on: where a robot put down part way along the route stands."""
+        pts = np.asarray(self.waypoints, dtype=float)
+        legs = np.diff(pts, axis=0)
+        lengths = np.hypot(legs[:, 0], legs[:, 1])
+        d = min(max(float(distance), 0.0), float(lengths.sum()))
+        for i, ((x, y), (dx, dy), n) in enumerate(zip(pts[:-1], legs, lengths, strict=True)):
+            if d <= n or i == len(legs) - 1:
+                f = min(d / n, 1.0) if n > 0 else 0.0
+                return float(x + f * dx), float(y + f * dy), float(np.arctan2(dy, dx))
+            d -= n
+        raise AssertionError("a route has at least one leg")
+
     @property
     def checkpoint(self) -> tuple[float, float] | None:
         """The waypoint a run must pass on a route that ends where it started (its target

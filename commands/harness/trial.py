@@ -70,11 +70,13 @@ class Ending(enum.StrEnum):
     TIMED_OUT = "timed out"
     CRASHED = "crashed"  # an agent failed past its restart policy
     INTERRUPTED = "interrupted"  # a signal, or the graph ended for another reason
+    NO_WAY = "no way"  # a network run found no taught way to its goal, and never moved
 
 
 _BY_CODE = {
     StopCode.ROUTE_DONE.value: Ending.ROUTE_DONE,
     StopCode.POLICY_DONE.value: Ending.POLICY_DONE,
+    StopCode.NO_WAY.value: Ending.NO_WAY,
     StopCode.WATCHDOG.value: Ending.WATCHDOG,
     Verdict.TIMED_OUT.value: Ending.TIMED_OUT,
     Verdict.STALLED.value: Ending.STALLED,
@@ -131,10 +133,31 @@ class TrialSpec:
     sequencer: str = DEFAULT_SEQUENCER  # the FSM run by its guards (fsm) or its belief (filter)
     foxglove_teleop: bool = False  # its clients may drive (through the drive's arbiter)
     realtime: bool | None = None  # paced to the wall clock; None: when someone watches (foxglove)
+    network: Path | None = None  # a network file in ``fsm``'s place: go to ``goals`` over it
+    goals: tuple[str, ...] = ()  # the places to go to, in turn
+    loops: int = 1  # rounds of ``goals`` (0: until stopped)
+    target: tuple[float, float] | None = None  # where success is judged (default: the route's)
 
     @property
     def model(self) -> Path:
         return Path(self.fsm).parent
+
+    def sequencer_params(self) -> dict[str, Any]:
+        """What the sequencer agent is told: the FSM file and how to run it, or the network
+        and the places to go to."""
+        if self.network is not None:
+            return {
+                "network": str(Path(self.network).resolve()),
+                "goals": list(self.goals),
+                "loops": int(self.loops),
+                "sequencer": "filter",
+            }
+        return {
+            "fsm": str(Path(self.fsm).resolve()),
+            "start": self.start_state,
+            "guards": self.policy is Policy.LEARNED,
+            "sequencer": self.sequencer,
+        }
 
 
 def time_limit(ex: ExemplarPath) -> float:
@@ -159,25 +182,19 @@ def trial_graph(spec: TrialSpec) -> Graph:
         sim.pop("lighting", None)  # the route's own
     sim.update(spec.sim)
     if spec.policy in (Policy.LEARNED, Policy.DISTANCE_CHAIN):
-        path = str(Path(spec.fsm).resolve())
-        agents["sequencer"]["params"].update(
-            fsm=path,
-            start=spec.start_state,
-            guards=spec.policy is Policy.LEARNED,
-            sequencer=spec.sequencer,
-        )
+        agents["sequencer"]["params"].update(spec.sequencer_params())
+        if spec.network is not None:
+            agents["sequencer"]["params"].pop("fsm", None)
     else:
         _baseline(agents, spec)
     if "features" in agents:
-        agents["features"]["rate"] = 1.0 / read_fsm(spec.fsm).tau
+        agents["features"]["rate"] = 1.0 / _tau(spec)
         agents["features"]["params"].pop("rate", None)
     set_robot(agents, spec.robot)
     sim["rates"] = {**sim.get("rates", {}), "pose": POSE_RATE}
     if spec.realtime or (spec.realtime is None and spec.foxglove is not None):
         sim["realtime"] = True
-    limit = spec.time_limit
-    if limit is None:
-        limit = time_limit(read_exemplar(spec.model))
+    limit = _limit(spec)
     agents["judge"] = {
         "kind": "judge",
         "rate": 2.0,
@@ -186,6 +203,30 @@ def trial_graph(spec: TrialSpec) -> Graph:
     }
     base["graph"] = f"trial-{spec.policy}"
     return _with_foxglove(base, spec)
+
+
+def _limit(spec: TrialSpec) -> float:
+    """The trial's time limit: the spec's, else :func:`time_limit` of the model; a network
+    run's, 2.5x every route's demonstrated duration for each round of goals, plus 20 s (no
+    errand drives a route twice in a round)."""
+    if spec.time_limit is not None:
+        return spec.time_limit
+    if spec.network is not None:
+        from sequencer.network.network_file import read_network
+
+        net = read_network(spec.network)
+        once = sum(s.duration["mean"] for r in net.routes for s in r.spec.states)
+        return 2.5 * once * max(spec.loops, 1) * max(len(spec.goals), 1) + 20.0
+    return time_limit(read_exemplar(spec.model))
+
+
+def _tau(spec: TrialSpec) -> float:
+    """The sample period the features are computed at: the FSM's, or the network's routes'."""
+    if spec.network is not None:
+        from sequencer.network.network_file import read_network
+
+        return read_network(spec.network).routes[0].spec.tau
+    return read_fsm(spec.fsm).tau
 
 
 def _link_graph(spec: TrialSpec) -> Graph:
@@ -206,14 +247,13 @@ def _link_graph(spec: TrialSpec) -> Graph:
         link["connect"] = list(spec.connect)
     start = spec.start or load_world(spec.world).route(spec.route).start
     link.update(truth=spec.truth, start=[float(v) for v in start])
-    agents["features"]["rate"] = 1.0 / read_fsm(spec.fsm).tau
+    agents["features"]["rate"] = 1.0 / _tau(spec)
     agents["features"]["params"].pop("rate", None)
-    path = str(Path(spec.fsm).resolve())
-    agents["sequencer"]["params"].update(fsm=path, start=spec.start_state, sequencer=spec.sequencer)
+    agents["sequencer"]["params"].update(spec.sequencer_params())
+    if spec.network is not None:
+        agents["sequencer"]["params"].pop("fsm", None)
     set_robot(agents, spec.robot)
-    limit = spec.time_limit
-    if limit is None:
-        limit = time_limit(read_exemplar(spec.model))
+    limit = _limit(spec)
     agents["judge"] = {
         "kind": "judge",
         "rate": 2.0,
@@ -333,6 +373,11 @@ class Watch:
         rows = sorted(self.poses)
         return np.asarray([r[1:] for r in rows], dtype=float).reshape(-1, 3)
 
+    @property
+    def stamped(self) -> np.ndarray:
+        """(N, 4) true poses in time order, each with its stamp first (t, x, y, theta)."""
+        return np.asarray(sorted(self.poses), dtype=float).reshape(-1, 4)
+
 
 @dataclass
 class TrialRun:
@@ -349,6 +394,7 @@ class TrialRun:
     target: tuple[float, float]
     checkpoint: tuple[float, float] | None = None  # a loop's point to pass (Route.checkpoint)
     beliefs: list[tuple[float, dict[str, float]]] = field(default_factory=list)  # the filter's
+    stamped: np.ndarray = field(default_factory=lambda: np.empty((0, 4)))  # t, x, y, theta
 
     @property
     def final(self) -> Pose | None:
@@ -420,13 +466,14 @@ def run_trial(
         ending=ending_of(stop),
         stop=stop,
         trajectory=watch.trajectory,
+        stamped=watch.stamped,
         changes=watch.changes,
         beliefs=watch.beliefs,
         collisions=watch.collisions,
         time=duration,
         wall_seconds=time.monotonic() - wall0,
-        target=route.target,
-        checkpoint=route.checkpoint,
+        target=spec.target if spec.target is not None else route.target,
+        checkpoint=route.checkpoint if spec.target is None else None,
     )
 
 

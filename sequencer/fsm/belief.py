@@ -124,10 +124,11 @@ class ChainBelief:
             expect it: 0, a perfect match, within one route (every state has its profile);
             1, an ordinary match, over several routes' states, whose models learned
             different features, so that a route is not preferred for knowing less.
-        normalised: weigh each feature's likelihood by its density's height (1 / noise), so
-            that cells of different routes, whose noise differs, compare fairly: a route is
-            not preferred either for being vague. Within one route the noise is of a piece,
-            and the filter leaves it out.
+        spans: each feature's span (F,), to weigh likelihoods as densities: a Gaussian of
+            the cell's noise, above a floor spread evenly over the span (an outlier can be
+            anything). Cells of different routes, whose noise differs, then compare fairly: a
+            route is not preferred for being vague, nor for being sharp and wrong. Without it
+            (within one route, whose noise is of a piece) the Gaussian's height is left out.
     """
 
     def __init__(
@@ -136,13 +137,13 @@ class ChainBelief:
         periods: Sequence[float | None],
         kidnap: float = KIDNAP,
         unknown: float = 0.0,
-        normalised: bool = False,
+        spans: np.ndarray | None = None,
     ) -> None:
         self.legs = list(legs)
         self.periods = list(periods)
         self.kidnap = kidnap
         self.unknown = unknown
-        self.normalised = normalised
+        self.spans = None if spans is None else np.asarray(spans, dtype=float)
         self.mass = [np.zeros(len(g.cells)) for g in self.legs]
         self.done = 0.0
         self._uniform = [(g.cells <= g.mean).astype(float) + 1e-12 for g in self.legs]
@@ -294,9 +295,11 @@ class ChainBelief:
                     if p is not None:
                         d[:, j] = wrap(d[:, j], float(p))
                 z = d / g.noise[:, live]
-                term = np.log(FLOOR + np.exp(-0.5 * np.nan_to_num(z, nan=self.unknown) ** 2))
-                if self.normalised:
-                    term -= np.log(g.noise[:, live])
+                gauss = np.exp(-0.5 * np.nan_to_num(z, nan=self.unknown) ** 2)
+                if self.spans is None:
+                    term = np.log(FLOOR + gauss)
+                else:
+                    term = np.log(FLOOR / self.spans[live] + gauss / g.noise[:, live])
                 ll += scale * term.sum(axis=1)
             if yaw is not None and g.heading is not None:
                 dz = np.asarray(wrap(yaw - g.heading), dtype=float) / HEADING_NOISE

@@ -150,6 +150,41 @@ def build_legs(spec: FsmSpec, names: list[str]) -> tuple[list[Leg], list[float]]
     return legs, directions
 
 
+UNKNOWN = 1.0  # noise s.d.: how well a feature a cell does not expect is taken to match
+SPAN_FLOOR = 0.05  # of a feature's span: the least noise any cell gives it, several routes over
+
+
+def shared_likelihood(legs: list[Leg]) -> tuple[list[Leg], np.ndarray]:
+    """``legs`` of several routes' models made comparable, and each feature's span.
+
+    The routes learned different features and different noise. Where a cell does not expect
+    a feature it is given the feature's typical noise (and counts a match as :data:`UNKNOWN`
+    s.d. off: a route is not preferred for knowing less); no cell's noise is below
+    :data:`SPAN_FLOOR` of the feature's span (a feature one route holds constant is not
+    exact). With the spans, the belief weighs likelihoods as densities (see
+    :class:`~sequencer.fsm.belief.ChainBelief`)."""
+    expected = np.concatenate([g.expected for g in legs])
+    noise = np.concatenate([g.noise for g in legs])
+    known = np.isfinite(expected)
+    n = expected.shape[1]
+    spans = np.array(
+        [max(float(np.ptp(expected[known[:, j], j])), 1e-6) if known[:, j].any() else 1.0
+         for j in range(n)]
+    )  # fmt: skip
+    typical = np.array(
+        [float(np.median(noise[known[:, j], j])) if known[:, j].any() else 1.0 for j in range(n)]
+    )
+    floor = SPAN_FLOOR * spans
+    out = [
+        replace(
+            g,
+            noise=np.maximum(np.where(np.isfinite(g.expected), g.noise, typical), floor),
+        )
+        for g in legs
+    ]
+    return out, spans
+
+
 class FilterRuntime:
     """Run one learned FSM by its belief; feed it :meth:`update` once per feature sample.
 
@@ -158,6 +193,9 @@ class FilterRuntime:
         watchdog: how many times its longest demonstration a state may last.
         slack_time: seconds added to the watchdog's time limit.
         slack_distance: metres added to its distance limit.
+        joined: the chain joins several routes' models (a plan over a network), whose
+            features and noise differ: their likelihoods are made comparable
+            (:func:`shared_likelihood`).
     """
 
     def __init__(
@@ -166,6 +204,7 @@ class FilterRuntime:
         watchdog: float = WATCHDOG_FACTOR,
         slack_time: float = WATCHDOG_SLACK_TIME,
         slack_distance: float = WATCHDOG_SLACK_DISTANCE,
+        joined: bool = False,
     ) -> None:
         if not watchdog > 0:
             raise ImaError(f"watchdog factor must be positive, got {watchdog}", key="watchdog")
@@ -177,8 +216,13 @@ class FilterRuntime:
         self.names = evidence_features(spec)
         self.legs, self._directions = build_legs(spec, self.names)
         periods = [period_of(f) for f in self.names]
-        self.belief = ChainBelief(self.legs, periods)
-        self.prior = ChainBelief(self.legs, periods)  # the same without evidence: what fired
+        spans = None
+        if joined:
+            self.legs, spans = shared_likelihood(self.legs)
+        unknown = UNKNOWN if joined else 0.0
+        self._belief_args: dict[str, Any] = {"unknown": unknown, "spans": spans}
+        self.belief = ChainBelief(self.legs, periods, **self._belief_args)
+        self.prior = ChainBelief(self.legs, periods, **self._belief_args)  # no evidence: what fired
         self._index = {s.name: i for i, s in enumerate(spec.states)}
         self.current = self._index[spec.initial]
         self.time = 0.0
@@ -301,7 +345,7 @@ class FilterRuntime:
     ) -> tuple[str, float]:
         """Where on the route ``features`` were seen, on their own: the most likely state (of
         ``among``) and the fraction of it behind the robot."""
-        probe = ChainBelief(self.legs, [period_of(f) for f in self.names])
+        probe = ChainBelief(self.legs, [period_of(f) for f in self.names], **self._belief_args)
         idx = [self._index[n] for n in among] if among is not None else list(range(len(self.legs)))
         if not idx:
             raise ImaError(f"no such state among {sorted(among or ())}", key="start")
@@ -314,7 +358,7 @@ class FilterRuntime:
 
     def match_distances(self, features: Mapping[str, float]) -> dict[str, float]:
         """Per state, minus the log of its share of the belief the features alone give."""
-        probe = ChainBelief(self.legs, [period_of(f) for f in self.names])
+        probe = ChainBelief(self.legs, [period_of(f) for f in self.names], **self._belief_args)
         probe.spread_over(
             list(range(len(self.legs))), [max(s.duration["mean"], 1e-3) for s in self.spec.states]
         )
@@ -485,4 +529,4 @@ class FilterRuntime:
             )  # fmt: skip
 
 
-__all__ = ["FilterRuntime", "build_legs", "evidence_features"]
+__all__ = ["FilterRuntime", "build_legs", "evidence_features", "shared_likelihood"]

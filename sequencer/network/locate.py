@@ -17,13 +17,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from sequencer.features.candidates import period_of
-from sequencer.fsm.belief import ChainBelief
-from sequencer.fsm.filter import build_legs, evidence_features
+from sequencer.fsm.belief import ChainBelief, Unit
+from sequencer.fsm.filter import UNKNOWN, build_legs, evidence_features, shared_likelihood
 from sequencer.fsm.spec import EndSpec, FsmSpec
 from sequencer.network.join import split_name, state_name
 from sequencer.network.network_file import Network
-
-UNKNOWN = 1.0  # noise s.d.: how well a feature a state does not expect is taken to match
 
 
 @dataclass(frozen=True)
@@ -76,23 +74,13 @@ class Locator:
         )
         self.names = evidence_features(self.spec)
         # each route's cells on its own grid and noise floors, as its own filter has them
-        legs = [g for c in chains for g in build_legs(c, self.names)[0]]
+        built = [build_legs(c, self.names) for c in chains]
+        legs = [g for b in built for g in b[0]]
+        self.directions = [d for b in built for d in b[1]]
+        self.chains = chains
         # where a state does not expect a feature, it is as noisy there as the feature's
         # typical noise over the network (its density's height is weighed: normalised)
-        expected = np.concatenate([g.expected for g in legs])
-        noise = np.concatenate([g.noise for g in legs])
-        typical = np.array(
-            [
-                float(np.median(noise[np.isfinite(expected[:, j]), j]))
-                if np.isfinite(expected[:, j]).any()
-                else 1.0
-                for j in range(len(self.names))
-            ]
-        )
-        self.legs = [
-            replace(g, noise=np.where(np.isfinite(g.expected), g.noise, typical[None, :]))
-            for g in legs
-        ]
+        self.legs, self._spans = shared_likelihood(legs)
         self._periods = [period_of(f) for f in self.names]
         self._weights = [max(s.duration["mean"], 1e-3) for s in self.spec.states]
         self._route_of = [split_name(s.name)[0] for s in self.spec.states]
@@ -107,7 +95,7 @@ class Locator:
 
     def belief(self, features: Mapping[str, float]) -> ChainBelief:
         """The belief one look gives, over every state of every route."""
-        b = ChainBelief(self.legs, self._periods, unknown=UNKNOWN, normalised=True)
+        b = ChainBelief(self.legs, self._periods, unknown=UNKNOWN, spans=self._spans)
         b.spread_over(list(range(len(self.legs))), self._weights)
         b.observe(self._vector(features))
         return b
@@ -147,4 +135,113 @@ class Locator:
         return total
 
 
-__all__ = ["Location", "Locator"]
+class NetworkBelief:
+    """The belief over every route of the network, tracked: one
+    :class:`~sequencer.fsm.belief.ChainBelief` per route, weighed against each other by how well
+    each explains the samples (a mixture), moved by odometry along each, and passed on at a
+    route's end to the start of every route that leaves the place it reaches.
+
+    Args:
+        locator: the network's states on their grids (what one look weighs).
+    """
+
+    def __init__(self, locator: Locator) -> None:
+        self.locator = locator
+        self.routes = [r.name for r in locator.network.routes]
+        self._slices: list[slice] = []
+        k = 0
+        for c in locator.chains:
+            self._slices.append(slice(k, k + len(c.states)))
+            k += len(c.states)
+        self.beliefs = [
+            ChainBelief(locator.legs[sl], locator._periods, unknown=UNKNOWN, spans=locator._spans)
+            for sl in self._slices
+        ]
+        self._leaving = {
+            i: [j for j, s in enumerate(locator.network.routes) if s.origin == r.destination]
+            for i, r in enumerate(locator.network.routes)
+        }
+        self.weights = np.full(len(self.beliefs), 1.0 / len(self.beliefs))
+
+    def begin(self, features: Mapping[str, float]) -> None:
+        """Spread over every state of every route (by duration), weighed by the first look."""
+        durations = self.locator._weights
+        prior = np.array([sum(durations[sl]) for sl in self._slices])
+        x = self.locator._vector(features)
+        logs = []
+        for b, sl in zip(self.beliefs, self._slices, strict=True):
+            b.spread_over(list(range(len(b.legs))), durations[sl])
+            logs.append(b.observe(x))
+        self._reweigh(np.log(prior / prior.sum()), np.array(logs))
+
+    def _reweigh(self, base: np.ndarray, logs: np.ndarray) -> None:
+        ll = base + np.where(np.isfinite(logs), logs, -np.inf)
+        if not np.isfinite(ll).any():
+            return  # nothing explains the sample: keep the weights as they were
+        w = np.exp(ll - ll.max())
+        self.weights = w / w.sum()
+
+    def update(
+        self, features: Mapping[str, float], metres: float, seconds: float, radians: float
+    ) -> None:
+        """One sample: odometry's increments moved along every route, then the look weighed."""
+        by_unit = {Unit.METRES: metres, Unit.SECONDS: seconds, Unit.RADIANS: radians}
+        dirs = self.locator.directions
+        for b, sl in zip(self.beliefs, self._slices, strict=True):
+            b.predict([by_unit[g.unit] * d for g, d in zip(b.legs, dirs[sl], strict=True)])
+        # what passed a route's end begins the routes that leave the place it reaches
+        moved = np.zeros(len(self.beliefs))
+        for i, b in enumerate(self.beliefs):
+            if self._leaving[i] and b.done > 0:
+                moved[i] = self.weights[i] * b.done
+                b.done = 0.0
+                b._normalise()
+        w = self.weights - moved
+        for i, share in enumerate(moved):
+            out = self._leaving[i]
+            for j in out:
+                add = share / len(out)
+                b = self.beliefs[j]
+                total = w[j] + add
+                if total <= 0:
+                    continue
+                b.mass = [m * (w[j] / total) for m in b.mass]
+                b.done *= w[j] / total
+                b.mass[0][0] += add / total
+                w[j] = total
+        self.weights = np.maximum(w, 0.0) / max(float(np.sum(np.maximum(w, 0.0))), 1e-300)
+        x = self.locator._vector(features)
+        logs = np.array([b.observe(x) for b in self.beliefs])
+        self._reweigh(np.log(np.maximum(self.weights, 1e-300)), logs)
+
+    def location(self) -> Location:
+        """The likeliest route, and its likeliest state and place."""
+        i = int(np.argmax(self.weights))
+        b = self.beliefs[i]
+        p = b.marginals()[:-1]
+        k = int(np.argmax(p))
+        m = b.mass[k]
+        cell = int(np.argmax(m)) if m.sum() > 0 else 0
+        g = b.legs[k]
+        route, state = split_name(self.locator.chains[i].states[k].name)
+        return Location(
+            route=route,
+            state=state,
+            fraction=float(g.fraction()[cell]),
+            metres=float(g.cells[cell]),
+            p_route={r: round(float(w), 4) for r, w in zip(self.routes, self.weights, strict=True)},
+        )
+
+    def share(self, region: Mapping[str, tuple[float, float]]) -> float:
+        """The belief's share on ``region`` (joined state name -> stretch of it, in its unit)."""
+        total = 0.0
+        for i, b in enumerate(self.beliefs):
+            for k, s in enumerate(self.locator.chains[i].states):
+                if s.name in region:
+                    lo, hi = region[s.name]
+                    cells = b.legs[k].cells
+                    total += self.weights[i] * float(b.mass[k][(cells >= lo) & (cells <= hi)].sum())
+        return total
+
+
+__all__ = ["Location", "Locator", "NetworkBelief"]

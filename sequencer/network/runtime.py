@@ -4,7 +4,8 @@
 it drives one route) over a network of taught routes and a list of places to go to:
 
 1. **Locate.** The first features sample is weighed on every route's states at once
-   (:class:`~sequencer.network.locate.Locator`): which route the robot is on, and where.
+   (:class:`~sequencer.network.locate.Locator`): which route the robot is on, and where;
+   later, the tracked belief over the network says it.
 2. **Plan.** A robot in the first metres of a route stands at the place it leaves from, and any
    route from there may be taken; elsewhere it finishes the route it is on. From that place the
    cheapest way to the goal by demonstrated distance (:func:`~sequencer.network.plan.plan`).
@@ -12,10 +13,12 @@ it drives one route) over a network of taught routes and a list of places to go 
 3. **Drive.** The plan's routes are one chain (:func:`~sequencer.network.join.join`), run by the
    filter sequencer: at each junction the belief passes from one route's last state to the
    next's first, and the behaviour goes on without a stop.
-4. **Replan.** When a state outlives its demonstrations (the route failed), or when the looks
-   at every route say, summed over a while, that the robot is elsewhere than the plan's
-   places, it locates the robot again and plans from there, at most :data:`MAX_REPLANS` times
-   per goal.
+4. **Replan.** Beside the plan's own belief, a belief over the whole network is tracked
+   (:class:`~sequencer.network.locate.NetworkBelief`: every route moved by odometry and
+   weighed by every sample, passed on at each route's end to the routes leaving its place).
+   When a state outlives its demonstrations (the route failed), or when that belief has put
+   the robot off the plan's places for a while, the robot is located by it and planned again
+   from there, at most :data:`MAX_REPLANS` times per goal.
 
 With several goals (a patrol), reaching one plans on to the next without stopping; ``loops``
 rounds of the list (None: until stopped).
@@ -30,20 +33,20 @@ from typing import Any
 
 from behaviors.registry import BehaviorSpec
 from ima.errors import ImaError
+from ima.geometry import wrap
 from sequencer.fsm.events import Fired
 from sequencer.fsm.filter import FilterRuntime
 from sequencer.fsm.runtime import WATCHDOG_FACTOR, Failure, Transition
 from sequencer.fsm.spec import StateSpec
 from sequencer.network.join import join, split_name, state_name
-from sequencer.network.locate import Location, Locator
+from sequencer.network.locate import Location, Locator, NetworkBelief
 from sequencer.network.network_file import Network, NetworkRoute
 from sequencer.network.plan import plan
 
 AT_PLACE = 2.0  # m into a route's first state: the robot is still at the place it leaves from
 MAX_REPLANS = 3  # per goal: then the errand has failed
-LOST_ODDS = math.log(1000.0)  # looks' summed log odds of "off the plan" that say: replan
-MEMORY = 0.97  # each look's share of the sum decays by this at the next (about 11 s at tau)
-LOOK_ODDS = 3.0  # the most one look may add or take, in log odds (one odd look is no proof)
+LOST = 0.99  # the network belief's share off the plan's places that says the robot is elsewhere
+LOST_TIME = 3.0  # s it must say so on end before the robot is replanned
 
 
 @dataclass
@@ -104,7 +107,9 @@ class NetworkRuntime:
         self.failure: Failure | None = None
         self.located: Location | None = None
         self._goal_index = 0
-        self._lost_odds = 0.0
+        self.tracker = NetworkBelief(self.locator)
+        self._lost_since: float | None = None
+        self._odometry: tuple[float, float, float | None] | None = None  # distance, time, yaw
         self.runtime: FilterRuntime | None = None
         self.time = 0.0
 
@@ -212,19 +217,18 @@ class NetworkRuntime:
             ImaError: no taught way leads from where the robot is to the goal.
         """
         del start
+        self.tracker.begin(features)
         first, progress = self._plan_from(features, yaw, replan=False)
         return first, progress, {"network": self.summary()["network"]}
 
     def _plan_from(
         self, features: Mapping[str, float], yaw: float | None, replan: bool
     ) -> tuple[str, float]:
-        loc = self.locator.locate(features)
+        loc = self.tracker.location()
         self.located = loc
         here = self.network.route(loc.route)
-        first_state = here.spec.states[0].name
-        if loc.state == first_state and loc.metres <= AT_PLACE:
-            origin, rest = here.origin, None  # at the place it leaves from: any route will do
-        else:
+        origin, rest = self._at_place(), None
+        if origin is None:  # between places: on the likeliest route, which it finishes first
             origin, rest = here.destination, here
         legs = plan(self.network, origin, self.goal)
         if rest is None and not legs:  # standing at the goal already
@@ -240,12 +244,34 @@ class NetworkRuntime:
         self.errands.append(errand)
         begin_state = loc.state if rest is not None else None
         spec = join([(r.name, r.spec) for r in chain], begin_state)
-        self.runtime = FilterRuntime(spec, watchdog=self.watchdog)
+        self.runtime = FilterRuntime(spec, watchdog=self.watchdog, joined=True)
         name = state_name(rest.name, loc.state) if rest is not None else spec.initial
         state, progress, _ = self.runtime.begin(features, name, yaw)
         errand.legs[0].outcome = "driving"
         errand.legs[0].started = self.time
         return state, progress
+
+    def _place_region(self, place: str) -> dict[str, tuple[float, float]]:
+        """The first :data:`AT_PLACE` m of the routes leaving ``place`` and the last of the
+        routes reaching it: where the robot stands at the place."""
+        out: dict[str, tuple[float, float]] = {}
+        for r in self.network.routes:
+            first, last = r.spec.states[0], r.spec.states[-1]
+            if r.origin == place:
+                out[state_name(r.name, first.name)] = (
+                    0.0,
+                    AT_PLACE if _metres(first) else math.inf,
+                )
+            if r.destination == place:
+                end = last.distance["mean"] - AT_PLACE if _metres(last) else 0.0
+                out[state_name(r.name, last.name)] = (end, math.inf)
+        return out
+
+    def _at_place(self) -> str | None:
+        """The place the network belief puts at least half of itself at, if any."""
+        shares = {p: self.tracker.share(self._place_region(p)) for p in self.network.places}
+        best = max(shares, key=lambda p: shares[p])
+        return best if shares[best] >= 0.5 else None
 
     def _arrived_at_start(
         self, features: Mapping[str, float], yaw: float | None, loc: Location
@@ -255,7 +281,9 @@ class NetworkRuntime:
         self.errands.append(errand)
         if not self._next_goal():
             here = self.network.route(loc.route)
-            self.runtime = FilterRuntime(join([(here.name, here.spec)]), watchdog=self.watchdog)
+            self.runtime = FilterRuntime(
+                join([(here.name, here.spec)]), watchdog=self.watchdog, joined=True
+            )
             state, progress, _ = self.runtime.begin(features, "auto", yaw)
             self.done = Transition(state, state, 0, Fired.END_GUARDS, self.time, {"at": self.goal})
             return state, progress
@@ -283,6 +311,7 @@ class NetworkRuntime:
         if self.finished:
             return None
         self.time = float(time)
+        self._track(features, distance, time, yaw)
         rt = self._rt
         event = rt.update(features, distance, time, yaw)
         if rt.failure is not None:
@@ -340,7 +369,7 @@ class NetworkRuntime:
             Errand(self.goal, reached, [Leg(r.name, r.origin, r.destination) for r in legs])
         )
         spec = join([(r.name, r.spec) for r in legs])
-        self.runtime = FilterRuntime(spec, watchdog=self.watchdog)
+        self.runtime = FilterRuntime(spec, watchdog=self.watchdog, joined=True)
         self.runtime.start(spec.initial, 0.0)
         self.runtime.update(features, distance, time, yaw)  # the entry into its first state
         self.errands[-1].legs[0].outcome = "driving"
@@ -364,32 +393,36 @@ class NetworkRuntime:
             leg = self.network.route(name)
             places |= {leg.origin, leg.destination}
         out: dict[str, tuple[float, float]] = {}
+        for place in places:
+            out.update(self._place_region(place))
         for r in self.network.routes:
             if r.name in near:
                 out.update({state_name(r.name, s.name): (0.0, math.inf) for s in r.spec.states})
-                continue
-            first, last = r.spec.states[0], r.spec.states[-1]
-            if r.origin in places:
-                out[state_name(r.name, first.name)] = (
-                    0.0,
-                    AT_PLACE if _metres(first) else math.inf,
-                )
-            if r.destination in places:
-                end = last.distance["mean"] - AT_PLACE if _metres(last) else 0.0
-                out[state_name(r.name, last.name)] = (end, math.inf)
         return out
 
+    def _track(
+        self, features: Mapping[str, float], distance: float, time: float, yaw: float | None
+    ) -> None:
+        """The network belief moved on by odometry's increments and weighed by the sample."""
+        good = yaw if yaw is not None and math.isfinite(yaw) else None
+        if self._odometry is None:
+            self._odometry = (float(distance), float(time), good)
+        d0, t0, y0 = self._odometry
+        turned = 0.0 if good is None or y0 is None else float(wrap(good - y0))
+        self._odometry = (float(distance), float(time), good if good is not None else y0)
+        self.tracker.update(features, max(distance - d0, 0.0), max(time - t0, 0.0), turned)
+
     def _lost(self, features: Mapping[str, float]) -> bool:
-        """Whether the looks at the whole network say the robot is off the plan's places: each
-        look's log odds of off against on, summed with a fading memory (a sequential test),
-        past :data:`LOST_ODDS`."""
-        on = self.locator.share(features, self._on_plan())
-        if not math.isfinite(on):
+        """Whether the network belief has put the robot off the plan's places (all but
+        :data:`LOST` of it) for :data:`LOST_TIME` s on end."""
+        del features
+        off = 1.0 - self.tracker.share(self._on_plan())
+        if not off >= LOST:
+            self._lost_since = None
             return False
-        odds = math.log(max(1.0 - on, 1e-9) / max(on, 1e-9))
-        odds = min(max(odds, -LOOK_ODDS), LOOK_ODDS)
-        self._lost_odds = max(MEMORY * self._lost_odds + odds, -LOST_ODDS)
-        return self._lost_odds >= LOST_ODDS
+        if self._lost_since is None:
+            self._lost_since = self.time
+        return self.time - self._lost_since >= LOST_TIME
 
     def _replan(
         self,
@@ -406,7 +439,7 @@ class NetworkRuntime:
             return None
         source = self._rt.state
         self.replans += 1
-        self._lost_odds = 0.0
+        self._lost_since = None
         try:
             state, _ = self._plan_from(features, yaw, replan=True)
         except ImaError as err:
