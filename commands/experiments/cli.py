@@ -122,6 +122,22 @@ def _header(quick: bool, seconds: float) -> str:
 
 
 def _run(args: argparse.Namespace) -> int:
+    if args.what == "network":
+        from commands.experiments.network import CONDITIONS, run_network
+
+        conditions = [c.strip() for c in (args.conditions or ",".join(CONDITIONS)).split(",")]
+        run_network(
+            Path(args.out),
+            conditions,
+            errands=args.errands,
+            loops=args.loops,
+            alone=args.alone,
+            seed=args.seed,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            quick=args.quick,
+        )
+        return 0
     run_thesis(Path(args.out), args.only, args.quick, args.workers, args.scheduler)
     return 0
 
@@ -132,7 +148,11 @@ def register(subparsers: Any) -> None:
         help="reproduce the thesis's experiments into one report (ima experiment thesis)",
         description=__doc__.split("\n\n")[0] if __doc__ else None,
     )
-    p.add_argument("what", choices=("thesis",), help="the experiment set")
+    p.add_argument(
+        "what",
+        choices=("thesis", "network"),
+        help="the experiment set: the thesis's, or errands over a network of routes",
+    )
     p.add_argument("--out", default="results", help="folder for the report, data and figures")
     p.add_argument(
         "--only",
@@ -150,4 +170,14 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--scheduler", default=None, help="run the trials on an existing Dask cluster instead"
     )
+    net = p.add_argument_group("network (ima experiment network)")
+    net.add_argument(
+        "--conditions",
+        default=None,
+        help="comma-separated: careful,joystick,careful-slip,joystick-slip (default: all)",
+    )
+    net.add_argument("--errands", type=int, default=20, help="random errands per condition")
+    net.add_argument("--loops", type=int, default=10, help="rounds of the patrol")
+    net.add_argument("--alone", type=int, default=3, help="trials of each route driven alone")
+    net.add_argument("--seed", type=int, default=0, help="seed of the errands and trials")
     p.set_defaults(func=_run)
