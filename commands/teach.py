@@ -20,7 +20,7 @@ import math
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -74,6 +74,14 @@ class TeachPlan:
     connect: tuple[str, ...] = ()
     truth: bool = False  # the robot publishes a ground-truth pose on /pose
     foxglove: int | None = None  # serve the trial live on this port
+    origin: str | None = None  # --from: the place the route starts at
+    destination: str | None = None  # --to: the place it ends at
+
+    def places(self) -> dict[str, str]:
+        """``from`` and ``to`` for a recording's metadata, when the plan names them."""
+        if self.origin is None or self.destination is None:
+            return {}
+        return {"from": self.origin, "to": self.destination}
 
 
 @dataclass
@@ -141,6 +149,7 @@ def trial_graph(
         "target": list(route.target),
         "sensor_rates": rates,
         "mode": "keyboard, real time" if keyboard else "scripted, lockstep",
+        **plan.places(),
     }
     overrides: dict[str, dict[str, Any]] = {
         "simulator": {
@@ -308,7 +317,15 @@ def teach(plan: TeachPlan, stream: TextIO | None = None) -> list[TrialResult]:
             hint=f"styles: {', '.join(OPERATOR_STYLES)}; or --keyboard to drive yourself",
         )
     world = load_world(plan.world)
-    route = world.route(plan.route, key="--route")
+    if (plan.origin is None) != (plan.destination is None):
+        raise ImaError(
+            "--from and --to go together", key="--from", hint="give both places, or --route"
+        )
+    if plan.origin is not None and plan.destination is not None and plan.link is None:
+        route = world.route_between(plan.origin, plan.destination)
+        plan = replace(plan, route=route.name)
+    else:
+        route = world.route(plan.route, key="--route")
     existing = sorted(plan.out.glob("trial_*.mcap")) if plan.out.is_dir() else []
     if existing and not plan.overwrite:
         raise ImaError(
@@ -354,7 +371,9 @@ def teach(plan: TeachPlan, stream: TextIO | None = None) -> list[TrialResult]:
 def _run(args: argparse.Namespace) -> int:
     plan = TeachPlan(
         world=args.world,
-        route=args.route,
+        route=args.route or TeachPlan.route,
+        origin=args.origin,
+        destination=args.destination,
         robot=args.robot,
         trials=args.trials,
         operator=args.operator,
@@ -384,7 +403,18 @@ def register(subparsers: Any) -> None:
         description=__doc__.split("\n\n")[0] if __doc__ else None,
     )
     p.add_argument("--world", default="fgh3", help="built-in world name or world file")
-    p.add_argument("--route", default="route1", help="route of the world to teach")
+    which = p.add_mutually_exclusive_group()
+    which.add_argument("--route", default=None, help="route of the world to teach (route1)")
+    which.add_argument(
+        "--from",
+        dest="origin",
+        metavar="PLACE",
+        default=None,
+        help="with --to: teach the world's route from this place (with --link: the name recorded)",
+    )
+    p.add_argument(
+        "--to", dest="destination", metavar="PLACE", default=None, help="the route's end place"
+    )
     p.add_argument("--robot", default="scooter", help="built-in robot or description file")
     p.add_argument("--trials", type=int, default=5, help="how many trials to record")
     p.add_argument(

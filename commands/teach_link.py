@@ -45,6 +45,7 @@ def link_trial_graph(plan: Any, world: World, route: Route, index: int) -> tuple
         "target": list(route.target),
         "sensor_rates": {n: s.rate for n, s in robot.present.items()},
         "mode": f"{plan.link} link, real time, teleop from {teleop}",
+        **plan.places(),
     }
     data = load_graph(LINK_TEACH_GRAPHS[plan.link]).to_dict()
     agents: dict[str, Any] = data["agents"]

@@ -194,3 +194,60 @@ class World:
                 hint=f"routes: {', '.join(self.routes)}",
             )
         return self.routes[name]
+
+    def route_between(self, origin: str, destination: str) -> Route:
+        """The one route whose waypoints start at place ``origin`` and end at ``destination``.
+
+        Args:
+            origin: the place the route starts at.
+            destination: the place it ends at.
+
+        Returns:
+            The route; an unknown place, no such route or more than one is an error naming the
+            places and the routes the world has.
+        """
+        from ima.errors import ImaError
+
+        for place, key in ((origin, "--from"), (destination, "--to")):
+            if place not in self.places:
+                raise ImaError(
+                    f"world '{self.name}' has no place '{place}'",
+                    file=self.file,
+                    key=key,
+                    hint=f"places: {', '.join(self.places) or 'none'}",
+                )
+        a, b = (np.asarray(self.places[p], dtype=float) for p in (origin, destination))
+        found = [
+            r
+            for r in self.routes.values()
+            if np.allclose(r.waypoints[0], a, atol=1e-6)
+            and np.allclose(r.waypoints[-1], b, atol=1e-6)
+        ]
+        if len(found) == 1:
+            return found[0]
+        ways = ", ".join(f"{r.name} ({self._ends(r)})" for r in self.routes.values()) or "none"
+        if not found:
+            raise ImaError(
+                f"world '{self.name}' has no route from '{origin}' to '{destination}'",
+                file=self.file,
+                key="--from",
+                hint=f"routes: {ways}; add one to the world file or name one with --route",
+            )
+        raise ImaError(
+            f"world '{self.name}' has {len(found)} routes from '{origin}' to '{destination}': "
+            f"{', '.join(r.name for r in found)}",
+            file=self.file,
+            key="--from",
+            hint="name the one to teach with --route",
+        )
+
+    def _ends(self, route: Route) -> str:
+        """'place -> place' of a route's ends (a coordinate where no place is there)."""
+
+        def name(p: np.ndarray) -> str:
+            for place, xy in self.places.items():
+                if np.allclose(p, xy, atol=1e-6):
+                    return place
+            return f"({p[0]:g}, {p[1]:g})"
+
+        return f"{name(route.waypoints[0])} -> {name(route.waypoints[-1])}"

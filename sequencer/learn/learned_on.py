@@ -2,10 +2,11 @@
 
 A model folder says which robot recorded its trials (the description's name, a SHA-256 of its
 content, and the description itself as ``robot.yaml``), the topics each stream came from, the
-clock the stamps were read on, and the world and route if the trials name them. A world given
-as a file is copied into the folder as ``world.yaml``, so the model finds it again from anywhere
-and evaluates in the world it was taught in, not in a built-in of the same name. ``ima run``
-and ``ima evaluate`` default to these, and refuse another robot, naming both.
+clock the stamps were read on, the world and route if the trials name them, and the places the
+route goes ``from`` and ``to`` if it was taught between named places (``ima teach --from --to``).
+A world given as a file is copied into the folder as ``world.yaml``, so the model finds it again
+from anywhere and evaluates in the world it was taught in, not in a built-in of the same name.
+``ima run`` and ``ima evaluate`` default to these, and refuse another robot, naming both.
 """
 
 from __future__ import annotations
@@ -49,6 +50,8 @@ class LearnedOn:
     world: str = ""  # a built-in world's name or the model folder's world.yaml
     world_source: str = ""  # where the world file was when the model was learned
     route: str = ""
+    origin: str = ""  # the place the route was taught from ("from" in the file)
+    destination: str = ""  # the place it was taught to ("to")
     folder: Path | None = None
 
     @property
@@ -99,6 +102,8 @@ def learned_on(trials: Sequence[Trial]) -> tuple[LearnedOn, Robot | None]:
             clock=", ".join(c for c in clocks if c),
             world=str(meta.get("world", "") or ""),
             route=str(meta.get("route", "") or ""),
+            origin=str(meta.get("from", "") or ""),
+            destination=str(meta.get("to", "") or ""),
         ),
         robot,
     )
@@ -115,6 +120,8 @@ def write_learned_on(folder: str | Path, trials: Sequence[Trial]) -> Path:
         "route": info.route or None,
         "world": None,
     }
+    if info.origin or info.destination:
+        doc["from"], doc["to"] = info.origin or None, info.destination or None
     if robot is not None:
         (folder / ROBOT_FILE).write_text(yaml.safe_dump(to_plain(robot), sort_keys=False))
     world = info.world
@@ -169,6 +176,8 @@ def read_learned_on(folder: str | Path) -> LearnedOn | None:
         world=world_ref,
         world_source=str(world.get("source", "")) if isinstance(world, dict) else "",
         route=str(doc.get("route") or ""),
+        origin=str(doc.get("from") or ""),
+        destination=str(doc.get("to") or ""),
         folder=folder,
     )
 
