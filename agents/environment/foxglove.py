@@ -85,6 +85,23 @@ FRAME_TRANSFORMS_SCHEMA = {
         }
     },
 }
+NETWORK_SCHEMA = {
+    "title": "ima.NetworkView",
+    "description": "a network run as the sequencer sees it: the goal, the plan's legs and how "
+    "each went, where the robot is believed to be, the replans",
+    "type": "object",
+    "properties": {
+        "time": {"type": "number"},
+        "state": {"type": "string"},
+        "goal": {"type": ["string", "null"]},
+        "leg": {"type": ["string", "null"]},
+        "legs": {"type": "array", "items": {"type": "object"}},
+        "located": {"type": ["object", "null"]},
+        "replans": {"type": "integer"},
+        "handovers": {"type": "integer"},
+        "laps": {"type": "integer"},
+    },
+}
 STATE_SCHEMA = {
     "title": "ima.StateChange",
     "type": "object",
@@ -205,6 +222,13 @@ class FoxgloveAgent(Agent):
             message_encoding="json",
             context=self.context,
         )
+        self.channels["network"] = foxglove.Channel(
+            "/ima/network",
+            schema=_schema(foxglove, NETWORK_SCHEMA),
+            message_encoding="json",
+            context=self.context,
+        )
+        self._network_seen: str | None = None
         for inner in (hidden_loopback(), "127.0.0.1"):  # where 127/8 is not all loopback
             try:
                 self.server = foxglove.start_server(
@@ -294,6 +318,7 @@ class FoxgloveAgent(Agent):
     def on_state(self, msg: StateEvent) -> None:
         change = state_change(msg)
         if change is None:
+            self._network(msg)
             return
         self._log(
             "state",
@@ -308,6 +333,19 @@ class FoxgloveAgent(Agent):
             },
             change.time,
         )
+
+    def _network(self, msg: StateEvent) -> None:
+        """A network run's view (from the sequencer's heartbeat), sent when it changes."""
+        belief = msg.evidence.get("belief")
+        view = belief.get("network") if isinstance(belief, dict) else None
+        if not isinstance(view, dict):
+            return
+        text = json.dumps(view, sort_keys=True, default=_plain)
+        if text == self._network_seen:
+            return
+        self._network_seen = text
+        out = {"time": msg.header.stamp, "state": msg.state, **json.loads(text)}
+        self._log("network", out, msg.header.stamp)
 
     def _mounts(self) -> None:
         """``base_link`` -> each sensor's frame, from the description (static, sent each s)."""
