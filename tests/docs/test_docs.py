@@ -17,10 +17,12 @@ from pathlib import Path
 import pytest
 import yaml
 
+from commands.go import NETWORKS_DIR
 from ima.cli import build_parser
 from ima.graph import load_graph
 from ima.robot import load_robot
 from sequencer.fsm.spec import read_fsm
+from sequencer.network.network_file import read_network
 from sims.world_file import load_world
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -68,6 +70,8 @@ def kind_of(doc: object) -> str:
         return "plain"
     if "ima_fsm" in doc:
         return "fsm"
+    if "ima_network" in doc:
+        return "network"
     if "agents" in doc:
         return "graph"
     if "base" in doc and "sensors" in doc:
@@ -84,7 +88,13 @@ def test_every_yaml_block_is_accepted_by_its_loader(block: Block, tmp_path: Path
     path.write_text(block.text)
     loaders = {"graph": load_graph, "robot": load_robot, "world": load_world, "fsm": read_fsm}
     kind = kind_of(doc)
-    if kind in loaders:
+    if kind == "network":  # its models: the built-in office's, where the block's paths say
+        for i, route in enumerate(doc["routes"]):
+            built_in = sorted((NETWORKS_DIR / "office" / "careful").iterdir())[i]
+            (tmp_path / route["model"]).parent.mkdir(parents=True, exist_ok=True)
+            (tmp_path / route["model"]).symlink_to(built_in)
+        read_network(path)
+    elif kind in loaders:
         loaders[kind](path)  # raises an ImaError naming what is wrong
     else:
         assert doc is not None, f"{block}: an empty YAML block"
