@@ -120,15 +120,11 @@ class ChainBelief:
         legs: the chain's states in route order.
         periods: each feature's circular period (None for a linear one), (F,).
         kidnap: the share of the mass spread over the chain every step.
-        unknown: the deviation (in noise s.d.) a feature counts as where a cell does not
-            expect it: 0, a perfect match, within one route (every state has its profile);
-            1, an ordinary match, over several routes' states, whose models learned
-            different features, so that a route is not preferred for knowing less.
-        spans: each feature's span (F,), to weigh likelihoods as densities: a Gaussian of
-            the cell's noise, above a floor spread evenly over the span (an outlier can be
-            anything). Cells of different routes, whose noise differs, then compare fairly: a
-            route is not preferred for being vague, nor for being sharp and wrong. Without it
-            (within one route, whose noise is of a piece) the Gaussian's height is left out.
+        average: over several routes' states, whose models learned different features: each
+            cell is weighed by the mean of its features' likelihoods (of those it expects,
+            each as within one route), counted as this many features. A route is then judged
+            by how well what it knows fits, neither preferred nor penalised for knowing less.
+            None (within one route, where every state expects the same features): the sum.
     """
 
     def __init__(
@@ -136,14 +132,12 @@ class ChainBelief:
         legs: Sequence[Leg],
         periods: Sequence[float | None],
         kidnap: float = KIDNAP,
-        unknown: float = 0.0,
-        spans: np.ndarray | None = None,
+        average: float | None = None,
     ) -> None:
         self.legs = list(legs)
         self.periods = list(periods)
         self.kidnap = kidnap
-        self.unknown = unknown
-        self.spans = None if spans is None else np.asarray(spans, dtype=float)
+        self.average = average
         self.mass = [np.zeros(len(g.cells)) for g in self.legs]
         self.done = 0.0
         self._uniform = [(g.cells <= g.mean).astype(float) + 1e-12 for g in self.legs]
@@ -295,12 +289,14 @@ class ChainBelief:
                     if p is not None:
                         d[:, j] = wrap(d[:, j], float(p))
                 z = d / g.noise[:, live]
-                gauss = np.exp(-0.5 * np.nan_to_num(z, nan=self.unknown) ** 2)
-                if self.spans is None:
-                    term = np.log(FLOOR + gauss)
+                known = np.isfinite(z)
+                term = np.log(FLOOR + np.exp(-0.5 * np.nan_to_num(z, nan=0.0) ** 2))
+                if self.average is None:
+                    ll += scale * term.sum(axis=1)
                 else:
-                    term = np.log(FLOOR / self.spans[live] + gauss / g.noise[:, live])
-                ll += scale * term.sum(axis=1)
+                    count = known.sum(axis=1)
+                    mean = np.where(known, term, 0.0).sum(axis=1) / np.maximum(count, 1)
+                    ll += TEMPER * self.average * np.where(count > 0, mean, math.log(FLOOR))
             if yaw is not None and g.heading is not None:
                 dz = np.asarray(wrap(yaw - g.heading), dtype=float) / HEADING_NOISE
                 ll += TEMPER * np.log(HEADING_FLOOR + np.exp(-0.5 * dz**2))

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Collection, Mapping
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -150,39 +150,40 @@ def build_legs(spec: FsmSpec, names: list[str]) -> tuple[list[Leg], list[float]]
     return legs, directions
 
 
-UNKNOWN = 1.0  # noise s.d.: how well a feature a cell does not expect is taken to match
 SPAN_FLOOR = 0.05  # of a feature's span: the least noise any cell gives it, several routes over
 
 
-def shared_likelihood(legs: list[Leg]) -> tuple[list[Leg], np.ndarray]:
-    """``legs`` of several routes' models made comparable, and each feature's span.
+def shared_likelihood(legs: list[Leg]) -> tuple[list[Leg], float]:
+    """``legs`` of several routes' models made comparable, and how many features a cell's
+    mean likelihood counts as (the median number a cell expects).
 
-    The routes learned different features and different noise. Where a cell does not expect
-    a feature it is given the feature's typical noise (and counts a match as :data:`UNKNOWN`
-    s.d. off: a route is not preferred for knowing less); no cell's noise is below
-    :data:`SPAN_FLOOR` of the feature's span (a feature one route holds constant is not
-    exact). With the spans, the belief weighs likelihoods as densities (see
-    :class:`~sequencer.fsm.belief.ChainBelief`)."""
+    The routes learned different features: each cell is weighed by the mean likelihood of the
+    features it expects (:class:`~sequencer.fsm.belief.ChainBelief`'s ``average``), and each
+    feature has one noise everywhere, its median over the cells that expect it and no less
+    than :data:`SPAN_FLOOR` of its span over them all: a route is not preferred either for
+    being vague (its own floors are a share of its own range), and a feature one route holds
+    constant is not exact."""
     expected = np.concatenate([g.expected for g in legs])
     noise = np.concatenate([g.noise for g in legs])
     known = np.isfinite(expected)
-    n = expected.shape[1]
-    spans = np.array(
-        [max(float(np.ptp(expected[known[:, j], j])), 1e-6) if known[:, j].any() else 1.0
-         for j in range(n)]
-    )  # fmt: skip
-    typical = np.array(
-        [float(np.median(noise[known[:, j], j])) if known[:, j].any() else 1.0 for j in range(n)]
-    )
-    floor = SPAN_FLOOR * spans
-    out = [
-        replace(
-            g,
-            noise=np.maximum(np.where(np.isfinite(g.expected), g.noise, typical), floor),
-        )
-        for g in legs
-    ]
-    return out, spans
+    common = np.ones(expected.shape[1])
+    for j in range(expected.shape[1]):
+        if known[:, j].any():
+            span = max(float(np.ptp(expected[known[:, j], j])), 1e-6)
+            common[j] = max(float(np.median(noise[known[:, j], j])), SPAN_FLOOR * span)
+    out = [replace(g, noise=np.broadcast_to(common, g.noise.shape).copy()) for g in legs]
+    return out, float(np.median(known.sum(axis=1)))
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a chain joined from several routes expects to see: the features (the network's),
+    each state's cells with their expectation and noise, and how many features a cell's mean
+    likelihood counts as."""
+
+    names: list[str]
+    legs: list[Leg]
+    average: float
 
 
 class FilterRuntime:
@@ -193,9 +194,10 @@ class FilterRuntime:
         watchdog: how many times its longest demonstration a state may last.
         slack_time: seconds added to the watchdog's time limit.
         slack_distance: metres added to its distance limit.
-        joined: the chain joins several routes' models (a plan over a network), whose
-            features and noise differ: their likelihoods are made comparable
-            (:func:`shared_likelihood`).
+        observation: the chain joins several routes' models (a plan over a network), whose
+            features differ: the features expected, each cell's expectation and noise, and how
+            many features a cell's mean likelihood counts as (:func:`shared_likelihood`), given
+            by the network so that this chain is weighed as the network is.
     """
 
     def __init__(
@@ -204,7 +206,7 @@ class FilterRuntime:
         watchdog: float = WATCHDOG_FACTOR,
         slack_time: float = WATCHDOG_SLACK_TIME,
         slack_distance: float = WATCHDOG_SLACK_DISTANCE,
-        joined: bool = False,
+        observation: Observation | None = None,
     ) -> None:
         if not watchdog > 0:
             raise ImaError(f"watchdog factor must be positive, got {watchdog}", key="watchdog")
@@ -213,14 +215,19 @@ class FilterRuntime:
         self.slack_time = slack_time
         self.slack_distance = slack_distance
         self._behaviors = bind_behaviors(spec)
-        self.names = evidence_features(spec)
+        self.names = evidence_features(spec) if observation is None else observation.names
         self.legs, self._directions = build_legs(spec, self.names)
+        average = None
+        if observation is not None:
+            if len(observation.legs) != len(self.legs):
+                raise ImaError("an observation model needs one leg per state", key="observation")
+            self.legs = [  # the network's cells, with this chain's yaw (in its own frame)
+                replace(o, name=g.name, heading=g.heading)
+                for o, g in zip(observation.legs, self.legs, strict=True)
+            ]
+            average = observation.average
         periods = [period_of(f) for f in self.names]
-        spans = None
-        if joined:
-            self.legs, spans = shared_likelihood(self.legs)
-        unknown = UNKNOWN if joined else 0.0
-        self._belief_args: dict[str, Any] = {"unknown": unknown, "spans": spans}
+        self._belief_args: dict[str, Any] = {"average": average}
         self.belief = ChainBelief(self.legs, periods, **self._belief_args)
         self.prior = ChainBelief(self.legs, periods, **self._belief_args)  # no evidence: what fired
         self._index = {s.name: i for i, s in enumerate(spec.states)}
@@ -231,6 +238,7 @@ class FilterRuntime:
         self.failure: Failure | None = None
         self.offset: float | None = None  # odometry's yaw less the route's
         self.surprise = 0.0  # the last sample's log likelihood
+        self.observed = False  # whether the last update weighed its sample (into ``surprise``)
         self.swerve = False  # turned off the straight's heading, not for long: no evidence
         self._away_since: float | None = None
         self._last: tuple[float, float, float | None] | None = None
@@ -417,6 +425,7 @@ class FilterRuntime:
             The state change (or the end) it made, else None; after the end or a failure it
             does nothing.
         """
+        self.observed = False
         if self.finished:
             return None
         good_yaw = yaw if yaw is not None and math.isfinite(yaw) else None
@@ -459,6 +468,7 @@ class FilterRuntime:
         if disturbed:  # turned away by something else: what it sees is no evidence of place
             return self._decide()
         self.surprise = self.belief.observe(self._vector(features), route_yaw)
+        self.observed = True
         self._settle_offset(good_yaw)
         return self._decide()
 
@@ -529,4 +539,4 @@ class FilterRuntime:
             )  # fmt: skip
 
 
-__all__ = ["FilterRuntime", "build_legs", "evidence_features", "shared_likelihood"]
+__all__ = ["FilterRuntime", "Observation", "build_legs", "evidence_features", "shared_likelihood"]

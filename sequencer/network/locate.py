@@ -11,6 +11,7 @@ network's frames until the robot is placed.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
@@ -18,7 +19,12 @@ import numpy as np
 
 from sequencer.features.candidates import period_of
 from sequencer.fsm.belief import ChainBelief, Unit
-from sequencer.fsm.filter import UNKNOWN, build_legs, evidence_features, shared_likelihood
+from sequencer.fsm.filter import (
+    Observation,
+    build_legs,
+    evidence_features,
+    shared_likelihood,
+)
 from sequencer.fsm.spec import EndSpec, FsmSpec
 from sequencer.network.join import split_name, state_name
 from sequencer.network.network_file import Network
@@ -80,10 +86,16 @@ class Locator:
         self.chains = chains
         # where a state does not expect a feature, it is as noisy there as the feature's
         # typical noise over the network (its density's height is weighed: normalised)
-        self.legs, self._spans = shared_likelihood(legs)
+        self.legs, self._average = shared_likelihood(legs)
+        self.leg_of = {g.name: g for g in self.legs}  # by joined state name
         self._periods = [period_of(f) for f in self.names]
         self._weights = [max(s.duration["mean"], 1e-3) for s in self.spec.states]
         self._route_of = [split_name(s.name)[0] for s in self.spec.states]
+
+    def observation(self, spec: FsmSpec) -> Observation:
+        """The observation model of a chain of the network's states (a plan): these cells, so
+        that the plan's evidence and the network's compare."""
+        return Observation(self.names, [self.leg_of[s.name] for s in spec.states], self._average)
 
     def _vector(self, features: Mapping[str, float]) -> np.ndarray:
         x = np.full(len(self.names), np.nan)
@@ -95,7 +107,7 @@ class Locator:
 
     def belief(self, features: Mapping[str, float]) -> ChainBelief:
         """The belief one look gives, over every state of every route."""
-        b = ChainBelief(self.legs, self._periods, unknown=UNKNOWN, spans=self._spans)
+        b = ChainBelief(self.legs, self._periods, average=self._average)
         b.spread_over(list(range(len(self.legs))), self._weights)
         b.observe(self._vector(features))
         return b
@@ -154,7 +166,7 @@ class NetworkBelief:
             self._slices.append(slice(k, k + len(c.states)))
             k += len(c.states)
         self.beliefs = [
-            ChainBelief(locator.legs[sl], locator._periods, unknown=UNKNOWN, spans=locator._spans)
+            ChainBelief(locator.legs[sl], locator._periods, average=locator._average)
             for sl in self._slices
         ]
         self._leaving = {
@@ -174,17 +186,25 @@ class NetworkBelief:
             logs.append(b.observe(x))
         self._reweigh(np.log(prior / prior.sum()), np.array(logs))
 
-    def _reweigh(self, base: np.ndarray, logs: np.ndarray) -> None:
+    def _reweigh(self, base: np.ndarray, logs: np.ndarray) -> float:
+        """Weights by ``base`` (log prior) plus each route's log evidence; returns the log
+        evidence of the sample over the whole network."""
         ll = base + np.where(np.isfinite(logs), logs, -np.inf)
         if not np.isfinite(ll).any():
-            return  # nothing explains the sample: keep the weights as they were
-        w = np.exp(ll - ll.max())
+            return -math.inf  # nothing explains the sample: keep the weights as they were
+        top = float(ll.max())
+        w = np.exp(ll - top)
         self.weights = w / w.sum()
+        return top + math.log(float(w.sum()))
 
     def update(
         self, features: Mapping[str, float], metres: float, seconds: float, radians: float
-    ) -> None:
-        """One sample: odometry's increments moved along every route, then the look weighed."""
+    ) -> float:
+        """One sample: odometry's increments moved along every route, then the look weighed.
+
+        Returns:
+            The sample's log evidence over the whole network (what the plan's is compared with).
+        """
         by_unit = {Unit.METRES: metres, Unit.SECONDS: seconds, Unit.RADIANS: radians}
         dirs = self.locator.directions
         for b, sl in zip(self.beliefs, self._slices, strict=True):
@@ -212,7 +232,7 @@ class NetworkBelief:
         self.weights = np.maximum(w, 0.0) / max(float(np.sum(np.maximum(w, 0.0))), 1e-300)
         x = self.locator._vector(features)
         logs = np.array([b.observe(x) for b in self.beliefs])
-        self._reweigh(np.log(np.maximum(self.weights, 1e-300)), logs)
+        return self._reweigh(np.log(np.maximum(self.weights, 1e-300)), logs)
 
     def location(self) -> Location:
         """The likeliest route, and its likeliest state and place."""

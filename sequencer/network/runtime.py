@@ -17,8 +17,9 @@ it drives one route) over a network of taught routes and a list of places to go 
    (:class:`~sequencer.network.locate.NetworkBelief`: every route moved by odometry and
    weighed by every sample, passed on at each route's end to the routes leaving its place).
    When a state outlives its demonstrations (the route failed), or when that belief has put
-   the robot off the plan's places for a while, the robot is located by it and planned again
-   from there, at most :data:`MAX_REPLANS` times per goal.
+   the robot off the plan's places for a while (a corridor that two routes leaving one place
+   share counts as on the plan), the robot is located by it and planned again from there, at
+   most :data:`MAX_REPLANS` times per goal.
 
 With several goals (a patrol), reaching one plans on to the next without stopping; ``loops``
 rounds of the list (None: until stopped).
@@ -37,7 +38,7 @@ from ima.geometry import wrap
 from sequencer.fsm.events import Fired
 from sequencer.fsm.filter import FilterRuntime
 from sequencer.fsm.runtime import WATCHDOG_FACTOR, Failure, Transition
-from sequencer.fsm.spec import StateSpec
+from sequencer.fsm.spec import FsmSpec, StateSpec
 from sequencer.network.join import join, split_name, state_name
 from sequencer.network.locate import Location, Locator, NetworkBelief
 from sequencer.network.network_file import Network, NetworkRoute
@@ -227,7 +228,7 @@ class NetworkRuntime:
         loc = self.tracker.location()
         self.located = loc
         here = self.network.route(loc.route)
-        origin, rest = self._at_place(), None
+        origin, rest = self._at_place(loc), None
         if origin is None:  # between places: on the likeliest route, which it finishes first
             origin, rest = here.destination, here
         legs = plan(self.network, origin, self.goal)
@@ -244,12 +245,18 @@ class NetworkRuntime:
         self.errands.append(errand)
         begin_state = loc.state if rest is not None else None
         spec = join([(r.name, r.spec) for r in chain], begin_state)
-        self.runtime = FilterRuntime(spec, watchdog=self.watchdog, joined=True)
+        self.runtime = self._plan_runtime(spec)
         name = state_name(rest.name, loc.state) if rest is not None else spec.initial
         state, progress, _ = self.runtime.begin(features, name, yaw)
         errand.legs[0].outcome = "driving"
         errand.legs[0].started = self.time
         return state, progress
+
+    def _plan_runtime(self, spec: FsmSpec) -> FilterRuntime:
+        """The filter sequencer on a plan's chain, seeing with the network's cells."""
+        return FilterRuntime(
+            spec, watchdog=self.watchdog, observation=self.locator.observation(spec)
+        )
 
     def _place_region(self, place: str) -> dict[str, tuple[float, float]]:
         """The first :data:`AT_PLACE` m of the routes leaving ``place`` and the last of the
@@ -267,8 +274,16 @@ class NetworkRuntime:
                 out[state_name(r.name, last.name)] = (end, math.inf)
         return out
 
-    def _at_place(self) -> str | None:
-        """The place the network belief puts at least half of itself at, if any."""
+    def _at_place(self, loc: Location) -> str | None:
+        """The place the robot stands at, if any: where its likeliest place on the network is
+        within :data:`AT_PLACE` of one, or where the network belief puts half of itself."""
+        r = self.network.route(loc.route)
+        first, last = r.spec.states[0], r.spec.states[-1]
+        if loc.state == first.name and (loc.metres <= AT_PLACE or not _metres(first)):
+            return r.origin
+        end = last.distance["mean"] - AT_PLACE
+        if loc.state == last.name and _metres(last) and loc.metres >= end:
+            return r.destination
         shares = {p: self.tracker.share(self._place_region(p)) for p in self.network.places}
         best = max(shares, key=lambda p: shares[p])
         return best if shares[best] >= 0.5 else None
@@ -281,9 +296,7 @@ class NetworkRuntime:
         self.errands.append(errand)
         if not self._next_goal():
             here = self.network.route(loc.route)
-            self.runtime = FilterRuntime(
-                join([(here.name, here.spec)]), watchdog=self.watchdog, joined=True
-            )
+            self.runtime = self._plan_runtime(join([(here.name, here.spec)]))
             state, progress, _ = self.runtime.begin(features, "auto", yaw)
             self.done = Transition(state, state, 0, Fired.END_GUARDS, self.time, {"at": self.goal})
             return state, progress
@@ -321,7 +334,7 @@ class NetworkRuntime:
         if event is not None:
             self._handover(event)
             return event
-        if self._lost(features):
+        if self._lost():
             return self._replan(features, yaw, "found elsewhere", None)
         return None
 
@@ -369,7 +382,7 @@ class NetworkRuntime:
             Errand(self.goal, reached, [Leg(r.name, r.origin, r.destination) for r in legs])
         )
         spec = join([(r.name, r.spec) for r in legs])
-        self.runtime = FilterRuntime(spec, watchdog=self.watchdog, joined=True)
+        self.runtime = self._plan_runtime(spec)
         self.runtime.start(spec.initial, 0.0)
         self.runtime.update(features, distance, time, yaw)  # the entry into its first state
         self.errands[-1].legs[0].outcome = "driving"
@@ -380,42 +393,39 @@ class NetworkRuntime:
         return Transition(source, spec.initial, 0, event.kind, self.time, evidence)
 
     def _on_plan(self) -> dict[str, tuple[float, float]]:
-        """Where one look may place the robot without contradicting the plan (joined state
-        name -> stretch of it): every state of the current and the next route, and the first
-        and last :data:`AT_PLACE` m of the routes that leave or reach their places."""
+        """Where the network belief may put the robot without contradicting the plan (joined
+        state name -> stretch of it): every state of the current and the next route; and at
+        their places, the stretch of every other route that leaves or reaches the place as
+        far as the plan's own first or last state there runs (two routes that leave a place
+        together share its corridor so far), at least :data:`AT_PLACE` m."""
         rt = self._rt
         here, _ = split_name(rt.state)
         routes = list(dict.fromkeys(split_name(s.name)[0] for s in rt.spec.states))
         i = routes.index(here)
-        near = set(routes[i : i + 2])
-        places = set()
-        for name in near:
-            leg = self.network.route(name)
-            places |= {leg.origin, leg.destination}
+        near = [self.network.route(n) for n in routes[i : i + 2]]
+        reach: dict[str, float] = {}  # place -> how far from it the plan's states run
+        for q in near:
+            for place, s in ((q.origin, q.spec.states[0]), (q.destination, q.spec.states[-1])):
+                length = s.distance["mean"] if _metres(s) else 0.0
+                reach[place] = max(reach.get(place, AT_PLACE), length)
+        names = {q.name for q in near}
         out: dict[str, tuple[float, float]] = {}
-        for place in places:
-            out.update(self._place_region(place))
         for r in self.network.routes:
-            if r.name in near:
+            if r.name in names:
                 out.update({state_name(r.name, s.name): (0.0, math.inf) for s in r.spec.states})
+                continue
+            first, last = r.spec.states[0], r.spec.states[-1]
+            if r.origin in reach:
+                far = reach[r.origin] if _metres(first) else math.inf
+                out[state_name(r.name, first.name)] = (0.0, far)
+            if r.destination in reach:
+                end = last.distance["mean"] - reach[r.destination] if _metres(last) else 0.0
+                out[state_name(r.name, last.name)] = (end, math.inf)
         return out
 
-    def _track(
-        self, features: Mapping[str, float], distance: float, time: float, yaw: float | None
-    ) -> None:
-        """The network belief moved on by odometry's increments and weighed by the sample."""
-        good = yaw if yaw is not None and math.isfinite(yaw) else None
-        if self._odometry is None:
-            self._odometry = (float(distance), float(time), good)
-        d0, t0, y0 = self._odometry
-        turned = 0.0 if good is None or y0 is None else float(wrap(good - y0))
-        self._odometry = (float(distance), float(time), good if good is not None else y0)
-        self.tracker.update(features, max(distance - d0, 0.0), max(time - t0, 0.0), turned)
-
-    def _lost(self, features: Mapping[str, float]) -> bool:
+    def _lost(self) -> bool:
         """Whether the network belief has put the robot off the plan's places (all but
         :data:`LOST` of it) for :data:`LOST_TIME` s on end."""
-        del features
         off = 1.0 - self.tracker.share(self._on_plan())
         if not off >= LOST:
             self._lost_since = None
@@ -423,6 +433,19 @@ class NetworkRuntime:
         if self._lost_since is None:
             self._lost_since = self.time
         return self.time - self._lost_since >= LOST_TIME
+
+    def _track(
+        self, features: Mapping[str, float], distance: float, time: float, yaw: float | None
+    ) -> float:
+        """The network belief moved on by odometry's increments and weighed by the sample;
+        returns the sample's log evidence over the network."""
+        good = yaw if yaw is not None and math.isfinite(yaw) else None
+        if self._odometry is None:
+            self._odometry = (float(distance), float(time), good)
+        d0, t0, y0 = self._odometry
+        turned = 0.0 if good is None or y0 is None else float(wrap(good - y0))
+        self._odometry = (float(distance), float(time), good if good is not None else y0)
+        return self.tracker.update(features, max(distance - d0, 0.0), max(time - t0, 0.0), turned)
 
     def _replan(
         self,

@@ -1,7 +1,7 @@
 """A network with a known answer, built in memory: three places on a loop (A -> B -> C -> A)
 and a long way from A to C across it, each route a chain of straights whose profile is two
 features that trace a circle round the loop (so every place on it looks different, and the
-end of one route looks like the start of the next); the way across bulges out beyond it."""
+end of one route looks like the start of the next); the way across runs outside it."""
 
 from __future__ import annotations
 
@@ -28,11 +28,12 @@ def loop_features(s: float) -> dict[str, float]:
 
 
 def across_features(d: float) -> dict[str, float]:
-    """What the robot sees ``d`` m along the way across, from A's view to C's, inside."""
-    a0, a1 = loop_features(0.0), loop_features(14.0)
+    """What the robot sees ``d`` m along the way across, from A's view to C's: out beyond the
+    loop's circle of views within 2 m of A, round it the other way, and back in at C's."""
     f = min(max(d / ACROSS, 0.0), 1.0)
-    bulge = 5.0 * math.sin(math.pi * f)  # out beyond the loop's circle of views
-    return {k: (1 - f) * a0[k] + f * a1[k] + bulge for k in a0}
+    a = f * (2 * math.pi * 14.0 / LENGTH - 2 * math.pi)  # from A's angle to C's, clockwise
+    r = 2.0 + 3.0 * min(1.0, d / 2.0, (ACROSS - d) / 2.0)
+    return {"laser.front": 3.0 + r * math.cos(a), "laser.left": 3.0 + r * math.sin(a)}
 
 
 def seen(route: str, d: float) -> dict[str, float]:

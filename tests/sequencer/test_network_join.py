@@ -36,7 +36,7 @@ def test_states_and_transitions_in_driving_order():
     assert spec.initial == "A_to_B__e1" and spec.accepting == ("B_to_C__e2",)
     assert spec.end.state == "B_to_C__e2"
     assert split_name("B_to_C__e2") == ("B_to_C", "e2")
-    FilterRuntime(spec, joined=True)  # a chain the filter runs
+    FilterRuntime(spec)  # a chain the filter runs
 
 
 def test_each_route_turned_into_the_first_ones_frame():
