@@ -263,10 +263,10 @@ def run_network(
     paths = {name: r.pop("_patrol_path") for name, r in results.items()}
     summary["conditions"] = results
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    (out / "report.md").write_text(report(summary))
     first = next(iter(results.values()))
     world = load_world(read_network(first["network"]).routes[0].spec.world)
     (out / "network.svg").write_text(network_svg(world, read_network(first["network"]), paths))
-    (out / "report.md").write_text(report(summary))
     return summary
 
 
@@ -337,8 +337,8 @@ def report(summary: dict[str, Any]) -> str:
 
 def network_svg(world: World, network: Network, paths: dict[str, list[list[float]]]) -> str:
     """The floor: walls, the network's routes (arrows), its places, and each patrol's path."""
-    pts = [p for w in world.walls for p in np.asarray(w.points, dtype=float)]
-    xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+    xs = [v for w in world.walls for v in (w.x0, w.x1)]
+    ys = [v for w in world.walls for v in (w.y0, w.y1)]
     x0, x1, y0, y1 = min(xs) - 1, max(xs) + 1, min(ys) - 1, max(ys) + 1
     scale = 30.0
 
@@ -352,7 +352,7 @@ def network_svg(world: World, network: Network, paths: dict[str, list[list[float
         'orient="auto"><path d="M0,0 L6,3 L0,6 z" fill="#3465a4"/></marker></defs>',
     ]
     for w in world.walls:
-        p = " ".join(xy(float(a), float(b)) for a, b in np.asarray(w.points, dtype=float))
+        p = f"{xy(w.x0, w.y0)} {xy(w.x1, w.y1)}"
         out.append(f'<polyline points="{p}" fill="none" stroke="#555" stroke-width="2"/>')
     for r in network.routes:
         route = world.route(r.spec.route)
