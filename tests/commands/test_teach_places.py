@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from commands.teach import TeachPlan, teach
+from commands.teach import TeachPlan, teach, trial_graph
+from commands.teach_link import link_trial_graph
 from ima.cli import main
 from ima.errors import ImaError
 from ima.recording import read_recording
@@ -117,3 +118,23 @@ def test_the_recording_and_the_model_folder_carry_from_and_to(tmp_path: Path) ->
     assert info.route == "library_to_kitchen"
     assert (info.origin, info.destination) == ("library", "kitchen")
     assert info.world == "office"
+
+
+def test_over_a_link_the_places_are_just_the_names_recorded() -> None:
+    plan = TeachPlan(
+        out=Path("/tmp/nowhere"), link="zenoh", connect=("tcp/127.0.0.1:7500",),
+        origin="front door", destination="lab 3",
+    )  # fmt: skip
+    world = load_world("fgh3")  # has neither place: a real building's names need not be in it
+    g, meta = link_trial_graph(plan, world, world.route("route1"), 0)
+    assert (meta["from"], meta["to"]) == ("front door", "lab 3")
+    recorded = g.agents["recorder"].params.metadata
+    assert (recorded["from"], recorded["to"]) == ("front door", "lab 3")
+
+
+def test_without_places_nothing_is_recorded_for_them(tmp_path: Path) -> None:
+    world = load_world("office")
+    plan = TeachPlan(world="office", route="lab_to_library", out=tmp_path)
+    graph, meta = trial_graph(plan, world, world.routes["lab_to_library"], 0)
+    assert "from" not in meta and "to" not in meta
+    assert graph.agents["recorder"].params.route == "lab_to_library"
