@@ -1,5 +1,7 @@
 """The FSM file: the learned chain as data (``ima_fsm: 1``, YAML), and its validating reader.
 
+The types here are the schema; :mod:`sequencer.fsm.writer` writes a spec back out as a file.
+
 Schema, version 1 (every key required unless marked optional; no other keys allowed)::
 
     ima_fsm: 1

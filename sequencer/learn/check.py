@@ -361,6 +361,7 @@ def cross_validate(
         errors (m), the median and largest absolute error, misses, early firings, end errors.
     """
     from sequencer.fsm.spec import parse_fsm
+    from sequencer.fsm.writer import fsm_text
     from sequencer.learn.compile import compile_chain
     from sequencer.learn.pipeline import learn
 
@@ -372,14 +373,12 @@ def cross_validate(
         )
     import warnings
 
-    import yaml
-
     checks = []
     for held in trials:
         rest = [t for t in trials if t is not held]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             result = learn(rest, config)
-        spec = parse_fsm(yaml.safe_dump(compile_chain(result.chain), sort_keys=False))
+        spec = parse_fsm(fsm_text(compile_chain(result.chain)))  # the file's checks, as written
         checks.append(check_trial(spec, held, sequencer, getattr(config, "motor", "teleop")))
     return CheckSummary(tuple(checks)).to_dict()

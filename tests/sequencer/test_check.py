@@ -7,10 +7,10 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-import yaml
 
 from ima.errors import ImaError
 from sequencer.fsm.spec import parse_fsm
+from sequencer.fsm.writer import fsm_text
 from sequencer.learn.check import check_trial, check_trials, cross_validate, make_runtime
 from sequencer.learn.compile import compile_chain
 from sequencer.learn.pipeline import learn
@@ -22,7 +22,7 @@ from tests.sequencer.synthetic import make_trials
 def taught():
     trials = make_trials(5, seed=3)
     result = learn(trials)
-    spec = parse_fsm(yaml.safe_dump(compile_chain(result.chain), sort_keys=False))
+    spec = parse_fsm(fsm_text(compile_chain(result.chain)))
     return trials, spec
 
 

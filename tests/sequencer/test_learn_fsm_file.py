@@ -10,13 +10,16 @@ from synthetic import make_trials
 
 from ima.errors import ImaError
 from sequencer.fsm.spec import parse_fsm, read_fsm
+from sequencer.fsm.writer import fsm_to_dict
 from sequencer.learn.compile import compile_chain, write_fsm
 from sequencer.learn.pipeline import learn
 
 
 @pytest.fixture(scope="module")
 def data():
-    return compile_chain(learn(make_trials(4, seed=7, frames=False, spurious=None)).chain)
+    return fsm_to_dict(
+        compile_chain(learn(make_trials(4, seed=7, frames=False, spurious=None)).chain)
+    )
 
 
 def _text(d):
