@@ -14,12 +14,12 @@ from behaviors.basic import (
     turn,
 )
 from behaviors.potential_field import FieldParams, potential_field
-from behaviors.registry import BehaviorSpec
+from behaviors.registry import BehaviorSpec, Builtin
 
-MOVE_FORWARD = BehaviorSpec("move_forward", move_forward, MoveForwardParams, "behavior")
-TURN = BehaviorSpec("turn", turn, TurnParams, "behavior")
-STOP = BehaviorSpec("stop", stop, StopParams, "behavior")
-FOLLOW_HEADING = BehaviorSpec("follow_heading", follow_heading, FollowHeadingParams, "skill")
-POTENTIAL_FIELD = BehaviorSpec("potential_field", potential_field, FieldParams, "skill")
+MOVE_FORWARD = BehaviorSpec(Builtin.MOVE_FORWARD, move_forward, MoveForwardParams, "behavior")
+TURN = BehaviorSpec(Builtin.TURN, turn, TurnParams, "behavior")
+STOP = BehaviorSpec(Builtin.STOP, stop, StopParams, "behavior")
+FOLLOW_HEADING = BehaviorSpec(Builtin.FOLLOW_HEADING, follow_heading, FollowHeadingParams, "skill")
+POTENTIAL_FIELD = BehaviorSpec(Builtin.POTENTIAL_FIELD, potential_field, FieldParams, "skill")
 
 __all__ = ["FOLLOW_HEADING", "MOVE_FORWARD", "POTENTIAL_FIELD", "STOP", "TURN"]

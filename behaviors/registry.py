@@ -10,6 +10,7 @@ The names are entry points (group ``ima.behaviors``): the built-in ones in
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -23,6 +24,20 @@ from ima.registry import group
 BEHAVIOR_GROUP = "ima.behaviors"
 
 Kind = Literal["behavior", "skill"]
+
+
+class Builtin(enum.StrEnum):
+    """The names of the behaviours that come with the framework (:mod:`behaviors.builtin`), for
+    code that acts on one of them by name (a ``stop`` state is timed, not measured; a
+    ``move_forward`` is the leg a heading is held on). A plug-in's names are plain strings."""
+
+    MOVE_FORWARD = "move_forward"
+    TURN = "turn"
+    STOP = "stop"
+    FOLLOW_HEADING = "follow_heading"
+    POTENTIAL_FIELD = "potential_field"
+
+
 Step = Callable[[Perception, Any, Any], tuple[Command, Any]]
 
 

@@ -201,6 +201,7 @@ def foreign_origin(origin: str | None = "http://evil.example") -> int:
     import websockets
 
     from agents.environment.foxglove import attach_foxglove
+    from ima.builder import GraphBuilder
     from ima.graph import Graph
     from ima.inline import InlineRunner
 
@@ -218,7 +219,7 @@ def foreign_origin(origin: str | None = "http://evil.example") -> int:
                       "inputs": {"laser": "simulator/laser", "sonar": "simulator/sonar"}},
         },
     }  # fmt: skip
-    attach_foxglove(data, port)
+    data = attach_foxglove(GraphBuilder.from_dict(data), port).to_dict()
     accepted: list[bool] = []
 
     async def knock() -> None:

@@ -48,6 +48,7 @@ from agents.resource.ros2_messages import codec
 from agents.resource.simulator import laser_scan
 from agents.resource.zenoh_session import open_session
 from ima.agent import Agent, AgentKind, Input
+from ima.builder import GraphBuilder
 from ima.graph import Graph
 from ima.inline import InlineRunner
 from ima.launcher import Launcher
@@ -391,8 +392,7 @@ def fan_out(clients: int, seconds: float, laser_hz: float, camera_hz: float) -> 
             }
         },
     }
-    attach_foxglove(data, port)
-    graph = Graph.from_dict(data)
+    graph = attach_foxglove(GraphBuilder.from_dict(data), port).build()
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
     proc = ctx.Process(target=foxglove_clients, args=(port, clients, seconds, queue))

@@ -29,13 +29,14 @@ import numpy as np
 from agents.environment.foxglove import attach_foxglove
 from agents.sequence.operator import robot_operator, teach_time_limit
 from commands.arguments import seed
-from commands.harness.trial import SUCCESS_RADIUS, set_robot, world_ref
+from commands.harness.trial import SUCCESS_RADIUS, world_ref
 from commands.live_flags import add_live_flags
 from commands.progress import Progress
 from commands.teach_link import record_link_trial
+from ima.builder import GraphBuilder
 from ima.errors import ImaError
 from ima.geometry import path_length
-from ima.graph import Graph, builtin_graph, load_graph
+from ima.graph import Graph, builtin_graph
 from ima.inline import InlineRunner
 from ima.messages import Message, Pose2D
 from ima.robot import load_robot
@@ -181,9 +182,7 @@ def trial_graph(
         raise ImaError(
             "teach graph not found", file=graph_file, hint="give one with --graph FILE.yaml"
         )
-    data = load_graph(graph_file, overrides=overrides).to_dict()
-    set_robot(data["agents"], plan.robot)
-    return Graph.from_dict(data), meta
+    return GraphBuilder.load(graph_file, overrides).set_robot(plan.robot).build(), meta
 
 
 def record_trial(
@@ -197,12 +196,9 @@ def record_trial(
         return _record_over_link(plan, world, route, index, progress)
     graph, meta = trial_graph(plan, world, route, index)
     if plan.foxglove is not None:
-        data = graph.to_dict()
-        attach_foxglove(data, plan.foxglove)  # to watch: the operator drives
-        owner = data["agents"].get(data.get("clock_owner") or "", {})
-        if owner.get("kind") == "simulator":  # a person watches: in real time
-            owner.setdefault("params", {})["realtime"] = True
-        graph = Graph.from_dict(data)
+        watched = attach_foxglove(GraphBuilder.from_graph(graph), plan.foxglove)  # to watch
+        watched.pace()  # a person watches: in real time
+        graph = watched.build()
     seed = plan.seed + index
     poses: list[tuple[float, float]] = []
 

@@ -20,8 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from commands.harness.trial import set_robot, world_ref
-from ima.graph import Graph, load_graph
+from commands.harness.trial import world_ref
+from ima.builder import GraphBuilder
+from ima.graph import Graph
 from ima.inline import InlineRunner
 from ima.messages import Message, Pose2D
 from ima.robot import load_robot
@@ -46,13 +47,14 @@ def link_trial_graph(plan: Any, world: World, route: Route, index: int) -> tuple
         "sensor_rates": {n: s.rate for n, s in robot.present.items()},
         "mode": f"{plan.link} link, real time, teleop from {teleop}",
     }
-    data = load_graph(LINK_TEACH_GRAPHS[plan.link]).to_dict()
-    agents: dict[str, Any] = data["agents"]
-    link = agents["link"]["params"]
+    graph = GraphBuilder.load(LINK_TEACH_GRAPHS[plan.link]).rename(f"teach-{plan.link}")
     if plan.connect:
-        link["connect"] = list(plan.connect)
-    link.update(truth=plan.truth, start=[float(v) for v in route.start], teleop=teleop == "robot")
-    agents["recorder"]["params"].update(
+        graph.set_params("link", connect=list(plan.connect))
+    graph.set_params(
+        "link", truth=plan.truth, start=[float(v) for v in route.start], teleop=teleop == "robot"
+    )
+    graph.set_params(
+        "recorder",
         path=str(path),
         world=world_ref(plan.world),
         route=plan.route,
@@ -63,26 +65,24 @@ def link_trial_graph(plan: Any, world: World, route: Route, index: int) -> tuple
         metadata=meta,
     )
     if teleop != "robot":
-        for entry in (agents["drive"], agents["recorder"]):
-            entry["inputs"].pop("teleop", None)
+        graph.disconnect("drive", "teleop").disconnect("recorder", "teleop")
     if teleop == "keyboard":
-        agents["keyboard"] = {
-            "kind": "keyboard-teleop",
-            "rate": 10,
-            "params": {"robot": plan.robot},
-            "inputs": {"pose": "link/pose", "odom": "link/odom"},
-        }
-        agents["drive"]["inputs"]["teleop"] = "keyboard/cmd"
-        agents["recorder"]["inputs"]["teleop"] = "keyboard/cmd"
+        graph.add(
+            "keyboard",
+            "keyboard-teleop",
+            rate=10,
+            inputs={"pose": "link/pose", "odom": "link/odom"},
+        )
+        graph.connect("drive", "teleop", "keyboard/cmd")
+        graph.connect("recorder", "teleop", "keyboard/cmd")
     if plan.foxglove is not None:
         from agents.environment.foxglove import attach_foxglove
 
-        attach_foxglove(data, plan.foxglove, teleop=teleop == "foxglove")
+        attach_foxglove(graph, plan.foxglove, teleop=teleop == "foxglove")
         if teleop == "foxglove":
-            agents["recorder"]["inputs"]["teleop"] = "foxglove/teleop"
-    set_robot(agents, plan.robot)
-    data["graph"] = f"teach-{plan.link}"
-    return Graph.from_dict(data), meta
+            graph.connect("recorder", "teleop", "foxglove/teleop")
+    graph.set_robot(plan.robot)
+    return graph.build(), meta
 
 
 def record_link_trial(

@@ -63,30 +63,20 @@ def _launch(args: argparse.Namespace) -> int:
 
 def _with_foxglove(graph: Any, port: int, teleop: bool) -> Any:
     """The graph with a Foxglove server agent (kind ``foxglove``) watching it."""
-    from ima.graph import Graph
-    from ima.registry import resolve_kind
+    from ima.builder import GraphBuilder
 
-    data = graph.to_dict()
-    resolve_kind("foxglove").attach(data, port, teleop=teleop)  # type: ignore[attr-defined]
-    return Graph.from_dict(data)
+    return GraphBuilder.from_graph(graph).attach("foxglove", port=port, teleop=teleop).build()
 
 
 def _paced(graph: Any) -> Any:
     """The graph with its simulated clock's owner paced to the wall clock (``realtime``), when
     it has a simulated clock and its owner takes that parameter."""
-    import dataclasses
+    from ima.builder import GraphBuilder
 
-    from ima.graph import Graph
-
-    owner = graph.clock_owner
-    if graph.clock != "sim" or owner is None:
+    if graph.clock != "sim" or graph.clock_owner is None:
         return graph
-    params = graph.agents[owner].cls.Params
-    if "realtime" not in {f.name for f in dataclasses.fields(params)}:
-        return graph
-    data = graph.to_dict()
-    data["agents"][owner].setdefault("params", {})["realtime"] = True
-    return Graph.from_dict(data)
+    builder = GraphBuilder.from_graph(graph)
+    return builder.build() if builder.pace() else graph
 
 
 def _register_launch(sub: Any) -> None:

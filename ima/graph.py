@@ -99,6 +99,7 @@ class GraphFile:
     hosts: dict[str, HostEntry] | None = None
     unsafe_wiring: bool = False
     safety_agents: list[str] | None = None
+    robot: str | None = None  # the robot of every agent that takes one
 
 
 @dataclass
@@ -186,6 +187,7 @@ class Graph:
     hosts: dict[str, Host] = field(default_factory=dict)
     unsafe_wiring: bool = False
     safety_agents: tuple[str, ...] = ()
+    robot: str | None = None  # the graph's ``robot:``, given to every agent that takes one
 
     @classmethod
     def from_dict(
@@ -247,6 +249,8 @@ class Graph:
             out["unsafe_wiring"] = True
         if self.safety_agents:
             out["safety_agents"] = list(self.safety_agents)
+        if self.robot is not None:
+            out["robot"] = self.robot
         if self.hosts:
             out["hosts"] = {
                 h.name: {"address": h.address, "port": h.port, "key": h.key}
@@ -322,7 +326,9 @@ def _build(doc: Located, overrides: dict[str, dict[str, Any]] | None) -> Graph:
             cls = resolve_kind(entry.kind)
         except KindError as exc:
             raise doc.error(str(exc), (*path, "kind")) from None
-        specs[agent_name] = _agent_spec(doc, agent_name, cls, entry, overrides.get(agent_name, {}))
+        specs[agent_name] = _agent_spec(
+            doc, agent_name, cls, entry, overrides.get(agent_name, {}), top.robot
+        )
     for agent_name, entry in top.agents.items():
         specs[agent_name].inputs = _connections(doc, agent_name, specs, entry.inputs or {})
 
@@ -386,6 +392,7 @@ def _build(doc: Located, overrides: dict[str, dict[str, Any]] | None) -> Graph:
         hosts=hosts,
         unsafe_wiring=top.unsafe_wiring,
         safety_agents=tuple(top.safety_agents or ()),
+        robot=top.robot,
     )
     _check_wiring(doc, graph)
     for agent_name, entry in top.agents.items():
@@ -396,10 +403,23 @@ def _build(doc: Located, overrides: dict[str, dict[str, Any]] | None) -> Graph:
 
 
 def _agent_spec(
-    doc: Located, name: str, cls: type[Agent], entry: AgentEntry, override: dict[str, Any]
+    doc: Located,
+    name: str,
+    cls: type[Agent],
+    entry: AgentEntry,
+    override: dict[str, Any],
+    robot: str | None = None,
 ) -> AgentSpec:
     path: KeyPath = ("agents", name)
     values = dict(entry.params or {})
+    if robot is not None and "robot" in fields_of(cls.Params):
+        if values.get("robot", robot) != robot:
+            raise doc.error(
+                f"agent '{name}' says robot '{values['robot']}', the graph robot '{robot}'",
+                (*path, "params", "robot"),
+                hint="give the robot once, at the graph's robot:",
+            )
+        values["robot"] = robot
     override = dict(override)
     rate = entry.rate
     if "rate" in override:  # an override wins over both places a file can give the rate

@@ -40,6 +40,7 @@ from pydantic import Field
 
 from behaviors.perception import Mounts, Perception
 from behaviors.potential_field import FieldParams, FieldState, potential_field
+from behaviors.registry import Builtin
 from behaviors.sonar_filter import SonarDebounce
 from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError, validate
@@ -205,7 +206,7 @@ class MotorSchemaAgent(Agent):
         half = self.body["half_width"] + fp.get("pass_clearance", FieldParams.pass_clearance)
         state = self.latest.get("state")
         going = state.evidence.get("behavior") if isinstance(state, StateEvent) else None
-        if going != "move_forward":
+        if going != Builtin.MOVE_FORWARD:
             return False  # a turn (or a layer that does not say) is driven as asked
         near = np.hypot(pts[:, 0], pts[:, 1]) < influence + 1.0
         return bool(np.any((pts[:, 0] > 0.0) & (np.abs(pts[:, 1]) < half) & near))

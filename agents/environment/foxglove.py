@@ -40,6 +40,7 @@ import numpy as np
 
 from agents.environment.foxglove_door import DEFAULT_PORT
 from ima.agent import Agent, AgentKind, Input
+from ima.builder import GraphBuilder
 from ima.config.types import Hz
 from ima.errors import ImaError
 from ima.messages import (
@@ -55,7 +56,6 @@ from ima.messages import (
 )
 from ima.recording.images import encode_jpeg
 from ima.recording.schemas import codec_for
-from ima.registry import resolve_kind
 from ima.robot import Robot, load_robot
 from sequencer.fsm.events import state_change
 
@@ -139,12 +139,11 @@ class FoxgloveAgent(Agent):
         origins: list[str] = field(default_factory=list)  # browser origins allowed besides ours
         remote: bool = False  # serve on a host that is not loopback (said loudly at start)
 
-    @staticmethod
-    def attach(
-        graph: dict[str, Any], port: int = DEFAULT_PORT, teleop: bool = False
-    ) -> dict[str, Any]:
-        """:func:`attach_foxglove`, for callers that know the agent only by its kind."""
-        return attach_foxglove(graph, port, teleop=teleop)
+    @classmethod
+    def attach(cls, graph: GraphBuilder, /, **options: Any) -> GraphBuilder:
+        """:func:`attach_foxglove`, for callers that know the agent only by its kind
+        (:meth:`ima.builder.GraphBuilder.attach`)."""
+        return attach_foxglove(graph, **options)
 
     def setup(self) -> None:
         try:
@@ -451,17 +450,17 @@ _SENSORS = ("laser", "camera", "pose", "odom")
 
 
 def attach_foxglove(
-    graph: dict[str, Any],
+    graph: GraphBuilder,
     port: int = DEFAULT_PORT,
     host: str = "127.0.0.1",
     name: str = "foxglove",
     *,
     teleop: bool = False,
     origins: list[str] | None = None,
-) -> dict[str, Any]:
-    """Add the server to a graph (plain mapping, as :meth:`ima.graph.Graph.to_dict` gives):
-    each of its inputs fed by the first agent with an output of that name and type (the robot's
-    own agents first, the drive's ``cmd``, the sequencer's ``state``, the features).
+) -> GraphBuilder:
+    """Add the server to a graph being built: each of its inputs fed by the first agent with an
+    output of that name and type (the robot's own agents first, the drive's ``cmd``, the
+    sequencer's ``state``, the features).
 
     Args:
         graph: the graph to add to (changed in place).
@@ -474,16 +473,25 @@ def attach_foxglove(
 
     Returns:
         ``graph``.
+
+    Raises:
+        ImaError: if the graph already has an agent called ``name``.
     """
-    agents: dict[str, Any] = graph["agents"]
-    if name in agents:
+    if name in graph.agents:
         raise ImaError(f"the graph already has an agent '{name}'", key="--foxglove")
-    classes = {n: resolve_kind(e["kind"]) for n, e in agents.items()}
-    robot = next(
-        (e["params"]["robot"] for e in agents.values() if "robot" in (e.get("params") or {})),
-        "scooter",
-    )
-    ordered = sorted(agents, key=lambda n: classes[n].kind is not AgentKind.RESOURCE)
+    classes = {n: graph.class_of(n) for n in graph.agents}
+    params: dict[str, Any] = {
+        "port": int(port),
+        "host": host,
+        "teleop": bool(teleop),
+        "origins": list(origins or []),
+    }
+    if graph.robot is None:  # the robot the graph's agents name, where it has no graph robot
+        named = [graph.params_of(n).get("robot") for n in classes]
+        robot = next((r for r in named if r is not None), None)
+        if robot is not None:
+            params["robot"] = robot
+    ordered = sorted(classes, key=lambda n: classes[n].kind is not AgentKind.RESOURCE)
     inputs: dict[str, str] = {}
     for input_name, declared in FoxgloveAgent.inputs.items():
         for agent in ordered:
@@ -493,25 +501,13 @@ def attach_foxglove(
             if declared.type is Message or out is declared.type:
                 inputs[input_name] = f"{agent}/{input_name}"
                 break
-    agents[name] = {
-        "kind": "foxglove",
-        "rate": 20.0,
-        "params": {
-            "robot": robot,
-            "port": int(port),
-            "host": host,
-            "teleop": bool(teleop),
-            "origins": list(origins or []),
-        },
-        "inputs": inputs,
-    }
+    graph.add(name, "foxglove", rate=20.0, params=params, inputs=inputs)
     if not teleop:
         return graph
-    for agent, entry in agents.items():
-        if classes.get(agent) is None or entry["kind"] != "drive":
+    for agent in classes:
+        if graph.kind_of(agent) != "drive":
             continue
-        layers = (entry.get("params") or {}).get("layers", ["teleop", "auto", "wander"])
-        wired = entry.setdefault("inputs", {})
-        if "teleop" in layers and "teleop" not in wired:
-            wired["teleop"] = f"{name}/teleop"
+        layers = graph.params_of(agent).get("layers", ["teleop", "auto", "wander"])
+        if "teleop" in layers and "teleop" not in graph.inputs_of(agent):
+            graph.connect(agent, "teleop", f"{name}/teleop")
     return graph

@@ -41,6 +41,7 @@ from pydantic import Field
 
 from behaviors.basic import HeadingHold
 from behaviors.perception import Perception
+from behaviors.registry import Builtin
 from behaviors.turn_recovery import RecoveryParams, TurnRecovery
 from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError
@@ -255,12 +256,12 @@ class SequencerAgent(Agent):
             return
         spec, params = rt.behavior_step
         perception = self._perception()
-        if spec.name == "move_forward":
+        if spec.name == Builtin.MOVE_FORWARD:
             target = rt.heading_setpoint(perception.heading, perception.compass_deg)
             if target is not None:  # a learned compass heading: hold it, not the entry heading
                 self._behavior_state = HeadingHold(target)
         cmd, self._behavior_state = spec.step(perception, params, self._behavior_state)
-        if spec.name == "turn":  # a turn the drive refuses: back off, then turn again
+        if spec.name == Builtin.TURN:  # a turn the drive refuses: back off, then turn again
             override = self.recovery.step(self.now(), self._turn_refused())
             cmd = override if override is not None else cmd
         else:
@@ -315,7 +316,7 @@ class SequencerAgent(Agent):
         self._behavior_state = None
         boundary = None if event.kind.ends else event.boundary
         change = StateChange(
-            self.now(), event.dest, event.source, Trigger.of(event.kind), boundary,
+            self.now(), event.dest, event.source, event.kind, boundary,
             evidence=event.evidence,
         )  # fmt: skip
         self._announce(change)

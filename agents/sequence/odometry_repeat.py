@@ -33,6 +33,7 @@ import numpy as np
 from behaviors.baselines import PursuitParams, pure_pursuit
 from behaviors.basic import MoveForwardParams, corridor_walls
 from behaviors.perception import Perception
+from behaviors.registry import Builtin
 from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError
 from ima.config.types import Hz, PositiveDistance, Speed
@@ -139,7 +140,7 @@ class OdometryRepeatAgent(Agent):
             state, fraction = self.runtime.locate(sample, among=among)
             k = [s.name for s in spec.states].index(state)
             row = self.ex.row(k, fraction)
-            if spec.state(state).behavior.name == "move_forward":
+            if spec.state(state).behavior.name == Builtin.MOVE_FORWARD:
                 scan = self.latest.get("laser")
                 offset = wall_offset(scan if isinstance(scan, LaserScan) else None)
             self.found_at = {"state": state, "fraction": round(fraction, 4), "row": row}

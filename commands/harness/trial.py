@@ -27,8 +27,9 @@ from typing import Any, TextIO
 import numpy as np
 
 from agents.sequence.judge import Verdict
+from ima.builder import GraphBuilder
 from ima.errors import ImaError
-from ima.graph import Graph, load_graph
+from ima.graph import Graph
 from ima.inline import InlineRunner
 from ima.launcher import Launcher
 from ima.messages import Contact, Message, Pose2D, StateEvent
@@ -147,45 +148,60 @@ def trial_graph(spec: TrialSpec) -> Graph:
     trial's settings, and its judge."""
     if spec.link is not None:
         return _link_graph(spec)
-    base = load_graph(REPEAT_GRAPH).to_dict()
-    agents: dict[str, Any] = base["agents"]
-    sim = agents["simulator"]["params"]
-    sim.update(world=spec.world, route=spec.route, seed=int(spec.seed), people=spec.people)
-    sim["slip"] = float(spec.slip)
-    sim["start"] = None if spec.start is None else [float(v) for v in spec.start]
+    graph = GraphBuilder.load(REPEAT_GRAPH).rename(f"trial-{spec.policy}")
+    graph.set_params(
+        "simulator",
+        world=spec.world,
+        route=spec.route,
+        seed=int(spec.seed),
+        people=spec.people,
+        slip=float(spec.slip),
+        start=None if spec.start is None else [float(v) for v in spec.start],
+    )
     if spec.lighting is not None:
-        sim["lighting"] = spec.lighting
+        graph.set_params("simulator", lighting=spec.lighting)
     else:
-        sim.pop("lighting", None)  # the route's own
-    sim.update(spec.sim)
+        graph.unset_params("simulator", "lighting")  # the route's own
+    graph.set_params("simulator", **spec.sim)
     if spec.policy in (Policy.LEARNED, Policy.DISTANCE_CHAIN):
-        path = str(Path(spec.fsm).resolve())
-        agents["sequencer"]["params"].update(
-            fsm=path,
-            start=spec.start_state,
-            guards=spec.policy is Policy.LEARNED,
-            sequencer=spec.sequencer,
-        )
+        graph.set_params("sequencer", **sequencer_params(spec))
     else:
-        _baseline(agents, spec)
-    if "features" in agents:
-        agents["features"]["rate"] = 1.0 / read_fsm(spec.fsm).tau
-        agents["features"]["params"].pop("rate", None)
-    set_robot(agents, spec.robot)
-    sim["rates"] = {**sim.get("rates", {}), "pose": POSE_RATE}
+        _baseline(graph, spec)
+    if "features" in graph.agents:
+        graph.set_rate("features", 1.0 / read_fsm(spec.fsm).tau)
+    graph.set_robot(spec.robot)
+    rates = graph.params_of("simulator").get("rates", {})
+    graph.set_params("simulator", rates={**rates, "pose": POSE_RATE})
     if spec.realtime or (spec.realtime is None and spec.foxglove is not None):
-        sim["realtime"] = True
+        graph.set_params("simulator", realtime=True)
+    _judge(graph, spec, "simulator/pose")
+    return _with_foxglove(graph, spec)
+
+
+def sequencer_params(spec: TrialSpec) -> dict[str, Any]:
+    """The learned FSM's sequencer's parameters for a trial: the one place a trial sets them."""
+    params: dict[str, Any] = {
+        "fsm": str(Path(spec.fsm).resolve()),
+        "start": spec.start_state,
+        "sequencer": spec.sequencer,
+    }
+    if spec.link is None:
+        params["guards"] = spec.policy is Policy.LEARNED
+    return params
+
+
+def _judge(graph: GraphBuilder, spec: TrialSpec, pose: str) -> None:
+    """The judge that ends the trial at its time limit or when the robot stalls at ``pose``."""
     limit = spec.time_limit
     if limit is None:
         limit = time_limit(read_exemplar(spec.model))
-    agents["judge"] = {
-        "kind": "judge",
-        "rate": 2.0,
-        "params": {"time_limit": limit, "stall_time": STALL_TIME, "stall_distance": STALL_DISTANCE},
-        "inputs": {"pose": "simulator/pose"},
-    }
-    base["graph"] = f"trial-{spec.policy}"
-    return _with_foxglove(base, spec)
+    graph.add(
+        "judge",
+        "judge",
+        rate=2.0,
+        params={"time_limit": limit, "stall_time": STALL_TIME, "stall_distance": STALL_DISTANCE},
+        inputs={"pose": pose},
+    )
 
 
 def _link_graph(spec: TrialSpec) -> Graph:
@@ -199,44 +215,24 @@ def _link_graph(spec: TrialSpec) -> Graph:
         )
     if spec.policy is not Policy.LEARNED:
         raise ImaError("over a link only the learned FSM drives", key="--policy")
-    base = load_graph(LINK_GRAPHS[spec.link]).to_dict()
-    agents: dict[str, Any] = base["agents"]
-    link = agents["link"]["params"]
+    graph = GraphBuilder.load(LINK_GRAPHS[spec.link]).rename(f"trial-{spec.link}")
     if spec.connect:
-        link["connect"] = list(spec.connect)
+        graph.set_params("link", connect=list(spec.connect))
     start = spec.start or load_world(spec.world).route(spec.route).start
-    link.update(truth=spec.truth, start=[float(v) for v in start])
-    agents["features"]["rate"] = 1.0 / read_fsm(spec.fsm).tau
-    agents["features"]["params"].pop("rate", None)
-    path = str(Path(spec.fsm).resolve())
-    agents["sequencer"]["params"].update(fsm=path, start=spec.start_state, sequencer=spec.sequencer)
-    set_robot(agents, spec.robot)
-    limit = spec.time_limit
-    if limit is None:
-        limit = time_limit(read_exemplar(spec.model))
-    agents["judge"] = {
-        "kind": "judge",
-        "rate": 2.0,
-        "params": {"time_limit": limit, "stall_time": STALL_TIME, "stall_distance": STALL_DISTANCE},
-        "inputs": {"pose": "link/pose"},
-    }
-    base["graph"] = f"trial-{spec.link}"
-    return _with_foxglove(base, spec)
+    graph.set_params("link", truth=spec.truth, start=[float(v) for v in start])
+    graph.set_rate("features", 1.0 / read_fsm(spec.fsm).tau)
+    graph.set_params("sequencer", **sequencer_params(spec))
+    graph.set_robot(spec.robot)
+    _judge(graph, spec, "link/pose")
+    return _with_foxglove(graph, spec)
 
 
-def _with_foxglove(base: dict[str, Any], spec: TrialSpec) -> Graph:
+def _with_foxglove(graph: GraphBuilder, spec: TrialSpec) -> Graph:
     if spec.foxglove is not None:
         from agents.environment.foxglove import attach_foxglove
 
-        attach_foxglove(base, spec.foxglove, teleop=spec.foxglove_teleop)
-    return Graph.from_dict(base)
-
-
-def set_robot(agents: dict[str, Any], robot: str) -> None:
-    """The one robot of a graph (plain ``agents`` mapping), on every agent that takes one."""
-    for entry in agents.values():
-        if "robot" in (entry.get("params") or {}):
-            entry["params"]["robot"] = robot
+        attach_foxglove(graph, spec.foxglove, teleop=spec.foxglove_teleop)
+    return graph.build()
 
 
 def world_ref(world: str) -> str:
@@ -246,11 +242,10 @@ def world_ref(world: str) -> str:
     return str(path.resolve()) if path.suffix in (".yaml", ".yml") else world
 
 
-def _baseline(agents: dict[str, Any], spec: TrialSpec) -> None:
+def _baseline(graph: GraphBuilder, spec: TrialSpec) -> None:
     """The sequencer's place taken by a baseline policy. The open-loop replay sees nothing; the
     odometry baseline keeps the features, to find where on the route it was put down as the
     learned FSM does (or is told by the ``oracle``)."""
-    del agents["sequencer"]
     params: dict[str, Any] = {"exemplar": str(spec.model.resolve())}
     inputs: dict[str, str] = {}
     if spec.policy is Policy.ODOMETRY:
@@ -262,25 +257,16 @@ def _baseline(agents: dict[str, Any], spec: TrialSpec) -> None:
             inputs["features"] = "features/features"
             params.update(localise="features", fsm=str(Path(spec.fsm).resolve()))
             params["start"] = spec.start_state
+    graph.rewire("sequencer/cmd", "policy/cmd")
+    graph.remove("sequencer")  # and the inputs it fed: a baseline has no states to say
     if spec.policy is Policy.REPLAY or spec.oracle is not None:
-        del agents["features"]
-    agents["policy"] = {
-        "kind": BASELINE_KINDS[spec.policy],
-        "rate": 10,
-        "params": params,
-        "inputs": inputs,
-    }
-    for entry in agents.values():
-        for name, source in list(entry.get("inputs", {}).items()):
-            address = source["from"] if isinstance(source, dict) else source
-            if address == "sequencer/cmd":
-                entry["inputs"][name] = "policy/cmd"
-            elif address.startswith("sequencer/"):
-                del entry["inputs"][name]  # a baseline has no states to say
-    if "features" not in agents:
-        sim = agents["simulator"]["params"]
-        sim["camera"] = False
-        sim["rates"] = {**sim.get("rates", {}), "camera": 0.0, "dmu": 0.0, "compass": 0.0}
+        graph.remove("features")
+    graph.add("policy", BASELINE_KINDS[spec.policy], rate=10, params=params, inputs=inputs)
+    if "features" not in graph.agents:
+        rates = graph.params_of("simulator").get("rates", {})
+        graph.set_params(
+            "simulator", camera=False, rates={**rates, "camera": 0.0, "dmu": 0.0, "compass": 0.0}
+        )
 
 
 # --- watching a trial --------------------------------------------------------------------------

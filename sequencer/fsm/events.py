@@ -15,39 +15,38 @@ from typing import Any
 from ima.messages import StateEvent
 
 
-class Fired(enum.StrEnum):
-    """What fired a transition of the learned FSM (or the end of the route)."""
+class Trigger(enum.StrEnum):
+    """What a state event announces, and what fired a transition of the learned FSM (or the end
+    of the route): one enum for the runtimes' transitions and the wire's events. The empty
+    trigger is the heartbeat of a running state."""
 
+    HEARTBEAT = ""
+    START = "start"
     GUARDS = "guards"  # a boundary's vote
     DISTANCE = "distance"  # the guards stayed silent up to the longest demonstration
     TIME = "time"  # a state ended on its demonstrated duration (standing, no distance accrues)
     END_GUARDS = "end-guards"  # the route's end announced by its guards
     END_DISTANCE = "end-distance"  # the end at the demonstrated distance
-
-    @property
-    def ends(self) -> bool:
-        return self in (Fired.END_GUARDS, Fired.END_DISTANCE)
-
-
-class Trigger(enum.StrEnum):
-    """What a state event announces; the empty trigger is the heartbeat of a running state."""
-
-    HEARTBEAT = ""
-    START = "start"
-    GUARDS = "guards"
-    DISTANCE = "distance"
-    TIME = "time"
-    END_GUARDS = "end-guards"
-    END_DISTANCE = "end-distance"
     FAILURE = "failure"
 
-    @classmethod
-    def of(cls, fired: Fired) -> Trigger:
-        return cls(fired.value)
-
     @property
     def ends(self) -> bool:
+        """Whether it ended the route."""
         return self in (Trigger.END_GUARDS, Trigger.END_DISTANCE)
+
+    @property
+    def fires(self) -> bool:
+        """Whether it is what fired a transition or the end (a runtime's ``kind``)."""
+        return self in FIRED
+
+
+FIRED = frozenset(
+    {Trigger.GUARDS, Trigger.DISTANCE, Trigger.TIME, Trigger.END_GUARDS, Trigger.END_DISTANCE}
+)
+"""The triggers a runtime's transition can have: what fired it."""
+
+Fired = Trigger
+"""The name the runtimes give :class:`Trigger` where it says what fired (one enum, two uses)."""
 
 
 class StopCode(enum.StrEnum):

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from behaviors.registry import BehaviorSpec
+from behaviors.registry import BehaviorSpec, Builtin
 from ima.errors import ImaError
 from ima.geometry import wrap
 from sequencer.features.candidates import SELF_MOTION, is_relative, period_of
@@ -68,11 +68,11 @@ PLACED_SPREAD = 0.03  # of the state's length: how sure a start at a given place
 
 def _unit(s: StateSpec) -> tuple[Unit, float, float, float]:
     """(unit, mean, s.d., direction) of a state's progress."""
-    if s.behavior.name == "stop":
+    if s.behavior.name == Builtin.STOP:
         mean = s.duration["mean"]
         return Unit.SECONDS, mean, max(s.duration.get("std", 0.0), 0.15 * mean, 0.3), 1.0
     rot = s.rotation
-    if s.behavior.name == "turn" and rot is not None and abs(rot["mean"]) >= TURN_ROTATION:
+    if s.behavior.name == Builtin.TURN and rot is not None and abs(rot["mean"]) >= TURN_ROTATION:
         mean = abs(rot["mean"])
         return (
             Unit.RADIANS,
@@ -459,7 +459,7 @@ class FilterRuntime:
             ev["distance_mean"] = self.spec.end.distance_mean
             self.done = Transition(source, source, 0, kind, self.time, ev)
             return self.done
-        standing = self.spec.states[self.current].behavior.name == "stop"
+        standing = self.spec.states[self.current].behavior.name == Builtin.STOP
         kind = Fired.GUARDS if moved else (Fired.TIME if standing else Fired.DISTANCE)
         if m > self.current + 1:
             ev["skipped"] = [s.name for s in self.spec.states[self.current + 1 : m]]

@@ -26,8 +26,8 @@ counts in full) must reach ``strong`` (0.9), with at least two guards fired, so 
 shorter than taught still turns where its features say, while a box ahead that pulls one guard
 across its level does not. Reaching the window, a guard that fired on the way but is no longer
 across its level starts over. At ``max_distance`` the link fires on distance alone
-(:attr:`Fired.DISTANCE`) if the guards have not (a ``stop`` state on time, at ``max_duration``:
-:attr:`Fired.TIME`). The state the run *started* in has the window (from the place its profile
+(:attr:`Trigger.DISTANCE`) if the guards have not (a ``stop`` state on time, at ``max_duration``:
+:attr:`Trigger.TIME`). The state the run *started* in has the window (from the place its profile
 found, :meth:`FsmRuntime.locate`) and fires on distance alone only ``LOCATE_SLACK`` of its mean
 distance beyond it: where it was put down is an estimate; unless ``bound_started`` (the
 distance chain, which has nothing else and takes the estimate as it is), or the link has no
@@ -60,7 +60,7 @@ from ima.geometry import wrap
 from sequencer.features.candidates import is_candidate, is_relative, period_of
 from sequencer.features.detectors import DIRECTIONS, FORMS, Detector, DetectorSpec
 from sequencer.features.heading import heading_setpoint
-from sequencer.fsm.events import Fired
+from sequencer.fsm.events import Trigger
 from sequencer.fsm.spec import FsmSpec, StateSpec, TransitionSpec
 
 _STATE_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -79,7 +79,7 @@ class Transition:
     source: str
     dest: str
     boundary: int
-    kind: Fired
+    kind: Trigger
     time: float
     evidence: dict[str, Any]
 
@@ -478,12 +478,12 @@ class FsmRuntime:
                 if forced and ev["score"] < link.spec.vote - 1e-9:
                     if by_time:
                         ev["max_duration"] = longest
-                        kind = Fired.TIME
+                        kind = Trigger.TIME
                     else:
                         ev["max_distance"] = most
-                        kind = Fired.DISTANCE
+                        kind = Trigger.DISTANCE
                 else:
-                    kind = Fired.GUARDS
+                    kind = Trigger.GUARDS
                 return Transition(source, link.spec.dest, link.spec.boundary, kind, self.time, ev)
         if source == self.spec.end.state:
             ended = self._check_end(source)
@@ -548,17 +548,17 @@ class FsmRuntime:
             elif not self._end_armed and _strong_score(self._end) >= self.strong - 1e-9:
                 self._end_seen = travelled  # before the window, on strong evidence
         if self._end_seen is not None and travelled >= self._end_seen + spec.lead - 1e-9:
-            kind = Fired.END_GUARDS  # announced, and the demonstrations' lead driven
+            kind = Trigger.END_GUARDS  # announced, and the demonstrations' lead driven
         elif not self._end and travelled >= spec.distance_mean:
-            kind = Fired.END_DISTANCE
+            kind = Trigger.END_DISTANCE
         elif self._end and travelled >= most:
-            kind = Fired.END_DISTANCE  # the guards were silent: the demonstrations' distance
+            kind = Trigger.END_DISTANCE  # the guards were silent: the demonstrations' distance
         elif (
             self._end
             and travelled >= spec.distance_mean + spec.distance_tolerance
             and _witnessed(self._end, spec.agree)
         ):
-            kind = Fired.END_DISTANCE  # past the demonstrations with witnesses, short of weight
+            kind = Trigger.END_DISTANCE  # past the demonstrations with witnesses, short of weight
         else:
             return None
         ev = self._evidence(self._end, spec.vote, source, spec.agree)

@@ -65,7 +65,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field
 
-from behaviors.registry import BEHAVIORS, get_behavior
+from behaviors.registry import BEHAVIORS, Builtin, get_behavior
 from ima.config import KeyPath, Located, read_yaml, validate
 from ima.config.types import (
     Distance,
@@ -367,7 +367,7 @@ def distance_chain(spec: FsmSpec) -> FsmSpec:
     transitions = []
     for t in spec.transitions:
         source = spec.state(t.source)
-        standing = source.behavior.name == "stop"
+        standing = source.behavior.name == Builtin.STOP
         transitions.append(
             replace(
                 t,

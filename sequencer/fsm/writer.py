@@ -134,7 +134,7 @@ def _state(s: StateSpec) -> dict[str, Any]:
     out: dict[str, Any] = {
         "name": s.name,
         "behavior": {
-            "name": s.behavior.name,
+            "name": str(s.behavior.name),
             "params": {k: _plain(v) for k, v in s.behavior.params.items()},
         },
         "duration": _stats(s.duration),

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ima.errors import ImaError
-from sequencer.learn.segment import Segmentation
+from sequencer.learn.segment import STOP, Segmentation
 
 
 def edit_distance(a: Sequence[str], b: Sequence[str]) -> int:
@@ -89,7 +89,7 @@ def _repair(
         dist = edit_distance([e[2] for e in eps], target)
         best = None
         for j, (a, b, lab) in enumerate(eps):
-            short_stop = lab == "stop" and b - a < min_stop
+            short_stop = lab == STOP and b - a < min_stop
             if len(eps) < 2 or (b - a > max_len and not short_stop):
                 continue
             cand = _remove(eps, j)

@@ -56,16 +56,23 @@ from itertools import pairwise
 
 import numpy as np
 
+from behaviors.registry import Builtin
 from ima.geometry import circular_mean, wrap
 from sequencer.features.candidates import is_candidate, is_relative
 from sequencer.features.detectors import Detector, DetectorSpec
 from sequencer.features.heading import LearnedHeading, learned_heading
 from sequencer.learn.exemplar import Exemplar
 from sequencer.learn.normalise import Normalised
+from sequencer.learn.segment import LEFT, RIGHT, STOP, STRAIGHT
 from sequencer.learn.select import RESPONSE, Selection
 from sequencer.learn.trial import Trial, odometer
 
-BEHAVIOR_OF = {"straight": "move_forward", "left": "turn", "right": "turn", "stop": "stop"}
+BEHAVIOR_OF = {
+    STRAIGHT: Builtin.MOVE_FORWARD,
+    LEFT: Builtin.TURN,
+    RIGHT: Builtin.TURN,
+    STOP: Builtin.STOP,
+}
 ARM_STD = 3.0  # demonstrations' s.d. of the distance in the state
 ARM_FRACTION = 0.3  # of the mean distance in the state, below the shortest demonstration
 MAX_FRACTION = 0.4  # of the mean distance in the state, beyond the longest demonstration
@@ -289,9 +296,9 @@ def travelled(trial: Trial, start: int, stop: int) -> float:
 
 def behavior_of(label: str, v: float, omega: float) -> tuple[str, dict[str, float]]:
     name = BEHAVIOR_OF[label]
-    if name == "move_forward":
+    if name == Builtin.MOVE_FORWARD:
         return name, {"v": round(v, 4)}
-    if name == "turn":
+    if name == Builtin.TURN:
         return name, {"v": round(v, 4), "omega": round(omega, 4)}
     return name, {}
 
@@ -356,7 +363,7 @@ def build_chain(
         durations = [(eps[k][1] - eps[k][0]) * trials[t].tau for t, eps in episodes.items()]
         distances = [travelled(trials[t], *eps[k]) for t, eps in episodes.items()]
         heading = None
-        if label == "straight" and all("compass" in trials[t].signals for t in episodes):
+        if label == STRAIGHT and all("compass" in trials[t].signals for t in episodes):
             heading = learned_heading(
                 [trials[t].signals["compass"][slice(*eps[k])] for t, eps in episodes.items()]
             )
@@ -364,9 +371,9 @@ def build_chain(
         track = None if headings is None else headings[:, off : off + n]
         rotation = None if track is None else rotation_of(track)
         spans = {t: eps[k] for t, eps in episodes.items()}
-        if behavior == "stop":
+        if behavior == Builtin.STOP:
             place = None  # standing: the fraction of the time
-        elif behavior == "turn" and rotation is not None and abs(rotation.mean) >= TURNED:
+        elif behavior == Builtin.TURN and rotation is not None and abs(rotation.mean) >= TURNED:
             place = progress_track(trials, spans, n, turned=track)
         else:
             place = progress_track(trials, spans, n)
@@ -399,7 +406,7 @@ def build_chain(
         guards = [replace(u.spec, weight=round(u.spec.weight / total, 4)) for u in trig]
         source = nodes[k - 1]
         agree = min(AGREE, len(guards)) or 1
-        if source.behavior == "stop":  # standing: no distance accrues, the pause is timed
+        if source.behavior == Builtin.STOP:  # standing: no distance accrues, the pause is timed
             link = Link(k, source.name, nodes[k].name, guards, vote, 0.0, None, agree=agree)
             link.max_duration = max(source.duration.mean, 1e-3)
         elif not guards:  # nothing to wait for: the demonstrations' mean

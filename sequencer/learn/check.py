@@ -35,9 +35,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from behaviors.registry import Builtin
 from ima.errors import ImaError
 from sequencer.features.candidates import FeatureParams, available, compute_features
-from sequencer.fsm.events import Fired
+from sequencer.fsm.events import Trigger
 from sequencer.fsm.runtime import FsmRuntime, Transition
 from sequencer.fsm.spec import FsmSpec
 from sequencer.learn.align import _repair
@@ -149,9 +150,9 @@ def path_length(trial: Trial) -> np.ndarray:
 
 def _episode_label(behavior: str, params: dict[str, Any]) -> str:
     """The motor state a learned behaviour repeats (the inverse of the chain's BEHAVIOR_OF)."""
-    if behavior == "turn":
+    if behavior == Builtin.TURN:
         return LEFT if float(params.get("omega", 0.0)) > 0 else RIGHT
-    if behavior == "stop":
+    if behavior == Builtin.STOP:
         return STOP
     return STRAIGHT
 
@@ -246,7 +247,7 @@ def check_trial(
         """Feed the runtime from sample ``begin``, started in ``state`` (located in the initial
         state when None); stop at the end, a failure, or when ``boundary`` has fired."""
         rt = make_runtime(spec, sequencer)
-        fired: dict[int | str, tuple[float, float, Fired]] = {}
+        fired: dict[int | str, tuple[float, float, Trigger]] = {}
         for i in range(begin, len(distance)):
             sample = {k: float(v[i]) for k, v in values.items() if math.isfinite(v[i])}
             t = i * trial.tau
@@ -287,7 +288,7 @@ def check_trial(
             checks.append(BoundaryCheck(b, op_m, op_s, None, None, None, guarded, True, False))
             continue
         fm, fs, kind = got
-        missed = guarded and kind is not Fired.GUARDS
+        missed = guarded and kind is not Trigger.GUARDS
         early = fm < op_m - tolerance
         checks.append(BoundaryCheck(b, op_m, op_s, fm, fs, kind.value, guarded, missed, early))
     end_operator = float(distance[eps[-1][1] - 1])

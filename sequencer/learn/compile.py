@@ -72,7 +72,7 @@ def _stats(s: Stats) -> dict[str, float]:
 def _state(n: EpisodeNode) -> StateSpec:
     return StateSpec(
         name=n.name,
-        behavior=BehaviorRef(n.behavior, {k: _r(v) for k, v in n.params.items()}),
+        behavior=BehaviorRef(str(n.behavior), {k: _r(v) for k, v in n.params.items()}),
         duration=_stats(n.duration),
         distance=_stats(n.distance),
         signature={k: _r(v) for k, v in n.signature.items()},

@@ -16,6 +16,7 @@ import pytest
 import websockets
 
 from agents.environment.foxglove import attach_foxglove, parse_twist
+from ima.builder import GraphBuilder
 from ima.errors import ImaError
 from ima.graph import Graph
 from ima.inline import InlineRunner
@@ -55,8 +56,7 @@ def sim_graph(port: int) -> Graph:
             },
         },
     }
-    attach_foxglove(data, port, teleop=True)
-    return Graph.from_dict(data)
+    return attach_foxglove(GraphBuilder.from_dict(data), port, teleop=True).build()
 
 
 class Client:
@@ -201,11 +201,7 @@ def test_run_teach_and_launch_attach_the_server():
     launched = _with_foxglove(load_graph("sim-repeat"), 0, teleop=True)
     assert launched.agents["drive"].inputs["teleop"].address == "foxglove/teleop"
     graph = load_graph("zenoh-repeat")
-    data = graph.to_dict()
-    from agents.environment.foxglove import attach_foxglove
-
-    attach_foxglove(data, 0, teleop=True)
-    wired = Graph.from_dict(data)
+    wired = attach_foxglove(GraphBuilder.from_graph(graph), 0, teleop=True).build()
     assert wired.agents["foxglove"].inputs["laser"].address == "link/laser"
     assert wired.agents["drive"].inputs["teleop"].address == "foxglove/teleop"
 

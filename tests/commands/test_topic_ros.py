@@ -14,8 +14,8 @@ import time
 import pytest
 
 from agents.environment.foxglove import attach_foxglove
+from ima.builder import GraphBuilder
 from ima.cli import main
-from ima.graph import Graph, load_graph
 from ima.launcher import Launcher, LaunchResult
 
 pytestmark = pytest.mark.slow
@@ -30,11 +30,10 @@ def free_port() -> int:
 
 @pytest.fixture
 def robot():
-    data = load_graph("sim-drive").to_dict()
-    data["agents"]["sim"].setdefault("params", {})["realtime"] = True  # as `--foxglove` paces it
+    built = GraphBuilder.load("sim-drive").rename(NAME)
+    assert built.pace()  # as `--foxglove` paces it
     port = free_port()
-    attach_foxglove(data, port, teleop=True)
-    graph = Graph.from_dict({**data, "graph": NAME})
+    graph = attach_foxglove(built, port, teleop=True).build()
     launcher = Launcher(graph, io.StringIO())
     result: list[LaunchResult] = []
     thread = threading.Thread(target=lambda: result.append(launcher.run(timeout=90.0)))

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from ima.errors import ImaError
 from sequencer.fsm.belief import ChainBelief, Leg, Unit, leg_grid
-from sequencer.fsm.events import Fired
+from sequencer.fsm.events import Trigger
 from sequencer.fsm.filter import FilterRuntime
 from sequencer.fsm.spec import BehaviorRef, EndSpec, FsmSpec, ProfileSpec, StateSpec, TransitionSpec
 
@@ -92,7 +92,7 @@ def drive(rt: FilterRuntime, feature, yaw, step: float = 0.1, limit: float = 40.
 def test_without_evidence_each_state_changes_at_its_mean_distance():
     rt = FilterRuntime(chain(straight("a", 4.0, FLAT), straight("b", 3.0, FLAT)))
     fired, _ = drive(rt, lambda d: 5.0, lambda d, s: 0.0)
-    assert [e.kind for _, e in fired] == [Fired.DISTANCE, Fired.END_DISTANCE]
+    assert [e.kind for _, e in fired] == [Trigger.DISTANCE, Trigger.END_DISTANCE]
     assert fired[0][0] == pytest.approx(4.0, abs=0.25)
     assert fired[1][0] == pytest.approx(7.0, abs=0.35)
 
@@ -111,7 +111,7 @@ def test_a_feature_moves_the_change_to_where_it_is_seen():
     fired, _ = drive(rt, seen, lambda d, s: 0.0)
     d, first = fired[0]
     assert first.dest == "b"
-    assert first.kind == Fired.GUARDS
+    assert first.kind == Trigger.GUARDS
     assert d == pytest.approx(3.0, abs=0.4)
 
 
