@@ -46,6 +46,7 @@ from ima.errors import ImaError
 from ima.messages import (
     CompressedImage,
     Features,
+    Header,
     Image,
     LaserScan,
     Message,
@@ -55,36 +56,13 @@ from ima.messages import (
     Twist,
 )
 from ima.recording.images import encode_jpeg
-from ima.recording.schemas import codec_for
+from ima.recording.schemas import FrameTransforms, codec_for
 from ima.robot import Robot, load_robot
 from sequencer.fsm.events import state_change
 
 MAX_PENDING = 64  # client twists kept between two ticks (the newest win)
 LOG_INTERVAL = 5.0
 
-_VEC = {"type": "object", "properties": {k: {"type": "number"} for k in "xyz"}}
-_QUAT = {"type": "object", "properties": {k: {"type": "number"} for k in "xyzw"}}
-_TIME = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
-FRAME_TRANSFORMS_SCHEMA = {
-    "title": "foxglove.FrameTransforms",
-    "type": "object",
-    "properties": {
-        "transforms": {
-            "type": "array",
-            "items": {
-                "title": "foxglove.FrameTransform",
-                "type": "object",
-                "properties": {
-                    "timestamp": _TIME,
-                    "parent_frame_id": {"type": "string"},
-                    "child_frame_id": {"type": "string"},
-                    "translation": _VEC,
-                    "rotation": _QUAT,
-                },
-            },
-        }
-    },
-}
 STATE_SCHEMA = {
     "title": "ima.StateChange",
     "type": "object",
@@ -192,9 +170,12 @@ class FoxgloveAgent(Agent):
             self.channels[name] = foxglove.Channel(
                 topic, schema=schema, message_encoding="json", context=self.context
             )
+        tf = codec_for(FrameTransforms)  # the recording's schema: one for the tree, everywhere
         self.channels["tf"] = foxglove.Channel(
             "/tf",
-            schema=_schema(foxglove, FRAME_TRANSFORMS_SCHEMA),
+            schema=foxglove.Schema(
+                name=tf.schema_name, encoding="jsonschema", data=tf.schema_bytes
+            ),
             message_encoding="json",
             context=self.context,
         )
@@ -278,8 +259,8 @@ class FoxgloveAgent(Agent):
         self._log("pose", self._encode(Pose2D, msg), stamp)
         parent = msg.header.frame_id or "world"
         base = self.robot.base.frame_id
-        tf = _transform(self.epoch + stamp, parent, base, msg.x, msg.y, msg.theta)
-        self._log("tf", {"transforms": [tf]}, stamp)
+        tf = {"parent": parent, "child": base, "x": msg.x, "y": msg.y, "yaw": msg.theta}
+        self._log("tf", transforms_payload(self.epoch + stamp, [tf]), stamp)
 
     def on_odom(self, msg: Odometry) -> None:
         self._log("odom", self._encode(Odometry, msg), msg.header.stamp)
@@ -313,10 +294,11 @@ class FoxgloveAgent(Agent):
         base = self.robot.base.frame_id
         now = time.time()
         tfs = [
-            _transform(now, base, s.frame_id, s.mount.x, s.mount.y, s.mount.yaw, s.mount.z)
+            {"parent": base, "child": s.frame_id, "x": s.mount.x, "y": s.mount.y,
+             "z": s.mount.z, "yaw": s.mount.yaw}
             for s in self.robot.present.values()
-        ]
-        self._log("tf", {"transforms": tfs})
+        ]  # fmt: skip
+        self._log("tf", transforms_payload(now, tfs))
 
     # --- clients' teleop in ----------------------------------------------------------------------
     def client_advertised(self, client: int, channel: Any) -> None:
@@ -423,17 +405,12 @@ def _schema(foxglove: Any, schema: dict[str, Any]) -> Any:
     )
 
 
-def _transform(
-    stamp: float, parent: str, child: str, x: float, y: float, yaw: float, z: float = 0.0
-) -> dict[str, Any]:
-    ns = int(stamp * 1e9)
-    return {
-        "timestamp": {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000},
-        "parent_frame_id": parent,
-        "child_frame_id": child,
-        "translation": {"x": x, "y": y, "z": z},
-        "rotation": {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)},
-    }
+def transforms_payload(stamp: float, transforms: list[dict[str, Any]]) -> Any:
+    """The ``/tf`` message of transforms at ``stamp`` (s since the Unix epoch), each
+    ``{parent, child, x, y, z, yaw}``: encoded by the recording's ``foxglove.FrameTransforms``
+    codec, so the server and the MCAP files carry one schema."""
+    msg = FrameTransforms(header=Header(stamp=stamp), transforms=transforms)
+    return codec_for(FrameTransforms).encode(msg, 0.0)
 
 
 def _plain(obj: Any) -> Any:

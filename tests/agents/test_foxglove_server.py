@@ -234,3 +234,21 @@ def test_a_paced_simulator_waits_for_the_wall_clock_and_never_sprints(monkeypatc
     agent._pace(3 / 30)
     agent._pace(4 / 30)
     assert slept[1:] == [pytest.approx(1 / 30)]  # restarted from the stall, no catching up
+
+
+def test_the_tree_goes_out_in_the_recordings_one_schema():
+    from agents.environment import foxglove
+    from ima.recording.schemas import FrameTransforms, codec_for
+
+    assert not hasattr(foxglove, "FRAME_TRANSFORMS_SCHEMA")  # no second copy of the schema
+    codec = codec_for(FrameTransforms)
+    sent = foxglove.transforms_payload(
+        1.5e9 + 0.5, [{"parent": "odom", "child": "base_link", "x": 1.0, "y": -2.0, "yaw": 3.0}]
+    )
+    assert sent["transforms"][0]["timestamp"] == {"sec": 1_500_000_000, "nsec": 500_000_000}
+    back = codec.decode(json.loads(json.dumps(sent)), 0.0)
+    assert isinstance(back, FrameTransforms)
+    (tf,) = back.transforms
+    assert (tf["parent"], tf["child"]) == ("odom", "base_link")
+    assert (tf["x"], tf["y"], tf["z"]) == (1.0, -2.0, 0.0)
+    assert tf["yaw"] == pytest.approx(3.0, abs=1e-12)
