@@ -29,7 +29,7 @@ import numpy as np
 from agents.environment.foxglove import attach_foxglove
 from agents.sequence.operator import robot_operator, teach_time_limit
 from commands.arguments import seed
-from commands.harness.trial import SUCCESS_RADIUS, world_ref
+from commands.harness.trial import SUCCESS_RADIUS, Watch, run_inline, world_ref
 from commands.live_flags import add_live_flags
 from commands.progress import Progress
 from commands.teach_link import record_link_trial
@@ -37,8 +37,6 @@ from ima.builder import GraphBuilder
 from ima.errors import ImaError
 from ima.geometry import path_length
 from ima.graph import Graph, builtin_graph
-from ima.inline import InlineRunner
-from ima.messages import Message, Pose2D
 from ima.robot import load_robot
 from sims.operator_styles import OPERATOR_STYLES
 from sims.world import Route, World
@@ -200,35 +198,28 @@ def record_trial(
         watched.pace()  # a person watches: in real time
         graph = watched.build()
     seed = plan.seed + index
-    poses: list[tuple[float, float]] = []
-
-    def watch(msg: Message) -> None:
-        assert isinstance(msg, Pose2D)
-        poses.append((msg.x, msg.y))
-
-    wall0 = time.monotonic()
+    watch = Watch()
     label = f"trial {index + 1}/{plan.trials}"
-    with InlineRunner(graph) as runner:
-        runner.subscribe("simulator/pose", watch)
 
-        def step() -> bool:
-            if plan.keyboard:  # pace the simulated clock to the wall clock
-                delay = wall0 + runner.time - time.monotonic()
-                if delay > 0:
-                    time.sleep(delay)
-            if progress is not None and poses:
-                x, y = poses[-1]
-                d = math.hypot(x - route.target[0], y - route.target[1])
-                progress(f"{label}  t {runner.time:6.1f} s  {d:5.1f} m to go")
-            return False
+    def step(t: float) -> None:
+        if progress is not None and watch.poses:
+            _, x, y, _ = watch.poses[-1]
+            d = math.hypot(x - route.target[0], y - route.target[1])
+            progress(f"{label}  t {t:6.1f} s  {d:5.1f} m to go")
 
-        limit = meta.get("time_limit") or plan.time_limit
-        max_time = None if limit is None else limit + 5.0  # the operator's limit comes first
-        reason = runner.run(until=step, max_time=max_time)  # a Stop: its words go in the record
-        duration = runner.time
-        operator = runner.agents.get("operator")
-        recorder = runner.agents["recorder"]
-    writer = recorder.writer  # type: ignore[attr-defined]
+    limit = meta.get("time_limit") or plan.time_limit
+    wall0 = time.monotonic()
+    run = run_inline(
+        graph,
+        {"simulator/pose": watch.pose},  # the harness's own watch on the true pose
+        max_time=None if limit is None else limit + 5.0,  # the operator's limit comes first
+        paced=plan.keyboard,  # a person drives: the simulated clock held to the wall clock
+        progress=step,
+    )
+    reason, duration = run.stop, run.time  # a Stop: its words go in the record
+    operator = run.agents.get("operator")
+    writer = run.agents["recorder"].writer  # type: ignore[attr-defined]
+    poses = [(x, y) for _, x, y, _ in watch.poses]
     distance = math.inf
     if poses:
         distance = math.hypot(poses[-1][0] - route.target[0], poses[-1][1] - route.target[1])

@@ -19,7 +19,7 @@ import io
 import math
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -27,6 +27,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from agents.sequence.judge import Verdict
+from ima.agent import Agent
 from ima.builder import GraphBuilder
 from ima.errors import ImaError
 from ima.graph import Graph
@@ -393,11 +394,8 @@ def run_trial(
     if processes:
         stop, duration = _processes(graph, watch, limit, output)
     else:
-        with InlineRunner(graph) as runner:
-            for address, callback in watch.taps(graph).items():
-                runner.subscribe(address, callback)
-            stop = runner.run(max_time=limit + 5.0)  # the judge ends it first
-            duration = runner.time
+        run = run_inline(graph, watch.taps(graph), max_time=limit + 5.0)  # the judge ends it first
+        stop, duration = run.stop, run.time
     if graph.clock == "wall":  # a robot's run: its seconds from the first pose to the last
         stamps = [p[0] for p in watch.poses]
         duration = max(stamps) - min(stamps) if stamps else 0.0
@@ -414,6 +412,56 @@ def run_trial(
         target=route.target,
         checkpoint=route.checkpoint,
     )
+
+
+@dataclass
+class InlineRun:
+    """A graph run in one process: how it ended, its graph seconds and its agents (torn down,
+    what they kept still there to read: a recorder's writer, an operator's outcome)."""
+
+    stop: Stop
+    time: float
+    agents: dict[str, Agent]
+
+
+def run_inline(
+    graph: Graph,
+    taps: Mapping[str, Callable[[Message], None]],
+    *,
+    max_time: float | None,
+    paced: bool = False,
+    progress: Callable[[float], None] | None = None,
+) -> InlineRun:
+    """Run a graph in one process with its outputs tapped: a trial of a taught route, and each
+    teaching trial, run here.
+
+    Args:
+        graph: the graph (a simulated clock runs as fast as it can, unless ``paced``).
+        taps: ``agent/output`` -> what hears each of its messages.
+        max_time: graph seconds after which it ends (None: when an agent stops it).
+        paced: hold the simulated clock to the wall clock (a person drives it).
+        progress: hears the graph time after every step.
+
+    Returns:
+        How it ended, when, and its agents.
+    """
+    wall0 = time.monotonic()
+    with InlineRunner(graph) as runner:
+        for address, callback in taps.items():
+            runner.subscribe(address, callback)
+
+        def step() -> bool:
+            if paced:
+                delay = wall0 + runner.time - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+            if progress is not None:
+                progress(runner.time)
+            return False
+
+        watched = paced or progress is not None
+        stop = runner.run(until=step if watched else None, max_time=max_time)
+        return InlineRun(stop, runner.time, dict(runner.agents))
 
 
 def _processes(
