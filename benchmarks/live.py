@@ -44,7 +44,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from agents.resource.ros2_messages import codec
 from agents.resource.simulator import laser_scan
 from agents.resource.zenoh_session import open_session
 from ima.agent import Agent, AgentKind, Input
@@ -53,6 +52,7 @@ from ima.graph import Graph
 from ima.inline import InlineRunner
 from ima.launcher import Launcher
 from ima.messages import Image, LaserScan, Message, Odometry, Status, Twist
+from ima.recording.ros2_codec import codec
 from ima.robot import load_robot
 from ima.tap import Tap
 

@@ -152,7 +152,7 @@ def topics(run: Run) -> list[Topic]:
 def _ros_names(run: Run, robot_name: str, addresses: list[str]) -> dict[str, tuple[str, str]]:
     """address -> (ROS topic, ROS type): each robot stream from the first agent that gives it
     (the drive for the command), as the robot's description names it."""
-    from agents.resource.ros2_messages import KIND_TYPES, default_type
+    from ima.recording.ros2_codec import default_type
     from ima.robot import load_robot
 
     try:
@@ -169,7 +169,7 @@ def _ros_names(run: Run, robot_name: str, addresses: list[str]) -> dict[str, tup
                  and kinds.get(a.split("/", 1)[0]) != "foxglove"]  # fmt: skip
         given.sort(key=lambda a: kinds.get(a.split("/", 1)[0]) != "drive")
         if given:
-            ros_type = default_type(robot, stream) if stream != "cmd" else KIND_TYPES["cmd"][0]
+            ros_type = default_type(robot, stream)  # as the description says it travels
             out[given[0]] = (topic, ros_type)
     return out
 

@@ -52,15 +52,24 @@ Range = Annotated[float, Field(ge=0, le=MAX_RANGE)]
 PositiveRange = Annotated[float, Field(gt=0, le=MAX_RANGE)]
 Topic = Annotated[str, Field(pattern=r"^/[A-Za-z0-9_/]*$")]
 
-#: The ROS 2 message types each sensor kind may publish, the first its default.
+#: The one ROS 2 mapping's table: the message types each stream may travel as. Which one a
+#: robot's stream does is its description's choice (a sensor's ``ros_type``, the base's
+#: ``cmd_type`` for the command and the operator's twist); the live link
+#: (:mod:`ima.recording.ros2_codec`), the rosbag2 export and the import all follow it, and each
+#: refuses by name a type it does not carry. The import also reads the types nav2 and Foxglove
+#: give a stream (:data:`ima.recording.ros_messages.READERS`).
 ROS_TYPES: dict[str, tuple[str, ...]] = {
     "cmd": ("geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped"),
+    "teleop": ("geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped"),
     "laser": ("sensor_msgs/msg/LaserScan",),
-    "sonar": ("sensor_msgs/msg/Range",),
+    # one Range per transducer in its own frame, or one PointCloud per sweep (ROSARIA's: an
+    # echo point per transducer, the ranges in its ``range`` channel)
+    "sonar": ("sensor_msgs/msg/Range", "sensor_msgs/msg/PointCloud"),
     "odom": ("nav_msgs/msg/Odometry",),
     "dmu": ("sensor_msgs/msg/Imu",),
-    "compass": ("sensor_msgs/msg/MagneticField",),
+    "compass": ("sensor_msgs/msg/MagneticField", "std_msgs/msg/Float64"),  # or the bare degrees
     "camera": ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage"),
+    "pose": ("geometry_msgs/msg/PoseStamped",),  # the ground truth
 }
 #: The components of :data:`DMU_COMPONENTS` a ``sensor_msgs/msg/Imu`` carries: attitude (from
 #: its orientation quaternion), angular velocity and linear acceleration.
@@ -199,7 +208,9 @@ class Sonar(_Sensor):
     range_min: Range = 0.0
     range_max: PositiveRange = 10.0
     resolution: NonNegative = 0.0
-    ros_type: Literal["sensor_msgs/msg/Range"] = "sensor_msgs/msg/Range"
+    ros_type: Literal["sensor_msgs/msg/Range", "sensor_msgs/msg/PointCloud"] = (
+        "sensor_msgs/msg/Range"
+    )
     may_see_nothing: bool = False  # as the laser's
 
     def __post_init__(self) -> None:
@@ -253,7 +264,9 @@ class Compass(_Sensor):
     """An absolute heading: degrees clockwise from magnetic north."""
 
     noise_deg: NonNegative = 0.0
-    ros_type: Literal["sensor_msgs/msg/MagneticField"] = "sensor_msgs/msg/MagneticField"
+    ros_type: Literal["sensor_msgs/msg/MagneticField", "std_msgs/msg/Float64"] = (
+        "sensor_msgs/msg/MagneticField"
+    )
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,7 @@ sensors:
     range_min: 0.5
     range_max: 10.0
     resolution: 0.01
+    ros_type: sensor_msgs/msg/PointCloud   # one cloud per sweep, as ROSARIA publishes the ring
     transducers:
       - {x: 0.438541, y: -0.285317, yaw_deg: -72}
       - {x: 0.450000, y: -0.259808, yaw_deg: -60}

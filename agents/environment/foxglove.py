@@ -363,7 +363,7 @@ def parse_twist(data: bytes, encoding: str) -> Twist:
         except (ValueError, TypeError, KeyError, UnicodeDecodeError) as exc:
             raise ImaError(f"not a geometry_msgs/Twist in JSON ({exc!r})") from None
     elif encoding == "cdr":
-        from agents.resource.ros2_messages import BadPayload, typestore
+        from ima.recording.ros2_codec import BadPayload, typestore
 
         try:
             ros = typestore().deserialize_cdr(bytes(data), "geometry_msgs/msg/Twist")

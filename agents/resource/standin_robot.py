@@ -28,7 +28,11 @@ from typing import Any
 
 import numpy as np
 
-from agents.resource.ros2_messages import (
+from agents.resource.simulator import laser_scan, sonar_ring
+from agents.resource.zenoh_session import DEFAULT_ENDPOINT, open_session
+from ima.errors import ImaError
+from ima.messages import Compass, Dmu, Image, Message, Odometry, Pose2D, Twist
+from ima.recording.ros2_codec import (
     DMU_ODOMETRY_SUFFIX,
     TRANSLATIONAL,
     BadPayload,
@@ -36,10 +40,6 @@ from agents.resource.ros2_messages import (
     encode_dmu_odometry,
     key_of,
 )
-from agents.resource.simulator import laser_scan, sonar_ring
-from agents.resource.zenoh_session import DEFAULT_ENDPOINT, open_session
-from ima.errors import ImaError
-from ima.messages import Compass, Dmu, Image, Message, Odometry, Pose2D, Twist
 from ima.robot import Robot, load_robot
 from sims.operators import ScriptedOperator
 from sims.simulation import Simulation

@@ -2,7 +2,7 @@
 
 On the robot, ``zenoh-bridge-ros2dds`` puts every ROS 2 topic on a Zenoh network under the
 topic's name without its leading slash, each message as its CDR bytes (see
-:mod:`agents.resource.ros2_messages`). This agent joins that network (by default connecting to
+:mod:`ima.recording.ros2_codec`). This agent joins that network (by default connecting to
 ``tcp/127.0.0.1:7447``, multicast scouting off), subscribes to the topic of every sensor of the
 robot description and publishes each reading on the output of its stream, as the simulator agent
 does; what arrives on ``cmd`` (the drive's command, after its arbitration, deadman and emergency
@@ -36,17 +36,6 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-from agents.resource.ros2_messages import (
-    DMU_ODOMETRY_SUFFIX,
-    KIND_TYPES,
-    TRANSLATIONAL,
-    BadPayload,
-    StreamCodec,
-    codec,
-    decode_dmu_odometry,
-    key_of,
-    warm_dmu_odometry,
-)
 from agents.resource.zenoh_session import DEFAULT_ENDPOINT, Auth, open_session, unauthenticated
 from ima.agent import Agent, AgentKind, Input
 from ima.config import ParamError
@@ -63,6 +52,16 @@ from ima.messages import (
     RangeArray,
     Status,
     Twist,
+)
+from ima.recording.ros2_codec import (
+    DMU_ODOMETRY_SUFFIX,
+    TRANSLATIONAL,
+    BadPayload,
+    StreamCodec,
+    codec,
+    decode_dmu_odometry,
+    key_of,
+    warm_dmu_odometry,
 )
 from ima.robot import Robot, load_robot
 
@@ -106,8 +105,8 @@ class ZenohLinkAgent(Agent):
     class Params:
         """``connect`` the robot's Zenoh endpoints (its bridge), ``listen`` endpoints of our own,
         ``scouting`` multicast discovery (off: only the endpoints given are reached); ``prefix``
-        the bridge's ``namespace``; ``types`` a stream's ROS type where it is not its kind's
-        default (``camera: sensor_msgs/msg/CompressedImage``); ``streams`` the sensors to
+        the bridge's ``namespace`` (each stream's ROS type is the robot description's
+        ``ros_type``, the one choice); ``streams`` the sensors to
         subscribe (all of the description's if empty); ``teleop`` subscribes the robot's teleop
         topic (the operator's twist from the robot side, ``teleop`` out); ``truth`` subscribes
         a ground-truth pose on ``/pose`` (a simulator's, a motion-capture system's), else
@@ -119,7 +118,6 @@ class ZenohLinkAgent(Agent):
         listen: list[str] = field(default_factory=list)
         scouting: bool = False
         prefix: str = ""
-        types: dict[str, str] = field(default_factory=dict)
         streams: list[str] = field(default_factory=list)
         teleop: bool = False
         truth: bool = False
@@ -145,14 +143,6 @@ class ZenohLinkAgent(Agent):
                         "password, or a tls/ endpoint with certificates, or listen on 127.0.0.1)"
                     )
                     raise ParamError(what, f"listen[{i}]")
-            for key, ros_type in self.types.items():
-                if key not in KIND_TYPES:
-                    raise ParamError(f"unknown stream '{key}'", f"types.{key}")
-                if ros_type not in KIND_TYPES[key]:
-                    known = ", ".join(KIND_TYPES[key])
-                    raise ParamError(
-                        f"'{ros_type}' is not a type for {key} ({known})", f"types.{key}"
-                    )
             for i, name in enumerate(self.streams):
                 if name not in SENSOR_STREAMS:
                     raise ParamError(f"unknown sensor stream '{name}'", f"streams[{i}]")
@@ -175,7 +165,7 @@ class ZenohLinkAgent(Agent):
         self._dmu_needs_extra = False
         self._odom_yaw: float | None = None
         self.codecs: dict[str, StreamCodec] = {
-            s: codec(self.robot, s, p.types.get(s)) for s in [*wanted, "cmd", "teleop", "pose"]
+            s: codec(self.robot, s) for s in [*wanted, "cmd", "teleop", "pose"]
         }
         self.session = open_session(p.connect, p.listen, p.scouting, auth=p.auth)
         self._subs: list[Any] = []

@@ -57,7 +57,7 @@ from ima.messages import (
     Twist,
 )
 from ima.recording.images import encode_jpeg, image_rgb
-from ima.recording.ros_messages import RangeReading, as_object, reader_for
+from ima.recording.ros_messages import RangeReading, SonarCloud, as_object, reader_for
 from ima.recording.sources import Source, open_source
 from ima.recording.writer import TRIAL_RECORD, RecordingWriter
 from ima.robot import IMU_MESSAGE_COMPONENTS, STREAMS, Robot
@@ -307,8 +307,9 @@ def import_recording(
             hint=f"import with --clock {'header' if on.name == 'log' else 'log'}",
         )
     if 0 < span < SHORTEST:
+        on_what = f"'{chosen['cmd']}' and the sensors" if "cmd" in chosen else "the sensors"
         said.append(
-            f"only {span:.1f} s recorded on '{chosen['cmd']}' and the sensors: a trial this "
+            f"only {span:.1f} s recorded on {on_what}: a trial this "
             "short holds hardly an episode; record the whole route, start to end"
         )
     trial_meta = _metadata(src, robot, metadata, streams)
@@ -434,6 +435,8 @@ def _check(stream: str, msgs: list[Any], robot: Robot, topic: str, said: list[st
             )
         return good
     if stream == "sonar" and robot.sensors.sonar is not None:
+        if any(isinstance(m, SonarCloud) for m in msgs):
+            return _clouds(msgs, robot, topic, said)
         return _sweeps(msgs, robot, topic, said)
     if stream == "camera":
         out = []
@@ -493,6 +496,41 @@ def _sweeps(
     if seen:
         out.append(_sweep(first, last, sonar))
     return [s for s in out if np.isfinite(s.ranges).all()]
+
+
+def _clouds(
+    clouds: list[SonarCloud], robot: Robot, topic: str, said: list[str]
+) -> list[RangeArray]:
+    """``PointCloud`` sweeps as ring sweeps: one range per transducer of the description."""
+    sonar = robot.sensors.sonar
+    assert sonar is not None
+    n = len(sonar.transducers)
+    out: list[RangeArray] = []
+    bad: list[SonarCloud] = []
+    for c in clouds:
+        try:
+            ranges = c.ranges_from(sonar.origins)
+        except ImaError:
+            ranges = np.zeros(0, np.float32)
+        if len(ranges) != n or not np.isfinite(ranges).all():
+            bad.append(c)
+            continue
+        msg = RangeArray(
+            range_min=sonar.range_min,
+            range_max=sonar.range_max,
+            field_of_view=math.radians(sonar.cone_deg),
+            ranges=np.asarray(ranges, dtype=np.float32),
+            angles=np.asarray(sonar.angles, dtype=np.float32),
+        )
+        msg.header.stamp = c.header.stamp
+        msg.header.frame_id = sonar.frame_id
+        out.append(msg)
+    if bad:
+        said.append(
+            f"'{topic}': {len(bad)} point cloud(s) (first at {bad[0].header.stamp:.3f} s) give "
+            f"no finite range for each of the description's {n} transducers: dropped"
+        )
+    return out
 
 
 def _sweep(first: RangeReading | None, ranges: np.ndarray, sonar: Any) -> RangeArray:

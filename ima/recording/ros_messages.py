@@ -150,6 +150,52 @@ class RangeReading:
     field_of_view: float
 
 
+@dataclass(frozen=True)
+class SonarCloud:
+    """One sweep of a sonar ring as a ``sensor_msgs/msg/PointCloud`` (ROSARIA's): an echo point
+    per transducer, in transducer order, and the ranges themselves where its ``range`` channel
+    has them. Read the same by the live link and the import."""
+
+    header: Header
+    points: np.ndarray  # (n, 2): each echo's x, y in the cloud's frame
+    ranges: np.ndarray | None  # (n,) float32, from the ``range`` channel
+
+    def ranges_from(self, origins: np.ndarray) -> np.ndarray:
+        """The ranges: the channel's, else each echo point's distance from its transducer.
+
+        Args:
+            origins: (n, 2) the transducers' positions in the cloud's frame.
+
+        Returns:
+            (n,) float32 ranges, m.
+
+        Raises:
+            ImaError: for a cloud with no ``range`` channel and not one point per transducer.
+        """
+        if self.ranges is not None:
+            return self.ranges
+        if len(self.points) != len(origins):
+            raise ImaError(
+                f"a sonar point cloud of {len(self.points)} points and no 'range' channel, "
+                f"for {len(origins)} transducers"
+            )
+        out: np.ndarray = np.hypot(*(self.points - origins).T).astype(np.float32)
+        return out
+
+
+def sonar_cloud(obj: Any, log_time: float = 0.0) -> SonarCloud:
+    """A ``sensor_msgs/msg/PointCloud`` of a sonar ring (any object with its fields)."""
+    channels = _get(obj, "channels", default=None) or []
+    channel = next((ch for ch in channels if _get(ch, "name") == "range"), None)
+    points = [(float(p.x), float(p.y)) for p in (_get(obj, "points", default=None) or [])]
+    ranges = None
+    if channel is not None:
+        ranges = np.asarray(_get(channel, "values", default=[]), dtype=np.float32)
+    return SonarCloud(
+        _header(obj, log_time), np.asarray(points, dtype=float).reshape(-1, 2), ranges
+    )
+
+
 def _twist(obj: Any, log_time: float) -> Twist:
     t = getattr(obj, "twist", None)
     inner = t if t is not None and hasattr(t, "linear") else obj
@@ -283,6 +329,11 @@ def _compass(obj: Any, log_time: float) -> Compass:
     return Compass(header=_header(obj, log_time), heading_deg=heading)
 
 
+def _heading(obj: Any, log_time: float) -> Compass:
+    """A ``std_msgs/msg/Float64`` compass: the heading itself, degrees clockwise from north."""
+    return Compass(header=_header(obj, log_time), heading_deg=float(wrap_degrees(float(obj.data))))
+
+
 def _range(obj: Any, log_time: float) -> RangeReading:
     return RangeReading(
         header=_header(obj, log_time),
@@ -347,8 +398,8 @@ READERS: dict[str, dict[str, Convert]] = {
     },
     "laser": {"sensor_msgs/msg/LaserScan": _laser, "foxglove.LaserScan": _foxglove_laser},
     "dmu": {"sensor_msgs/msg/Imu": _imu},
-    "compass": {"sensor_msgs/msg/MagneticField": _compass},
-    "sonar": {"sensor_msgs/msg/Range": _range},
+    "compass": {"sensor_msgs/msg/MagneticField": _compass, "std_msgs/msg/Float64": _heading},
+    "sonar": {"sensor_msgs/msg/Range": _range, "sensor_msgs/msg/PointCloud": sonar_cloud},
     "camera": {
         "sensor_msgs/msg/Image": _raw_image,
         "sensor_msgs/msg/CompressedImage": _compressed,
@@ -371,6 +422,8 @@ def reader_for(stream: str, msgtype: str) -> Convert:
     return fn
 
 
-def to_ima(stream: str, msgtype: str, obj: Any, log_time: float) -> Message | RangeReading:
-    out: Message | RangeReading = reader_for(stream, msgtype)(as_object(obj), log_time)
+def to_ima(
+    stream: str, msgtype: str, obj: Any, log_time: float
+) -> Message | RangeReading | SonarCloud:
+    out: Message | RangeReading | SonarCloud = reader_for(stream, msgtype)(as_object(obj), log_time)
     return out

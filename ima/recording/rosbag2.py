@@ -1,16 +1,17 @@
 """An ima trial as a rosbag2, for ROS 2 tools: ``ros2 bag play``, RViz, Foxglove, ``ima import``.
 
 Each stream goes out under its topic as the ROS 2 message type the robot's description gives
-it (the command as ``Twist`` or ``TwistStamped``, the scan as ``LaserScan``, each sonar
-transducer's reading as a ``Range`` in its own frame, odometry as ``nav_msgs/Odometry``, the
-IMU as ``Imu``, the compass as the ``MagneticField`` whose heading it read, the camera as
-``Image`` or ``CompressedImage``), the ground truth as a ``PoseStamped`` on ``/pose``, and the
-transform tree on ``/tf`` and ``/tf_static``, the ROS conventions kept: a beam that saw nothing
-is +inf (REP 117), the IMU's linear acceleration includes gravity (REP 145; ima's DMU has it
-removed, and the import takes it off again), ``/tf_static`` is offered transient-local so that
-``ros2 bag play`` latches it, and odometry names its child frame. Stamps and log times are the
-trial's wall-clock
-times (its ``log_epoch`` plus each simulated stamp). The trial's metadata travels in the bag's
+it (the command as ``Twist`` or ``TwistStamped``, the scan as ``LaserScan``, the sonar ring as
+one ``Range`` per transducer in its own frame or one ``PointCloud`` per sweep, odometry as
+``nav_msgs/Odometry``, the IMU as ``Imu``, the compass as the ``MagneticField`` whose heading
+it read or the bare degrees, the camera as ``Image`` or ``CompressedImage``; a cloud and the
+bare degrees as the live link carries them, :mod:`ima.recording.ros2_codec`), the ground truth
+as a ``PoseStamped`` on ``/pose``, and the transform tree on ``/tf`` and ``/tf_static``, the
+ROS conventions kept: a beam that saw nothing is +inf (REP 117), the IMU's linear acceleration
+includes gravity (REP 145; ima's DMU has it removed, and the import takes it off again),
+``/tf_static`` is offered transient-local so that ``ros2 bag play`` latches it, and odometry
+names its child frame. Stamps and log times are the trial's wall-clock times (its
+``log_epoch`` plus each simulated stamp). The trial's metadata travels in the bag's
 ``custom_data`` (``ima.trial``), so importing the bag gives the trial back with its world,
 route and start. Written with the ``rosbags`` writer, sqlite3 or MCAP storage.
 """
@@ -41,6 +42,7 @@ from ima.messages import (
 )
 from ima.recording.images import decode_image
 from ima.recording.reader import read_recording
+from ima.recording.ros2_codec import StreamCodec, codec, default_type
 from ima.recording.ros_messages import FIELD_T, GRAVITY
 from ima.recording.schemas import FrameTransforms
 from ima.recording.transforms import TF_STATIC_TOPIC, TF_TOPIC, base_frame
@@ -133,9 +135,21 @@ class _Maker:
         self.t = ts.types
         self.robot = robot
         self.epoch = epoch
+        self.codecs: dict[str, StreamCodec] = {}
 
     def ns(self, stamp: float) -> int:
         return round((self.epoch + stamp) * 1e9)
+
+    def chosen(self, stream: str) -> str:
+        """The ROS type the description gives a stream (the one mapping's choice)."""
+        return default_type(self.robot, stream)
+
+    def mapped(self, stream: str, m: Message) -> Any:
+        """``m`` as the live link carries it (:mod:`ima.recording.ros2_codec`), on the trial's
+        wall clock."""
+        if stream not in self.codecs:
+            self.codecs[stream] = codec(self.robot, stream)
+        return self.codecs[stream].to_ros(m, self.epoch + m.header.stamp)
 
     def header(self, stamp: float, frame: str) -> Any:
         ns = self.ns(stamp)
@@ -186,6 +200,10 @@ class _Maker:
                 intensities=np.zeros(0, np.float32),
             )
             return [(topic, "sensor_msgs/msg/LaserScan", scan)]
+        if isinstance(m, RangeArray) and self.chosen("sonar") != "sensor_msgs/msg/Range":
+            return [(topic, self.chosen("sonar"), self.mapped("sonar", m))]  # one cloud a sweep
+        if isinstance(m, Compass) and self.chosen("compass") != "sensor_msgs/msg/MagneticField":
+            return [(topic, self.chosen("compass"), self.mapped("compass", m))]  # bare degrees
         if isinstance(m, RangeArray):
             sonar = self.robot.sensors.sonar
             out = []

@@ -181,8 +181,8 @@ def test_garbage_twists_are_refused(data, encoding):
 
 
 def test_a_cdr_twist_is_read():
-    from agents.resource.ros2_messages import codec
     from ima.messages import Twist
+    from ima.recording.ros2_codec import codec
     from ima.robot import load_robot
 
     payload = codec(load_robot("scooter"), "cmd").encode(Twist(v=0.3, omega=-0.2))

@@ -9,14 +9,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from agents.resource.ros2_messages import (
-    BadPayload,
-    codec,
-    decode_dmu_odometry,
-    encode_dmu_odometry,
-    key_of,
-    typestore,
-)
 from agents.resource.simulator import laser_scan, sonar_ring
 from ima.errors import ImaError
 from ima.messages import (
@@ -30,6 +22,14 @@ from ima.messages import (
     Pose2D,
     RangeArray,
     Twist,
+)
+from ima.recording.ros2_codec import (
+    BadPayload,
+    codec,
+    decode_dmu_odometry,
+    encode_dmu_odometry,
+    key_of,
+    typestore,
 )
 from ima.robot import load_robot
 

@@ -8,10 +8,10 @@ import time
 import pytest
 from zenoh_endpoints import free_endpoint
 
-from agents.resource.ros2_messages import codec
 from agents.resource.standin_robot import StandinRobot
 from agents.resource.zenoh_session import open_session
 from ima.messages import Twist
+from ima.recording.ros2_codec import codec
 from ima.robot import load_robot
 
 ROBOT = load_robot("scooter")

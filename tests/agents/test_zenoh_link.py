@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from zenoh_endpoints import free_endpoint
 
-from agents.resource.ros2_messages import codec
 from agents.resource.simulator import laser_scan
 from agents.resource.zenoh_link import ZenohLinkAgent
 from agents.resource.zenoh_session import Auth, open_session, session_config, unauthenticated
@@ -18,6 +17,7 @@ from ima.errors import ImaError
 from ima.graph import Graph
 from ima.inline import InlineRunner
 from ima.messages import LaserScan, Message, Pose2D, Twist
+from ima.recording.ros2_codec import codec
 from ima.robot import load_robot
 
 ROBOT = load_robot("scooter")

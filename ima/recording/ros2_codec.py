@@ -46,27 +46,16 @@ from ima.messages import (
     RangeArray,
     Twist,
 )
-from ima.robot import Robot
+from ima.recording.ros_messages import sonar_cloud
+from ima.robot import ROS_TYPES, Robot
 
 TWIST = "geometry_msgs/msg/Twist"
+TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
 POSE = "geometry_msgs/msg/PoseStamped"
 DMU_ODOMETRY = "nav_msgs/msg/Odometry"
 DMU_ODOMETRY_SUFFIX = "/odometry"
 INERTIAL = ("roll", "pitch", "yaw", "roll_rate", "pitch_rate", "yaw_rate", "ax", "ay", "az")
 TRANSLATIONAL = ("x", "y", "z", "vx", "vy", "vz")
-
-#: stream kind -> the ROS 2 types the link reads and writes for it (the first is the default)
-KIND_TYPES: dict[str, tuple[str, ...]] = {
-    "laser": ("sensor_msgs/msg/LaserScan",),
-    "sonar": ("sensor_msgs/msg/PointCloud",),
-    "odom": ("nav_msgs/msg/Odometry",),
-    "dmu": ("sensor_msgs/msg/Imu",),
-    "compass": ("sensor_msgs/msg/MagneticField", "std_msgs/msg/Float64"),
-    "camera": ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage"),
-    "cmd": (TWIST,),
-    "teleop": (TWIST,),
-    "pose": (POSE,),
-}
 
 
 class BadPayload(ImaError):
@@ -87,11 +76,16 @@ def typestore() -> Any:
 
 
 def default_type(robot: Robot, stream: str) -> str:
-    """The ROS type of ``stream`` on ``robot``: by sensor kind, the camera by its encoding."""
-    if stream == "camera" and robot.sensors.camera is not None:
-        rgb = robot.sensors.camera.encoding == "rgb8"
-        return KIND_TYPES["camera"][0 if rgb else 1]
-    return KIND_TYPES[stream][0]
+    """The ROS type of ``stream`` on ``robot``: its description's choice (a sensor's
+    ``ros_type``, the camera's by its encoding, the base's ``cmd_type`` for ``cmd`` and
+    ``teleop``); a stream the robot lacks, the table's first (:data:`ima.robot.ROS_TYPES`)."""
+    return robot.ros_types.get(stream, ROS_TYPES[stream][0])
+
+
+def carried(stream: str) -> tuple[str, ...]:
+    """The types of the table the live link carries ``stream`` as."""
+    kind = "twist" if stream in ("cmd", "teleop") else stream
+    return tuple(t for t in ROS_TYPES.get(stream, ()) if (kind, t) in _ENCODERS)
 
 
 def key_of(topic: str, prefix: str = "") -> str:
@@ -158,9 +152,13 @@ class StreamCodec:
 
     def encode(self, msg: Message, stamp: float | None = None) -> bytes:
         """CDR bytes of ``msg`` (stamped ``stamp``, else its header's stamp)."""
+        return bytes(typestore().serialize_cdr(self.to_ros(msg, stamp), self.ros_type))
+
+    def to_ros(self, msg: Message, stamp: float | None = None) -> Any:
+        """The ``rosbags`` message object of ``msg`` (what :meth:`encode` serialises; the
+        rosbag2 export writes it)."""
         t = msg.header.stamp if stamp is None else stamp
-        ros = _ENCODERS[(self.stream_kind, self.ros_type)](self, msg, t)
-        return bytes(typestore().serialize_cdr(ros, self.ros_type))
+        return _ENCODERS[(self.stream_kind, self.ros_type)](self, msg, t)
 
     def decode(self, payload: bytes | bytearray | memoryview) -> Message:
         """The framework's message of a payload; :class:`BadPayload` if it is not one."""
@@ -169,7 +167,8 @@ class StreamCodec:
         except Exception as exc:  # rosbags raises SerdeError, struct.error, ValueError, ...
             raise BadPayload(f"{self.stream}: not a {self.ros_type} ({exc})") from None
         try:
-            return _DECODERS[(self.stream_kind, self.ros_type)](self, ros)
+            msg: Message = _DECODERS[(self.stream_kind, self.ros_type)](self, ros)
+            return msg
         except BadPayload:
             raise
         except (ValueError, TypeError, AttributeError, IndexError) as exc:
@@ -215,16 +214,25 @@ def _sample(c: StreamCodec) -> Any:
 
 def codec(robot: Robot, stream: str, ros_type: str | None = None) -> StreamCodec:
     """The codec of ``stream`` on ``robot``; ``ros_type`` one of the kind's known types."""
-    if stream not in KIND_TYPES:
+    if stream not in ROS_TYPES:
         raise ImaError(
-            f"no ROS 2 mapping for stream '{stream}'", hint=f"streams: {', '.join(KIND_TYPES)}"
+            f"no ROS 2 mapping for stream '{stream}'", hint=f"streams: {', '.join(ROS_TYPES)}"
         )
     chosen = ros_type or default_type(robot, stream)
-    if chosen not in KIND_TYPES[stream]:
+    if chosen not in ROS_TYPES[stream]:
         raise ImaError(
             f"stream '{stream}' cannot travel as {chosen}",
             key=f"types.{stream}",
-            hint=f"types for it: {', '.join(KIND_TYPES[stream])}",
+            hint=f"types for it: {', '.join(ROS_TYPES[stream])}",
+        )
+    if chosen not in carried(stream):
+        where = "base.cmd_type" if stream in ("cmd", "teleop") else f"sensors.{stream}.ros_type"
+        raise ImaError(
+            f"robot '{robot.robot}': the live link does not carry {stream} as {chosen}",
+            file=robot.file or None,
+            key=where,
+            hint=f"the link carries {stream} as {', '.join(carried(stream))}; "
+            "describe the stream as the robot publishes it",
         )
     out = StreamCodec(stream, chosen, robot)
     out.warm()
@@ -404,6 +412,12 @@ def _enc_twist(c: StreamCodec, m: Any, t: float) -> Any:
     return typestore().types[TWIST](linear=_vector(m.v, 0, 0), angular=_vector(0, 0, m.omega))
 
 
+def _enc_twist_stamped(c: StreamCodec, m: Any, t: float) -> Any:
+    return typestore().types[TWIST_STAMPED](
+        header=_header(t, c.robot.base.frame_id), twist=_enc_twist(c, m, t)
+    )
+
+
 def _enc_pose(c: StreamCodec, m: Any, t: float) -> Any:
     assert isinstance(m, Pose2D)
     T = typestore().types
@@ -437,13 +451,12 @@ def _dec_laser(c: StreamCodec, r: Any) -> Message:
 
 def _dec_sonar(c: StreamCodec, r: Any) -> Message:
     spec = c.sensor
-    n = len(spec.transducers) if spec is not None else len(r.points)
-    channel = next((ch for ch in r.channels if ch.name == "range"), None)
-    if channel is not None:
-        ranges = np.asarray(channel.values, dtype=np.float32)
-    elif spec is not None and len(r.points) == n:  # only the echo points: measured from each
-        pts = np.array([(p.x, p.y) for p in r.points], dtype=float).reshape(-1, 2)
-        ranges = np.hypot(*(pts - spec.origins).T).astype(np.float32)
+    cloud = sonar_cloud(r)  # as the import reads it
+    n = len(spec.transducers) if spec is not None else len(cloud.points)
+    if cloud.ranges is not None:
+        ranges = cloud.ranges
+    elif spec is not None and len(cloud.points) == n:  # only the echo points: measured from each
+        ranges = cloud.ranges_from(spec.origins)
     else:
         raise BadPayload("sonar: a point cloud with neither a 'range' channel nor one point each")
     if len(ranges) != n:
@@ -529,6 +542,10 @@ def _dec_twist(c: StreamCodec, r: Any) -> Message:
     return Twist(v=float(v), omega=float(w))
 
 
+def _dec_twist_stamped(c: StreamCodec, r: Any) -> Message:
+    return _dec_twist(c, r.twist)
+
+
 def _dec_pose(c: StreamCodec, r: Any) -> Message:
     p = r.pose.position
     _, _, yaw = _euler(r.pose.orientation)
@@ -548,6 +565,7 @@ _ENCODERS: dict[tuple[str, str], Any] = {
     ("camera", "sensor_msgs/msg/Image"): _enc_image,
     ("camera", "sensor_msgs/msg/CompressedImage"): _enc_compressed,
     ("twist", TWIST): _enc_twist,
+    ("twist", TWIST_STAMPED): _enc_twist_stamped,
     ("pose", POSE): _enc_pose,
 }
 _DECODERS: dict[tuple[str, str], Any] = {
@@ -560,5 +578,6 @@ _DECODERS: dict[tuple[str, str], Any] = {
     ("camera", "sensor_msgs/msg/Image"): _dec_image,
     ("camera", "sensor_msgs/msg/CompressedImage"): _dec_compressed,
     ("twist", TWIST): _dec_twist,
+    ("twist", TWIST_STAMPED): _dec_twist_stamped,
     ("pose", POSE): _dec_pose,
 }
