@@ -2,14 +2,21 @@
 
 Each stream of a robot description travels as a standard ROS 2 message, serialised with the
 ``rosbags`` typestore (the CDR bytes a DDS writer sends, with their 4-byte encapsulation header),
-and each comes back as the framework's own message. The ROS type of a stream follows the kind of
-sensor (a description may later name its own): a laser is ``sensor_msgs/LaserScan``, odometry
-``nav_msgs/Odometry``, the inertial unit ``sensor_msgs/Imu``, the compass
-``sensor_msgs/MagneticField`` (or a bare heading in degrees, ``std_msgs/Float64``), the camera
-``sensor_msgs/Image`` (``CompressedImage`` when the description says ``jpeg`` or ``png``), the
-sonar ring one ``sensor_msgs/PointCloud`` per sweep (ROSARIA's convention: one echo point per
-transducer, with the ranges themselves in the ``range`` channel), the base's command and the
-operator's ``geometry_msgs/Twist``, a ground-truth pose ``geometry_msgs/PoseStamped``.
+and each comes back as the framework's own message. The ROS type of a stream is the robot
+description's choice, one of the table :data:`ima.robot.ROS_TYPES` (a sensor's ``ros_type``,
+the camera's by its encoding, the base's ``cmd_type`` for the command and the operator's
+twist); this module carries: a laser as ``sensor_msgs/LaserScan``, odometry as
+``nav_msgs/Odometry``, the inertial unit as ``sensor_msgs/Imu`` (its z acceleration with
+gravity, REP 145, as the rosbag2 export writes it and the import reads it), the compass as
+``sensor_msgs/MagneticField`` or a bare heading in degrees (``std_msgs/Float64``), the camera
+as ``sensor_msgs/Image`` or ``CompressedImage``, the sonar ring as one
+``sensor_msgs/PointCloud`` per sweep (ROSARIA's convention: one echo point per transducer, with
+the ranges themselves in the ``range`` channel; read as the import reads it,
+:func:`ima.recording.ros_messages.sonar_cloud`), the base's command and the operator's twist
+as ``geometry_msgs/Twist`` or ``TwistStamped``, a ground-truth pose as
+``geometry_msgs/PoseStamped``. A type of the table it does not carry (a ring of ``Range``
+messages, one per transducer) is refused by name when the codec is made. The rosbag2 export
+writes the cloud and the bare heading through it (:meth:`StreamCodec.to_ros`).
 
 The thesis's DMU measures 15 components; ``sensor_msgs/Imu`` has room for nine (attitude, rates,
 acceleration). A DMU whose description lists displacement or velocity components also publishes
@@ -46,7 +53,7 @@ from ima.messages import (
     RangeArray,
     Twist,
 )
-from ima.recording.ros_messages import sonar_cloud
+from ima.recording.ros_messages import GRAVITY, sonar_cloud
 from ima.robot import ROS_TYPES, Robot
 
 TWIST = "geometry_msgs/msg/Twist"
@@ -325,7 +332,7 @@ def _enc_imu(c: StreamCodec, m: Any, t: float) -> Any:
         orientation_covariance=cov,
         angular_velocity=_vector(d["roll_rate"], d["pitch_rate"], d["yaw_rate"]),
         angular_velocity_covariance=cov,
-        linear_acceleration=_vector(d["ax"], d["ay"], d["az"]),
+        linear_acceleration=_vector(d["ax"], d["ay"], d["az"] + GRAVITY),  # REP 145, as exported
         linear_acceleration_covariance=cov,
     )
 
@@ -489,7 +496,7 @@ def _dec_imu(c: StreamCodec, r: Any) -> Message:
     g, a = r.angular_velocity, r.linear_acceleration
     d = dict.fromkeys(DMU_COMPONENTS, math.nan)
     d.update(roll=roll, pitch=pitch, yaw=yaw, roll_rate=g.x, pitch_rate=g.y, yaw_rate=g.z)
-    d.update(ax=a.x, ay=a.y, az=a.z)
+    d.update(ax=a.x, ay=a.y, az=a.z - GRAVITY)  # a ROS IMU's z includes gravity (REP 145)
     _finite("dmu", *(d[k] for k in INERTIAL))
     msg = Dmu(values=np.array([d[k] for k in DMU_COMPONENTS], dtype=np.float64))
     msg.header.frame_id = r.header.frame_id

@@ -152,3 +152,19 @@ def test_the_export_writes_the_descriptions_types(tmp_path):
     assert not [w for w in back.warnings if "sonar" in w or "compass" in w]
     again = read_recording(tmp_path / "again.mcap").messages["/sonar"]
     np.testing.assert_allclose(again[2].ranges, ranges, atol=1e-6)
+
+
+def test_the_live_imu_is_the_one_the_import_reads():
+    from ima.messages import DMU_COMPONENTS, Dmu
+    from ima.recording.ros_messages import to_ima
+
+    values = np.linspace(-0.6, 0.6, len(DMU_COMPONENTS))
+    payload = codec(SCOOTER, "dmu").encode(Dmu(values=values), stamp=2.0)
+    ros = TS.deserialize_cdr(payload, "sensor_msgs/msg/Imu")
+    az = values[DMU_COMPONENTS.index("az")]
+    assert ros.linear_acceleration.z == pytest.approx(az + 9.80665)  # REP 145, as exported
+    read = to_ima("dmu", "sensor_msgs/msg/Imu", ros, 0.0)
+    assert isinstance(read, Dmu)
+    for name in ("roll", "pitch", "yaw", "roll_rate", "yaw_rate", "ax", "ay", "az"):
+        i = DMU_COMPONENTS.index(name)
+        assert read.values[i] == pytest.approx(values[i], abs=1e-9), name
