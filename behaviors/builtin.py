@@ -16,10 +16,12 @@ from behaviors.basic import (
 from behaviors.potential_field import FieldParams, potential_field
 from behaviors.registry import BehaviorSpec, Builtin
 
-MOVE_FORWARD = BehaviorSpec(Builtin.MOVE_FORWARD, move_forward, MoveForwardParams, "behavior")
-TURN = BehaviorSpec(Builtin.TURN, turn, TurnParams, "behavior")
-STOP = BehaviorSpec(Builtin.STOP, stop, StopParams, "behavior")
-FOLLOW_HEADING = BehaviorSpec(Builtin.FOLLOW_HEADING, follow_heading, FollowHeadingParams, "skill")
-POTENTIAL_FIELD = BehaviorSpec(Builtin.POTENTIAL_FIELD, potential_field, FieldParams, "skill")
+MOVE_FORWARD = BehaviorSpec(Builtin.MOVE_FORWARD.value, move_forward, MoveForwardParams, "behavior")
+TURN = BehaviorSpec(Builtin.TURN.value, turn, TurnParams, "behavior")
+STOP = BehaviorSpec(Builtin.STOP.value, stop, StopParams, "behavior")
+FOLLOW_HEADING = BehaviorSpec(
+    Builtin.FOLLOW_HEADING.value, follow_heading, FollowHeadingParams, "skill"
+)
+POTENTIAL_FIELD = BehaviorSpec(Builtin.POTENTIAL_FIELD.value, potential_field, FieldParams, "skill")
 
 __all__ = ["FOLLOW_HEADING", "MOVE_FORWARD", "POTENTIAL_FIELD", "STOP", "TURN"]

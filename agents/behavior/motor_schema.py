@@ -50,6 +50,7 @@ from ima.freshness import counts_from
 from ima.geometry import wrap
 from ima.messages import LaserScan, Message, Odometry, Pose2D, RangeArray, StateEvent, Twist
 from ima.robot import load_robot
+from sequencer.fsm.events import driven_behavior
 
 _FIELD_KEYS = set(FieldParams.__dataclass_fields__) - {"goal_x", "goal_y", "goal_heading"}
 
@@ -205,7 +206,7 @@ class MotorSchemaAgent(Agent):
         influence = fp.get("influence", FieldParams.influence)
         half = self.body["half_width"] + fp.get("pass_clearance", FieldParams.pass_clearance)
         state = self.latest.get("state")
-        going = state.evidence.get("behavior") if isinstance(state, StateEvent) else None
+        going = driven_behavior(state) if isinstance(state, StateEvent) else None
         if going != Builtin.MOVE_FORWARD:
             return False  # a turn (or a layer that does not say) is driven as asked
         near = np.hypot(pts[:, 0], pts[:, 1]) < influence + 1.0

@@ -86,6 +86,15 @@ def state_event(change: StateChange) -> StateEvent:
     )
 
 
+def driven_behavior(msg: StateEvent) -> str | None:
+    """The behaviour a running state's heartbeat says it drives (None for a state change, or a
+    sequencer that does not say): the one place the heartbeat's ``behavior`` is read."""
+    if msg.trigger != Trigger.HEARTBEAT:
+        return None
+    name = (msg.evidence or {}).get("behavior")
+    return name if isinstance(name, str) else None
+
+
 def state_change(msg: StateEvent) -> StateChange | None:
     """The state change a message announces; None for a heartbeat (or an unknown trigger)."""
     try:

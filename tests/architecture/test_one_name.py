@@ -67,3 +67,13 @@ def test_what_fired_is_one_enum() -> None:
     ]
     assert {t for t in events.Trigger if t.fires} == events.FIRED
     assert {t.value for t in events.FIRED if t.ends} == {"end-guards", "end-distance"}
+
+
+def test_the_heartbeat_says_which_behaviour_is_driven() -> None:
+    from ima.messages import StateEvent
+
+    beat = StateEvent(state="e1", evidence={"behavior": Builtin.MOVE_FORWARD.value})
+    assert events.driven_behavior(beat) == Builtin.MOVE_FORWARD
+    change = StateEvent(state="e2", previous="e1", trigger="guards", evidence={"behavior": "turn"})
+    assert events.driven_behavior(change) is None  # a change is not a heartbeat
+    assert events.driven_behavior(StateEvent(state="e1", evidence={"behavior": 3})) is None
