@@ -40,11 +40,13 @@ import numpy as np
 
 from agents.environment.foxglove_door import DEFAULT_PORT
 from ima.agent import Agent, AgentKind, Input
+from ima.builder import GraphBuilder
 from ima.config.types import Hz
 from ima.errors import ImaError
 from ima.messages import (
     CompressedImage,
     Features,
+    Header,
     Image,
     LaserScan,
     Message,
@@ -54,37 +56,13 @@ from ima.messages import (
     Twist,
 )
 from ima.recording.images import encode_jpeg
-from ima.recording.schemas import codec_for
-from ima.registry import resolve_kind
+from ima.recording.schemas import FrameTransforms, codec_for
 from ima.robot import Robot, load_robot
 from sequencer.fsm.events import state_change
 
 MAX_PENDING = 64  # client twists kept between two ticks (the newest win)
 LOG_INTERVAL = 5.0
 
-_VEC = {"type": "object", "properties": {k: {"type": "number"} for k in "xyz"}}
-_QUAT = {"type": "object", "properties": {k: {"type": "number"} for k in "xyzw"}}
-_TIME = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
-FRAME_TRANSFORMS_SCHEMA = {
-    "title": "foxglove.FrameTransforms",
-    "type": "object",
-    "properties": {
-        "transforms": {
-            "type": "array",
-            "items": {
-                "title": "foxglove.FrameTransform",
-                "type": "object",
-                "properties": {
-                    "timestamp": _TIME,
-                    "parent_frame_id": {"type": "string"},
-                    "child_frame_id": {"type": "string"},
-                    "translation": _VEC,
-                    "rotation": _QUAT,
-                },
-            },
-        }
-    },
-}
 NETWORK_SCHEMA = {
     "title": "ima.NetworkView",
     "description": "a network run as the sequencer sees it: the goal, the plan's legs and how "
@@ -156,12 +134,11 @@ class FoxgloveAgent(Agent):
         origins: list[str] = field(default_factory=list)  # browser origins allowed besides ours
         remote: bool = False  # serve on a host that is not loopback (said loudly at start)
 
-    @staticmethod
-    def attach(
-        graph: dict[str, Any], port: int = DEFAULT_PORT, teleop: bool = False
-    ) -> dict[str, Any]:
-        """:func:`attach_foxglove`, for callers that know the agent only by its kind."""
-        return attach_foxglove(graph, port, teleop=teleop)
+    @classmethod
+    def attach(cls, graph: GraphBuilder, /, **options: Any) -> GraphBuilder:
+        """:func:`attach_foxglove`, for callers that know the agent only by its kind
+        (:meth:`ima.builder.GraphBuilder.attach`)."""
+        return attach_foxglove(graph, **options)
 
     def setup(self) -> None:
         try:
@@ -210,9 +187,12 @@ class FoxgloveAgent(Agent):
             self.channels[name] = foxglove.Channel(
                 topic, schema=schema, message_encoding="json", context=self.context
             )
+        tf = codec_for(FrameTransforms)  # the recording's schema: one for the tree, everywhere
         self.channels["tf"] = foxglove.Channel(
             "/tf",
-            schema=_schema(foxglove, FRAME_TRANSFORMS_SCHEMA),
+            schema=foxglove.Schema(
+                name=tf.schema_name, encoding="jsonschema", data=tf.schema_bytes
+            ),
             message_encoding="json",
             context=self.context,
         )
@@ -303,8 +283,8 @@ class FoxgloveAgent(Agent):
         self._log("pose", self._encode(Pose2D, msg), stamp)
         parent = msg.header.frame_id or "world"
         base = self.robot.base.frame_id
-        tf = _transform(self.epoch + stamp, parent, base, msg.x, msg.y, msg.theta)
-        self._log("tf", {"transforms": [tf]}, stamp)
+        tf = {"parent": parent, "child": base, "x": msg.x, "y": msg.y, "yaw": msg.theta}
+        self._log("tf", transforms_payload(self.epoch + stamp, [tf]), stamp)
 
     def on_odom(self, msg: Odometry) -> None:
         self._log("odom", self._encode(Odometry, msg), msg.header.stamp)
@@ -352,10 +332,11 @@ class FoxgloveAgent(Agent):
         base = self.robot.base.frame_id
         now = time.time()
         tfs = [
-            _transform(now, base, s.frame_id, s.mount.x, s.mount.y, s.mount.yaw, s.mount.z)
+            {"parent": base, "child": s.frame_id, "x": s.mount.x, "y": s.mount.y,
+             "z": s.mount.z, "yaw": s.mount.yaw}
             for s in self.robot.present.values()
-        ]
-        self._log("tf", {"transforms": tfs})
+        ]  # fmt: skip
+        self._log("tf", transforms_payload(now, tfs))
 
     # --- clients' teleop in ----------------------------------------------------------------------
     def client_advertised(self, client: int, channel: Any) -> None:
@@ -420,7 +401,7 @@ def parse_twist(data: bytes, encoding: str) -> Twist:
         except (ValueError, TypeError, KeyError, UnicodeDecodeError) as exc:
             raise ImaError(f"not a geometry_msgs/Twist in JSON ({exc!r})") from None
     elif encoding == "cdr":
-        from agents.resource.ros2_messages import BadPayload, typestore
+        from ima.recording.ros2_codec import BadPayload, typestore
 
         try:
             ros = typestore().deserialize_cdr(bytes(data), "geometry_msgs/msg/Twist")
@@ -462,17 +443,12 @@ def _schema(foxglove: Any, schema: dict[str, Any]) -> Any:
     )
 
 
-def _transform(
-    stamp: float, parent: str, child: str, x: float, y: float, yaw: float, z: float = 0.0
-) -> dict[str, Any]:
-    ns = int(stamp * 1e9)
-    return {
-        "timestamp": {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000},
-        "parent_frame_id": parent,
-        "child_frame_id": child,
-        "translation": {"x": x, "y": y, "z": z},
-        "rotation": {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)},
-    }
+def transforms_payload(stamp: float, transforms: list[dict[str, Any]]) -> Any:
+    """The ``/tf`` message of transforms at ``stamp`` (s since the Unix epoch), each
+    ``{parent, child, x, y, z, yaw}``: encoded by the recording's ``foxglove.FrameTransforms``
+    codec, so the server and the MCAP files carry one schema."""
+    msg = FrameTransforms(header=Header(stamp=stamp), transforms=transforms)
+    return codec_for(FrameTransforms).encode(msg, 0.0)
 
 
 def _plain(obj: Any) -> Any:
@@ -489,17 +465,17 @@ _SENSORS = ("laser", "camera", "pose", "odom")
 
 
 def attach_foxglove(
-    graph: dict[str, Any],
+    graph: GraphBuilder,
     port: int = DEFAULT_PORT,
     host: str = "127.0.0.1",
     name: str = "foxglove",
     *,
     teleop: bool = False,
     origins: list[str] | None = None,
-) -> dict[str, Any]:
-    """Add the server to a graph (plain mapping, as :meth:`ima.graph.Graph.to_dict` gives):
-    each of its inputs fed by the first agent with an output of that name and type (the robot's
-    own agents first, the drive's ``cmd``, the sequencer's ``state``, the features).
+) -> GraphBuilder:
+    """Add the server to a graph being built: each of its inputs fed by the first agent with an
+    output of that name and type (the robot's own agents first, the drive's ``cmd``, the
+    sequencer's ``state``, the features).
 
     Args:
         graph: the graph to add to (changed in place).
@@ -512,16 +488,25 @@ def attach_foxglove(
 
     Returns:
         ``graph``.
+
+    Raises:
+        ImaError: if the graph already has an agent called ``name``.
     """
-    agents: dict[str, Any] = graph["agents"]
-    if name in agents:
+    if name in graph.agents:
         raise ImaError(f"the graph already has an agent '{name}'", key="--foxglove")
-    classes = {n: resolve_kind(e["kind"]) for n, e in agents.items()}
-    robot = next(
-        (e["params"]["robot"] for e in agents.values() if "robot" in (e.get("params") or {})),
-        "scooter",
-    )
-    ordered = sorted(agents, key=lambda n: classes[n].kind is not AgentKind.RESOURCE)
+    classes = {n: graph.class_of(n) for n in graph.agents}
+    params: dict[str, Any] = {
+        "port": int(port),
+        "host": host,
+        "teleop": bool(teleop),
+        "origins": list(origins or []),
+    }
+    if graph.robot is None:  # the robot the graph's agents name, where it has no graph robot
+        named = [graph.params_of(n).get("robot") for n in classes]
+        robot = next((r for r in named if r is not None), None)
+        if robot is not None:
+            params["robot"] = robot
+    ordered = sorted(classes, key=lambda n: classes[n].kind is not AgentKind.RESOURCE)
     inputs: dict[str, str] = {}
     for input_name, declared in FoxgloveAgent.inputs.items():
         for agent in ordered:
@@ -531,25 +516,13 @@ def attach_foxglove(
             if declared.type is Message or out is declared.type:
                 inputs[input_name] = f"{agent}/{input_name}"
                 break
-    agents[name] = {
-        "kind": "foxglove",
-        "rate": 20.0,
-        "params": {
-            "robot": robot,
-            "port": int(port),
-            "host": host,
-            "teleop": bool(teleop),
-            "origins": list(origins or []),
-        },
-        "inputs": inputs,
-    }
+    graph.add(name, "foxglove", rate=20.0, params=params, inputs=inputs)
     if not teleop:
         return graph
-    for agent, entry in agents.items():
-        if classes.get(agent) is None or entry["kind"] != "drive":
+    for agent in classes:
+        if graph.kind_of(agent) != "drive":
             continue
-        layers = (entry.get("params") or {}).get("layers", ["teleop", "auto", "wander"])
-        wired = entry.setdefault("inputs", {})
-        if "teleop" in layers and "teleop" not in wired:
-            wired["teleop"] = f"{name}/teleop"
+        layers = graph.params_of(agent).get("layers", ["teleop", "auto", "wander"])
+        if "teleop" in layers and "teleop" not in graph.inputs_of(agent):
+            graph.connect(agent, "teleop", f"{name}/teleop")
     return graph

@@ -19,7 +19,7 @@ import io
 import math
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -27,8 +27,10 @@ from typing import Any, TextIO
 import numpy as np
 
 from agents.sequence.judge import Verdict
+from ima.agent import Agent
+from ima.builder import GraphBuilder
 from ima.errors import ImaError
-from ima.graph import Graph, load_graph
+from ima.graph import Graph
 from ima.inline import InlineRunner
 from ima.launcher import Launcher
 from ima.messages import Contact, Message, Pose2D, StateEvent
@@ -142,23 +144,6 @@ class TrialSpec:
     def model(self) -> Path:
         return Path(self.fsm).parent
 
-    def sequencer_params(self) -> dict[str, Any]:
-        """What the sequencer agent is told: the FSM file and how to run it, or the network
-        and the places to go to."""
-        if self.network is not None:
-            return {
-                "network": str(Path(self.network).resolve()),
-                "goals": list(self.goals),
-                "loops": int(self.loops),
-                "sequencer": "filter",
-            }
-        return {
-            "fsm": str(Path(self.fsm).resolve()),
-            "start": self.start_state,
-            "guards": self.policy is Policy.LEARNED,
-            "sequencer": self.sequencer,
-        }
-
 
 def time_limit(ex: ExemplarPath) -> float:
     """Simulated seconds a trial may take: 2.5x the demonstrations' duration plus 20 s."""
@@ -170,39 +155,68 @@ def trial_graph(spec: TrialSpec) -> Graph:
     trial's settings, and its judge."""
     if spec.link is not None:
         return _link_graph(spec)
-    base = load_graph(REPEAT_GRAPH).to_dict()
-    agents: dict[str, Any] = base["agents"]
-    sim = agents["simulator"]["params"]
-    sim.update(world=spec.world, route=spec.route, seed=int(spec.seed), people=spec.people)
-    sim["slip"] = float(spec.slip)
-    sim["start"] = None if spec.start is None else [float(v) for v in spec.start]
+    graph = GraphBuilder.load(REPEAT_GRAPH).rename(f"trial-{spec.policy}")
+    graph.set_params(
+        "simulator",
+        world=spec.world,
+        route=spec.route,
+        seed=int(spec.seed),
+        people=spec.people,
+        slip=float(spec.slip),
+        start=None if spec.start is None else [float(v) for v in spec.start],
+    )
     if spec.lighting is not None:
-        sim["lighting"] = spec.lighting
+        graph.set_params("simulator", lighting=spec.lighting)
     else:
-        sim.pop("lighting", None)  # the route's own
-    sim.update(spec.sim)
+        graph.unset_params("simulator", "lighting")  # the route's own
+    graph.set_params("simulator", **spec.sim)
     if spec.policy in (Policy.LEARNED, Policy.DISTANCE_CHAIN):
-        agents["sequencer"]["params"].update(spec.sequencer_params())
+        graph.set_params("sequencer", **sequencer_params(spec))
         if spec.network is not None:
-            agents["sequencer"]["params"].pop("fsm", None)
+            graph.unset_params("sequencer", "fsm")
     else:
-        _baseline(agents, spec)
-    if "features" in agents:
-        agents["features"]["rate"] = 1.0 / _tau(spec)
-        agents["features"]["params"].pop("rate", None)
-    set_robot(agents, spec.robot)
-    sim["rates"] = {**sim.get("rates", {}), "pose": POSE_RATE}
+        _baseline(graph, spec)
+    if "features" in graph.agents:
+        graph.set_rate("features", 1.0 / _tau(spec))
+    graph.set_robot(spec.robot)
+    rates = graph.params_of("simulator").get("rates", {})
+    graph.set_params("simulator", rates={**rates, "pose": POSE_RATE})
     if spec.realtime or (spec.realtime is None and spec.foxglove is not None):
-        sim["realtime"] = True
-    limit = _limit(spec)
-    agents["judge"] = {
-        "kind": "judge",
-        "rate": 2.0,
-        "params": {"time_limit": limit, "stall_time": STALL_TIME, "stall_distance": STALL_DISTANCE},
-        "inputs": {"pose": "simulator/pose"},
+        graph.set_params("simulator", realtime=True)
+    _judge(graph, spec, "simulator/pose")
+    return _with_foxglove(graph, spec)
+
+
+def sequencer_params(spec: TrialSpec) -> dict[str, Any]:
+    """The learned FSM's sequencer's parameters for a trial: the one place a trial sets them
+    (a network run's: the network, its goals and rounds, in the FSM's place)."""
+    if spec.network is not None:
+        return {
+            "network": str(Path(spec.network).resolve()),
+            "goals": list(spec.goals),
+            "loops": int(spec.loops),
+            "sequencer": "filter",
+        }
+    params: dict[str, Any] = {
+        "fsm": str(Path(spec.fsm).resolve()),
+        "start": spec.start_state,
+        "sequencer": spec.sequencer,
     }
-    base["graph"] = f"trial-{spec.policy}"
-    return _with_foxglove(base, spec)
+    if spec.link is None:
+        params["guards"] = spec.policy is Policy.LEARNED
+    return params
+
+
+def _judge(graph: GraphBuilder, spec: TrialSpec, pose: str) -> None:
+    """The judge that ends the trial at its time limit or when the robot stalls at ``pose``."""
+    limit = _limit(spec)
+    graph.add(
+        "judge",
+        "judge",
+        rate=2.0,
+        params={"time_limit": limit, "stall_time": STALL_TIME, "stall_distance": STALL_DISTANCE},
+        inputs={"pose": pose},
+    )
 
 
 def _limit(spec: TrialSpec) -> float:
@@ -240,43 +254,26 @@ def _link_graph(spec: TrialSpec) -> Graph:
         )
     if spec.policy is not Policy.LEARNED:
         raise ImaError("over a link only the learned FSM drives", key="--policy")
-    base = load_graph(LINK_GRAPHS[spec.link]).to_dict()
-    agents: dict[str, Any] = base["agents"]
-    link = agents["link"]["params"]
+    graph = GraphBuilder.load(LINK_GRAPHS[spec.link]).rename(f"trial-{spec.link}")
     if spec.connect:
-        link["connect"] = list(spec.connect)
+        graph.set_params("link", connect=list(spec.connect))
     start = spec.start or load_world(spec.world).route(spec.route).start
-    link.update(truth=spec.truth, start=[float(v) for v in start])
-    agents["features"]["rate"] = 1.0 / _tau(spec)
-    agents["features"]["params"].pop("rate", None)
-    agents["sequencer"]["params"].update(spec.sequencer_params())
+    graph.set_params("link", truth=spec.truth, start=[float(v) for v in start])
+    graph.set_rate("features", 1.0 / _tau(spec))
+    graph.set_params("sequencer", **sequencer_params(spec))
     if spec.network is not None:
-        agents["sequencer"]["params"].pop("fsm", None)
-    set_robot(agents, spec.robot)
-    limit = _limit(spec)
-    agents["judge"] = {
-        "kind": "judge",
-        "rate": 2.0,
-        "params": {"time_limit": limit, "stall_time": STALL_TIME, "stall_distance": STALL_DISTANCE},
-        "inputs": {"pose": "link/pose"},
-    }
-    base["graph"] = f"trial-{spec.link}"
-    return _with_foxglove(base, spec)
+        graph.unset_params("sequencer", "fsm")
+    graph.set_robot(spec.robot)
+    _judge(graph, spec, "link/pose")
+    return _with_foxglove(graph, spec)
 
 
-def _with_foxglove(base: dict[str, Any], spec: TrialSpec) -> Graph:
+def _with_foxglove(graph: GraphBuilder, spec: TrialSpec) -> Graph:
     if spec.foxglove is not None:
         from agents.environment.foxglove import attach_foxglove
 
-        attach_foxglove(base, spec.foxglove, teleop=spec.foxglove_teleop)
-    return Graph.from_dict(base)
-
-
-def set_robot(agents: dict[str, Any], robot: str) -> None:
-    """The one robot of a graph (plain ``agents`` mapping), on every agent that takes one."""
-    for entry in agents.values():
-        if "robot" in (entry.get("params") or {}):
-            entry["params"]["robot"] = robot
+        attach_foxglove(graph, spec.foxglove, teleop=spec.foxglove_teleop)
+    return graph.build()
 
 
 def world_ref(world: str) -> str:
@@ -286,11 +283,10 @@ def world_ref(world: str) -> str:
     return str(path.resolve()) if path.suffix in (".yaml", ".yml") else world
 
 
-def _baseline(agents: dict[str, Any], spec: TrialSpec) -> None:
+def _baseline(graph: GraphBuilder, spec: TrialSpec) -> None:
     """The sequencer's place taken by a baseline policy. The open-loop replay sees nothing; the
     odometry baseline keeps the features, to find where on the route it was put down as the
     learned FSM does (or is told by the ``oracle``)."""
-    del agents["sequencer"]
     params: dict[str, Any] = {"exemplar": str(spec.model.resolve())}
     inputs: dict[str, str] = {}
     if spec.policy is Policy.ODOMETRY:
@@ -302,25 +298,16 @@ def _baseline(agents: dict[str, Any], spec: TrialSpec) -> None:
             inputs["features"] = "features/features"
             params.update(localise="features", fsm=str(Path(spec.fsm).resolve()))
             params["start"] = spec.start_state
+    graph.rewire("sequencer/cmd", "policy/cmd")
+    graph.remove("sequencer")  # and the inputs it fed: a baseline has no states to say
     if spec.policy is Policy.REPLAY or spec.oracle is not None:
-        del agents["features"]
-    agents["policy"] = {
-        "kind": BASELINE_KINDS[spec.policy],
-        "rate": 10,
-        "params": params,
-        "inputs": inputs,
-    }
-    for entry in agents.values():
-        for name, source in list(entry.get("inputs", {}).items()):
-            address = source["from"] if isinstance(source, dict) else source
-            if address == "sequencer/cmd":
-                entry["inputs"][name] = "policy/cmd"
-            elif address.startswith("sequencer/"):
-                del entry["inputs"][name]  # a baseline has no states to say
-    if "features" not in agents:
-        sim = agents["simulator"]["params"]
-        sim["camera"] = False
-        sim["rates"] = {**sim.get("rates", {}), "camera": 0.0, "dmu": 0.0, "compass": 0.0}
+        graph.remove("features")
+    graph.add("policy", BASELINE_KINDS[spec.policy], rate=10, params=params, inputs=inputs)
+    if "features" not in graph.agents:
+        rates = graph.params_of("simulator").get("rates", {})
+        graph.set_params(
+            "simulator", camera=False, rates={**rates, "camera": 0.0, "dmu": 0.0, "compass": 0.0}
+        )
 
 
 # --- watching a trial --------------------------------------------------------------------------
@@ -453,11 +440,8 @@ def run_trial(
     if processes:
         stop, duration = _processes(graph, watch, limit, output)
     else:
-        with InlineRunner(graph) as runner:
-            for address, callback in watch.taps(graph).items():
-                runner.subscribe(address, callback)
-            stop = runner.run(max_time=limit + 5.0)  # the judge ends it first
-            duration = runner.time
+        run = run_inline(graph, watch.taps(graph), max_time=limit + 5.0)  # the judge ends it first
+        stop, duration = run.stop, run.time
     if graph.clock == "wall":  # a robot's run: its seconds from the first pose to the last
         stamps = [p[0] for p in watch.poses]
         duration = max(stamps) - min(stamps) if stamps else 0.0
@@ -475,6 +459,56 @@ def run_trial(
         target=spec.target if spec.target is not None else route.target,
         checkpoint=route.checkpoint if spec.target is None else None,
     )
+
+
+@dataclass
+class InlineRun:
+    """A graph run in one process: how it ended, its graph seconds and its agents (torn down,
+    what they kept still there to read: a recorder's writer, an operator's outcome)."""
+
+    stop: Stop
+    time: float
+    agents: dict[str, Agent]
+
+
+def run_inline(
+    graph: Graph,
+    taps: Mapping[str, Callable[[Message], None]],
+    *,
+    max_time: float | None,
+    paced: bool = False,
+    progress: Callable[[float], None] | None = None,
+) -> InlineRun:
+    """Run a graph in one process with its outputs tapped: a trial of a taught route, and each
+    teaching trial, run here.
+
+    Args:
+        graph: the graph (a simulated clock runs as fast as it can, unless ``paced``).
+        taps: ``agent/output`` -> what hears each of its messages.
+        max_time: graph seconds after which it ends (None: when an agent stops it).
+        paced: hold the simulated clock to the wall clock (a person drives it).
+        progress: hears the graph time after every step.
+
+    Returns:
+        How it ended, when, and its agents.
+    """
+    wall0 = time.monotonic()
+    with InlineRunner(graph) as runner:
+        for address, callback in taps.items():
+            runner.subscribe(address, callback)
+
+        def step() -> bool:
+            if paced:
+                delay = wall0 + runner.time - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+            if progress is not None:
+                progress(runner.time)
+            return False
+
+        watched = paced or progress is not None
+        stop = runner.run(until=step if watched else None, max_time=max_time)
+        return InlineRun(stop, runner.time, dict(runner.agents))
 
 
 def _processes(

@@ -1,5 +1,7 @@
 """The FSM file: the learned chain as data (``ima_fsm: 1``, YAML), and its validating reader.
 
+The types here are the schema; :mod:`sequencer.fsm.writer` writes a spec back out as a file.
+
 Schema, version 1 (every key required unless marked optional; no other keys allowed)::
 
     ima_fsm: 1
@@ -63,7 +65,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field
 
-from behaviors.registry import BEHAVIORS, get_behavior
+from behaviors.registry import BEHAVIORS, Builtin, get_behavior
 from ima.config import KeyPath, Located, read_yaml, validate
 from ima.config.types import (
     Distance,
@@ -365,7 +367,7 @@ def distance_chain(spec: FsmSpec) -> FsmSpec:
     transitions = []
     for t in spec.transitions:
         source = spec.state(t.source)
-        standing = source.behavior.name == "stop"
+        standing = source.behavior.name == Builtin.STOP
         transitions.append(
             replace(
                 t,

@@ -16,6 +16,7 @@ import pytest
 import websockets
 
 from agents.environment.foxglove import attach_foxglove, parse_twist
+from ima.builder import GraphBuilder
 from ima.errors import ImaError
 from ima.graph import Graph
 from ima.inline import InlineRunner
@@ -55,8 +56,7 @@ def sim_graph(port: int) -> Graph:
             },
         },
     }
-    attach_foxglove(data, port, teleop=True)
-    return Graph.from_dict(data)
+    return attach_foxglove(GraphBuilder.from_dict(data), port, teleop=True).build()
 
 
 class Client:
@@ -181,8 +181,8 @@ def test_garbage_twists_are_refused(data, encoding):
 
 
 def test_a_cdr_twist_is_read():
-    from agents.resource.ros2_messages import codec
     from ima.messages import Twist
+    from ima.recording.ros2_codec import codec
     from ima.robot import load_robot
 
     payload = codec(load_robot("scooter"), "cmd").encode(Twist(v=0.3, omega=-0.2))
@@ -201,11 +201,7 @@ def test_run_teach_and_launch_attach_the_server():
     launched = _with_foxglove(load_graph("sim-repeat"), 0, teleop=True)
     assert launched.agents["drive"].inputs["teleop"].address == "foxglove/teleop"
     graph = load_graph("zenoh-repeat")
-    data = graph.to_dict()
-    from agents.environment.foxglove import attach_foxglove
-
-    attach_foxglove(data, 0, teleop=True)
-    wired = Graph.from_dict(data)
+    wired = attach_foxglove(GraphBuilder.from_graph(graph), 0, teleop=True).build()
     assert wired.agents["foxglove"].inputs["laser"].address == "link/laser"
     assert wired.agents["drive"].inputs["teleop"].address == "foxglove/teleop"
 
@@ -238,3 +234,21 @@ def test_a_paced_simulator_waits_for_the_wall_clock_and_never_sprints(monkeypatc
     agent._pace(3 / 30)
     agent._pace(4 / 30)
     assert slept[1:] == [pytest.approx(1 / 30)]  # restarted from the stall, no catching up
+
+
+def test_the_tree_goes_out_in_the_recordings_one_schema():
+    from agents.environment import foxglove
+    from ima.recording.schemas import FrameTransforms, codec_for
+
+    assert not hasattr(foxglove, "FRAME_TRANSFORMS_SCHEMA")  # no second copy of the schema
+    codec = codec_for(FrameTransforms)
+    sent = foxglove.transforms_payload(
+        1.5e9 + 0.5, [{"parent": "odom", "child": "base_link", "x": 1.0, "y": -2.0, "yaw": 3.0}]
+    )
+    assert sent["transforms"][0]["timestamp"] == {"sec": 1_500_000_000, "nsec": 500_000_000}
+    back = codec.decode(json.loads(json.dumps(sent)), 0.0)
+    assert isinstance(back, FrameTransforms)
+    (tf,) = back.transforms
+    assert (tf["parent"], tf["child"]) == ("odom", "base_link")
+    assert (tf["x"], tf["y"], tf["z"]) == (1.0, -2.0, 0.0)
+    assert tf["yaw"] == pytest.approx(3.0, abs=1e-12)
