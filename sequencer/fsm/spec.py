@@ -505,4 +505,16 @@ def _profile(doc: Located, p: _Profile, path: KeyPath) -> ProfileSpec:
     return ProfileSpec(at, out, spread, heading)
 
 
-__all__ = ["BEHAVIORS", "FsmFile", "FsmSpec", "distance_chain", "parse_fsm", "read_fsm"]
+__all__ = [
+    "BEHAVIORS",
+    "BehaviorRef",
+    "EndSpec",
+    "FsmFile",
+    "FsmSpec",
+    "ProfileSpec",
+    "StateSpec",
+    "TransitionSpec",
+    "distance_chain",
+    "parse_fsm",
+    "read_fsm",
+]
