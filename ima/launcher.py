@@ -30,6 +30,7 @@ from ima import run_folder
 from ima.errors import ImaError
 from ima.graph import Graph
 from ima.security import check_exposure, load_curve
+from ima.stand_in import declarations
 from ima.stop import Stop, StopKind
 from ima.transport import CONTROL, endpoints
 
@@ -137,6 +138,8 @@ class Launcher:
                 for o, t in graph.agents[a].cls.outputs.items()
                 if f"{a}/{o}" in self.ends
             },
+            # what the workers need of each kind to stand in for it (ima.stand_in)
+            "kinds": declarations(graph),
             "as_host": as_host,
             "keys": keys,
             "watched": self.watched,

@@ -9,12 +9,14 @@ sorted by (step, producer, publication order, input) -- the inline runner's firs
 order --
 ticks if due, sends its markers and acknowledges k to the clock owner. The owner starts step k+1
 when every agent has acknowledged k. An agent whose process died is waited for no longer as
-soon as the launcher says so (``down`` on the control channel); one that stays silent past
-``lockstep_timeout`` (hung, say) is waited for no longer either, with a warning. Either is
-waited for again as soon as it shows life (its acknowledgements or markers move on again: a
-restarted agent, a process continued after a stop), so it catches up: an agent that is alive
-never falls behind for good while the clock owner runs away without it, and a non-owner that
-lost clock markers while it was stopped joins at the earliest one it still has.
+soon as the launcher says so (``down`` on the control channel), and waited for again as soon as
+it shows life (its acknowledgements or markers move on again: the restarted agent), so it
+catches up and rejoins the clock. One whose process lives but is silent (frozen, hung) is
+waited for: the clock holds, with a warning every ``lockstep_timeout``, so no agent ever runs
+away with simulated time while another is stopped. A non-owner that lost clock markers while it
+was stopped joins at the earliest one it still has. Each call of :meth:`Lockstep.advance` runs
+at most one step, so the process reads its sockets (stop requests, acknowledgements, the
+launcher's ``stop``) between any two.
 """
 
 from __future__ import annotations
@@ -83,7 +85,8 @@ class Lockstep:
         self.first = True
         self.since = time.monotonic()
         self.done = False
-        self.timeout = runtime.graph.lockstep_timeout
+        self.timeout = runtime.graph.lockstep_timeout  # s between warnings while the clock holds
+        self._warnings = 0  # given since the last step
 
     # --- receiving --------------------------------------------------------------------------
     def receive(self, inp: InputSocket) -> None:
@@ -142,12 +145,12 @@ class Lockstep:
     # --- stepping ---------------------------------------------------------------------------
     def advance(self) -> float:
         """Run every step that is ready; the poll timeout (seconds) until the next check."""
-        while not self.done and self._ready():
+        if not self.done and self._ready():
             if self.owner and self.next > 0 and self._stop_requested():
                 return 0.5
             self._step(self.next)
-        waited = time.monotonic() - self.since
-        return max(0.0, min(self.timeout - waited, 0.5))
+            return 0.0  # what came in meanwhile is read before the next step
+        return 0.5
 
     def _stop_requested(self) -> bool:
         """The first stop request in graph order (the owner's own first), sent on the
@@ -200,17 +203,17 @@ class Lockstep:
                 # alive again and catching up: wait for it rather than run away from it
                 self.lagging.discard(name)
                 self.since = time.monotonic()
+                self._warnings = 0
                 missing.append(name)
         if not missing:
             return True
-        if time.monotonic() - self.since > self.timeout:
+        waited = time.monotonic() - self.since
+        if waited > self.timeout * (self._warnings + 1):
+            self._warnings += 1
             self.rt.log.warning(
-                "step %d: no word from %s in %.1f s; going on without them (the run is no "
-                "longer reproducible)", k, ", ".join(missing), self.timeout,
+                "step %d: no word from %s in %.1f s; the clock holds until they answer or "
+                "their process ends", k, ", ".join(missing), waited,
             )  # fmt: skip
-            for name in missing:
-                self._leave_behind(name, self._seen(name))
-            return True
         return False
 
     def _step(self, k: int) -> None:
@@ -244,3 +247,4 @@ class Lockstep:
             self.acks.send_multipart(ack)
         self.next = k + 1
         self.since = time.monotonic()
+        self._warnings = 0

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import importlib
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from importlib.metadata import EntryPoint, entry_points
 from typing import TYPE_CHECKING, Any
 
@@ -20,6 +22,7 @@ GRAPH_GROUP = "ima.graphs"
 ROBOT_GROUP = "ima.robots"
 
 _cache: dict[tuple[str, tuple[str, ...]], dict[str, EntryPoint]] = {}
+_overrides: dict[str, type[Agent]] = {}  # kind -> class, while :func:`overriding` is open
 
 
 class KindError(Exception):
@@ -34,8 +37,22 @@ def group(name: str) -> dict[str, EntryPoint]:
     return _cache[key]
 
 
+@contextmanager
+def overriding(classes: dict[str, type[Agent]]) -> Iterator[None]:
+    """While open, :func:`resolve_kind` answers ``classes`` for their kinds (a worker's
+    stand-ins, :mod:`ima.stand_in`) without importing anything."""
+    _overrides.update(classes)
+    try:
+        yield
+    finally:
+        for kind in classes:
+            _overrides.pop(kind, None)
+
+
 def resolve_kind(kind: str) -> type[Agent]:
     """The agent class for ``kind``; raises :class:`KindError` saying what is known."""
+    if kind in _overrides:
+        return _overrides[kind]
     if ":" in kind:
         module_name, _, attr = kind.partition(":")
         try:

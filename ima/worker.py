@@ -32,6 +32,7 @@ from ima.graph import Graph
 from ima.lockstep import Lockstep
 from ima.messages import Buffer, Message, decode, encode, pack
 from ima.security import Curve, load_curve, server_of
+from ima.stand_in import standing_in
 from ima.transport import (
     ACKS,
     CONTROL,
@@ -474,6 +475,16 @@ def _die_with_parent() -> None:
         os._exit(1)
 
 
+def _graph_of(spec: dict[str, Any], name: str) -> Graph:
+    """The launcher's graph, with only ``name``'s kind imported (:mod:`ima.stand_in`)."""
+    data = spec["graph"]
+    kinds = spec.get("kinds")
+    if not kinds:
+        return Graph.from_dict(data)
+    with standing_in(data, kinds, data["agents"][name]["kind"]):
+        return Graph.from_dict(data)
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     spec_path, name = argv[0], argv[1]
@@ -489,7 +500,7 @@ def main(argv: list[str] | None = None) -> int:
     spec = json.loads(Path(spec_path).read_text())
     runtime: AgentProcess | None = None
     try:
-        graph = Graph.from_dict(spec["graph"])
+        graph = _graph_of(spec, name)
         curve = load_curve(graph, spec.get("as_host"), spec.get("keys"))
         watched = spec.get("watched", [])
         runtime = AgentProcess(graph, name, spec["endpoints"], restarted, curve, watched)

@@ -105,3 +105,76 @@ def test_a_killed_lockstep_agent_stalls_nobody_and_rejoins(tmp_path: Path, trans
           f"simulated time, rejoined {rejoined_after:.2f} s after the kill")  # fmt: skip
     assert stall < 0.5, stall  # lockstep_timeout is 5 s: nobody waited for the dead agent
     assert widest > 0.1  # the relay really was gone for a while, and the counter heard no one
+
+
+def steps_between(steps: np.ndarray, t0: float, t1: float) -> int:
+    """How many steps the clock owner made between wall times ``t0`` and ``t1``."""
+    return int(((steps[:, 2] > t0) & (steps[:, 2] < t1)).sum())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("frozen", ["relay", "ticker"])
+def test_a_frozen_lockstep_agent_holds_the_clock_and_the_graph_goes_on_in_step(
+    tmp_path: Path, frozen: str
+) -> None:
+    """SIGSTOP for three times ``lockstep_timeout``: nobody steps without the frozen agent (the
+    clock owner makes no step while a participant is stopped, and a stopped owner is not left
+    behind), then after SIGCONT every agent goes on together, every step once."""
+    data = lockstep_graph(tmp_path, "ipc").to_dict()
+    data["lockstep_timeout"] = 1.0
+    launcher = Launcher(Graph.from_dict(data), io.StringIO())
+    results: list[LaunchResult] = []
+    thread = threading.Thread(target=lambda: results.append(launcher.run(timeout=60)))
+    thread.start()
+    counted = tmp_path / "count.json"
+    try:
+        assert wait_for(lambda: read_json(counted)["count"] >= 200, 30)
+        proc = launcher.workers[frozen].proc
+        assert proc is not None
+        os.killpg(proc.pid, signal.SIGSTOP)
+        stopped_at = time.monotonic()
+        time.sleep(3.0)
+        heard_frozen = read_json(counted)["count"]
+        os.killpg(proc.pid, signal.SIGCONT)
+        continued_at = time.monotonic()
+        assert wait_for(lambda: read_json(counted)["count"] >= heard_frozen + 200, 20)
+    finally:
+        launcher.signalled = "SIGTERM"
+        thread.join(15)
+    assert not thread.is_alive()
+    assert results and results[0].exit_code == 0, results[0].reason if results else "none"
+    assert results[0].agents[frozen].restarts == 0
+    steps = trace(tmp_path / "trace.csv")
+    assert np.array_equal(steps[:, 0], np.arange(1, len(steps) + 1))  # no step skipped
+    # at most the steps already under way when the signal came; then nothing for 3 s
+    held = steps_between(steps, stopped_at + 0.2, continued_at)
+    assert held == 0, held
+    assert steps_between(steps, continued_at, continued_at + 60) >= 200
+    count = read_json(counted)
+    # the counter heard every step's twist once: it did not fall behind the clock for good
+    assert count["widest"] == 1.0, count
+
+
+@pytest.mark.slow
+def test_the_launchers_stop_ends_a_lockstep_graph_with_a_frozen_agent(tmp_path: Path) -> None:
+    data = lockstep_graph(tmp_path, "ipc").to_dict()
+    data["agents"]["relay"]["grace"] = 1.0
+    launcher = Launcher(Graph.from_dict(data), io.StringIO())
+    results: list[LaunchResult] = []
+    thread = threading.Thread(target=lambda: results.append(launcher.run(timeout=60)))
+    thread.start()
+    try:
+        assert wait_for(lambda: read_json(tmp_path / "count.json")["count"] >= 100, 30)
+        relay = launcher.workers["relay"].proc
+        assert relay is not None
+        os.killpg(relay.pid, signal.SIGSTOP)
+        time.sleep(1.5)
+        pids = [w.proc.pid for w in launcher.workers.values() if w.proc is not None]
+    finally:
+        launcher.signalled = "SIGTERM"
+        thread.join(20)
+    assert not thread.is_alive()
+    assert results and results[0].exit_code == 0
+    for pid in pids:  # every agent's process is gone, the frozen one too
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
