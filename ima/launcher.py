@@ -37,7 +37,8 @@ from ima.transport import CONTROL, endpoints
 STATUS_FILE = "status.json"  # the run's state, rewritten every STATUS_PERIOD s
 STATUS_PERIOD = 1.0
 START_TIMEOUT = 30.0  # s for a graph's agents to be ready, plus START_PER_AGENT for each
-START_PER_AGENT = 0.5  # (a graph's ``start_timeout`` replaces the sum)
+START_PER_AGENT = 1.0  # (a graph's ``start_timeout`` replaces the sum; each agent's process
+# takes about 1.3 s of CPU to be ready: 61 of them start in about 40 s on 2 cores)
 EXIT_GRACE = 1.0  # s an agent whose teardown is done gets to leave before it is killed
 
 
@@ -144,8 +145,10 @@ class Launcher:
             "keys": keys,
             "watched": self.watched,
         }
-        self.spec_path.write_text(json.dumps(spec, indent=1))
         self.workers = {n: _Worker(n) for n in local}
+        self.start_timeout = graph.start_timeout or (START_TIMEOUT + START_PER_AGENT * len(local))
+        spec["start_timeout"] = self.start_timeout  # what the workers wait for subscribers
+        self.spec_path.write_text(json.dumps(spec, indent=1))
         self._status_due = 0.0
         self.started = False
         self.signalled: str | None = None
@@ -210,9 +213,7 @@ class Launcher:
 
     def _supervise(self, timeout: float | None) -> LaunchResult:
         t0 = time.monotonic()
-        start_timeout = self.graph.start_timeout or (
-            START_TIMEOUT + START_PER_AGENT * len(self.workers)
-        )
+        start_timeout = self.start_timeout
         while True:
             if self.signalled is not None:
                 return self._result(0, Stop(StopKind.SIGNAL, None, f"stopped by {self.signalled}"))

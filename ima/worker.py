@@ -513,7 +513,9 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGTERM, on_term)
         runtime.agent.setup()
         gc.freeze()  # what the imports and setup made lives on: spare it every full collection
-        runtime.wait_subscribers(3.0 if restarted else 20.0 + 0.5 * len(graph.order))
+        # the graph's start timeout (the launcher's, for the graph's size), less for a restart
+        start = float(spec.get("start_timeout") or 20.0 + 0.5 * len(graph.order))
+        runtime.wait_subscribers(3.0 if restarted else start)
         if runtime.wait_start():
             profile_dir = os.environ.get("IMA_PROFILE")
             if profile_dir:  # a cProfile of the loop per agent, for finding where time goes

@@ -57,6 +57,19 @@ def test_a_frozen_commanding_agent_stops_the_base_and_the_route_goes_on(
     assert run.success, (run.reason, run.final_error)
 
 
+@pytest.mark.parametrize("agent", ["drive", "schema", "sequencer"])
+def test_under_lockstep_a_killed_agent_rejoins_the_clock_and_the_route_goes_on(
+    route_models, tmp_path: Path, agent: str
+) -> None:
+    """The repeat graph as ``ima run`` builds it, in lockstep, its restart policies its own:
+    the killed agent's process starts again, joins the running clock, and the route ends at its
+    target instead of the robot standing for good."""
+    spec = spec_of(route_models)
+    run = drill(spec, FaultCase(Fault.KILL, agent, mid_route(spec), lockstep=True), tmp_path)
+    assert run.restarts[agent] == 1, run.restarts
+    assert run.ending is Ending.ROUTE_DONE and run.success, (run.reason, run.final_error)
+
+
 @pytest.mark.parametrize("fault", [Fault.KILL, Fault.FREEZE])
 def test_without_its_simulator_the_simulated_base_moves_no_simulated_time(
     route_models, tmp_path: Path, fault: Fault
