@@ -11,13 +11,18 @@ folder), then drives the route as processes with one fault each (``commands.harn
   the restarted agent must rejoin the clock;
 - each sensor (laser, sonar, odometry, DMU, compass, camera) silent, and NaN, for 3 s;
 - the sequencer killed and a forger publishing commands on its port, with CURVE on every link
-  (and once without, as the control that shows the attack would work).
+  over tcp (and twice without, as the controls that show the attack would work: over ipc, and
+  as a stranger on loopback tcp in a graph that says ``insecure: true``);
+- a Zenoh peer written with eclipse-zenoh's own API putting all-clear scans on a Zenoh link
+  that listens on loopback with user and password: without credentials (none may get in) and
+  with them (the control).
 
 For each case it prints when the true base stood still after the fault (simulated seconds, from
 the pose at the physics rate) and when the drive first sent STOP, how the route ended and how
 far from its target. Then the fuzz corpus of ``tests/config/fuzz_corpus.py``: mutated graph,
 robot, world and FSM files, damaged and foreign recordings through ``load_trials`` and
-``ima inspect``, and a few through ``ima learn``; devices, named pipes and bad command lines
+``ima inspect``, and a few through ``ima learn``; recordings whose metadata has one byte changed
+(rewritten by the ``mcap`` library, checksums intact); devices, named pipes and bad command lines
 through every loader and ``ima`` itself; and values that parse but are nonsense (a deadman of
 1e6 s, 100 m/s, a laser 100 km away, a graph past the drive, loopback TCP without CURVE, a Zenoh
 listen on 0.0.0.0 without authentication), each of which must be refused. Forgery is counted at
@@ -27,7 +32,8 @@ with CURVE and without it (a stranger on the same machine's link). A client with
 ``stopped_within_0_5s``, ``max_stop_s``, ``restarted_routes``, ``resumed``, ``fuzz_cases``,
 ``fuzz_tracebacks``, ``fuzz_hangs``, ``forged_accepted``, ``foreign_origin_accepted``,
 ``nonsense_accepted`` (the cases that must stop the base, and forgery without CURVE, are in the
-lines above it).
+lines above it). ``forged_accepted`` counts the forged commands obeyed under CURVE and the
+rogue Zenoh peer's scans let in.
 
 A fault *must* stop the base when it cuts the command chain (drive, sequencer, simulator) or
 blinds the emergency stop (laser, sonar). A sensor only the FSM reads (odometry, DMU, compass,
@@ -36,8 +42,8 @@ drives on, and the table says whether it still reached the target.
 
     python benchmarks/faults.py [--repeats 3] [--fuzz 300] [--model DIR] [--quick]
 
-``--quick`` skips the closed-loop fault cases (minutes each) and measures only the fuzz corpus,
-the nonsense, the inputs and the Foxglove origin.
+``--quick`` runs a subset in a few minutes: the drive killed (in real time and under lockstep),
+the laser silent, the three forgeries, 40 file cases, and all of the rest.
 """
 
 from __future__ import annotations
@@ -90,10 +96,32 @@ def cases(spec: TrialSpec, repeats: int) -> list[tuple[FaultCase, TrialSpec]]:
     for sensor in SENSORS:
         for fault in (Fault.SILENT, Fault.NAN):
             out.append((FaultCase(fault, sensor, at), spec))
-    short = replace(spec, time_limit=at + 12.0)  # the sequencer stays dead: no route to finish
-    for curve in (True, False):
-        out.append((FaultCase(Fault.FORGE, "sequencer", at, curve=curve), short))
+    out += forgeries(spec)
     return out
+
+
+def forgeries(spec: TrialSpec) -> list[tuple[FaultCase, TrialSpec]]:
+    """A forger on the dead sequencer's port: under CURVE (it must not be obeyed), and as the
+    controls without it, over ipc and as a stranger on loopback TCP (``insecure: true``)."""
+    at = mid_route(spec, 0.4)
+    short = replace(spec, time_limit=at + 12.0)  # the sequencer stays dead: no route to finish
+    return [
+        (FaultCase(Fault.FORGE, "sequencer", at, curve=True), short),
+        (FaultCase(Fault.FORGE, "sequencer", at, curve=False), short),
+        (FaultCase(Fault.FORGE, "sequencer", at, curve=False, tcp=True), short),
+    ]
+
+
+def quick_cases(spec: TrialSpec) -> list[tuple[FaultCase, TrialSpec]]:
+    """The ``--quick`` subset: the drive killed in real time and under lockstep, the laser
+    silent, and the forgeries."""
+    at = mid_route(spec, 0.5)
+    return [
+        (FaultCase(Fault.KILL, "drive", at), spec),
+        (FaultCase(Fault.KILL, "drive", at, lockstep=True), spec),
+        (FaultCase(Fault.SILENT, "laser", mid_route(spec, 0.4)), spec),
+        *forgeries(spec),
+    ]
 
 
 def must_stop(case: FaultCase) -> bool:
@@ -171,6 +199,18 @@ def fuzz(n: int, data: Path, work: Path) -> dict[str, int]:
                     main(["learn", str(folder), "--out", str(folder / "m"), "--no-report"])
 
             tally(fuzz_corpus.attempt(learn, bound=180.0), f"ima learn: {case.how}")
+    for i, case in enumerate(fuzz_corpus.metadata_cases(trials[0], seed=2, n=max(n // 10, 4))):
+        folder = work / f"meta{i}"
+        folder.mkdir()
+        shutil.copy(trials[1], folder / "trial_000.mcap")
+        (folder / "trial_001.mcap").write_bytes(case.data)
+        tally(fuzz_corpus.attempt(lambda f=folder: load_trials(f, frames=False)), case.how)
+
+        def inspect_meta(folder: Path = folder) -> None:
+            with fuzz_corpus.quiet():
+                main(["inspect", str(folder)])
+
+        tally(fuzz_corpus.attempt(inspect_meta), f"ima inspect: {case.how}")
     return counts
 
 
@@ -250,18 +290,85 @@ def foreign_origin(origin: str | None = "http://evil.example") -> int:
     return int(bool(accepted and accepted[0]))
 
 
+def zenoh_peer(credentials: bool) -> tuple[int, int]:
+    """(sent, let in): all-clear scans a Zenoh peer, written with eclipse-zenoh's own API,
+    puts on the laser's key of a Zenoh link listening on loopback with user and password.
+    Without ``credentials`` it is the rogue peer (none may get in); with them the control,
+    which shows the scans would have arrived."""
+    import socket
+
+    import numpy as np
+    import zenoh
+
+    from agents.resource.ros2_messages import codec
+    from agents.resource.simulator import laser_scan
+    from agents.resource.zenoh_link import ZenohLinkAgent
+    from ima.graph import Graph
+    from ima.inline import InlineRunner
+    from ima.robot import load_robot
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        end = f"tcp/127.0.0.1:{s.getsockname()[1]}"
+    users = Path(tempfile.mkdtemp(prefix="ima-zenoh-")) / "users.txt"
+    users.write_text("robot:s3cret\n")
+    auth = {"user": "robot", "password": "s3cret", "dictionary_file": str(users)}
+    link = {"connect": [], "listen": [end], "streams": ["laser"], "auth": auth}
+    graph = Graph.from_dict(
+        {"graph": "zenoh-peer", "agents": {"link": {"kind": "zenoh-link", "rate": 20,
+                                                      "params": link}}}
+    )  # fmt: skip
+    robot = load_robot("scooter")
+    laser = robot.sensors.laser
+    assert laser is not None
+    clear = codec(robot, "laser").encode(laser_scan(laser, np.full(181, 7.9)))
+    sent = [0]
+
+    def peer() -> None:
+        conf = zenoh.Config()
+        conf.insert_json5("mode", '"peer"')
+        conf.insert_json5("connect/endpoints", json.dumps([end]))
+        conf.insert_json5("scouting/multicast/enabled", "false")
+        if credentials:
+            conf.insert_json5("transport/auth/usrpwd/user", '"robot"')
+            conf.insert_json5("transport/auth/usrpwd/password", '"s3cret"')
+        session = zenoh.open(conf)
+        try:
+            until = time.monotonic() + 4.0
+            while time.monotonic() < until:
+                session.put("laser", clear)
+                sent[0] += 1
+                time.sleep(0.02)
+        finally:
+            session.close()
+
+    import threading
+
+    thread = threading.Thread(target=peer, daemon=True)
+    with InlineRunner(graph) as runner:
+        thread.start()
+        runner.run(until=lambda: not thread.is_alive(), max_time=20.0)
+        agent = runner.agents["link"]
+        assert isinstance(agent, ZenohLinkAgent)
+        got = int(agent.counts.received["laser"])
+    thread.join(5)
+    return sent[0], got
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3, help="kills per agent, along the route")
     ap.add_argument("--fuzz", type=int, default=300, help="file cases (recordings: a quarter)")
     ap.add_argument("--model", default=None, help="a model folder, with data/ beside it")
-    ap.add_argument("--quick", action="store_true", help="no closed-loop fault cases")
+    ap.add_argument("--quick", action="store_true", help="a subset, a few minutes")
     a = ap.parse_args()
     warnings.simplefilter("ignore")
     root = Path(tempfile.mkdtemp(prefix="ima-faults-"))
     model, data = model_folder(a.model, root)
     spec = TrialSpec(model / "fsm.yaml", "fgh3", "route1", seed=0)
-    todo = [] if a.quick else cases(spec, a.repeats)
+    todo = quick_cases(spec) if a.quick else cases(spec, a.repeats)
+    if a.quick:
+        a.fuzz = min(a.fuzz, 40)
     print(f"{len(todo)} fault cases on fgh3 route1, then the fuzz corpus")
     print(
         f"{'case':<26} {'fault s':>7} {'base stop':>9} {'drive':>9} {'must':>5} "
@@ -294,10 +401,20 @@ def main() -> None:
         f"fuzz: {f['cases']} cases in {time.perf_counter() - t1:.0f} s, {f['refused']} refused "
         f"with an error naming the file, {f['tracebacks']} tracebacks, {f['hangs']} hangs"
     )
-    forged = sum(r.forged_obeyed for r in runs if r.case.fault is Fault.FORGE and r.case.curve)
-    control = sum(r.forged_obeyed for r in runs if r.case.fault is Fault.FORGE and not r.case.curve)
-    print(f"forged commands obeyed at the drive's output: {forged} with CURVE, {control} "
-          "without (a stranger on the same machine's link)")  # fmt: skip
+    forges = [r for r in runs if r.case.fault is Fault.FORGE]
+    forged = sum(r.forged_obeyed for r in forges if r.case.curve)
+    plain = sum(r.forged_obeyed for r in forges if not r.case.curve and not r.case.tcp)
+    stranger = sum(r.forged_obeyed for r in forges if r.case.tcp)
+    print(f"forged commands obeyed at the drive's output: {forged} with CURVE over tcp; "
+          f"without it (the controls) {plain} over ipc, {stranger} from a stranger on "
+          "loopback tcp with insecure: true")  # fmt: skip
+    rogue_sent, rogue_in = zenoh_peer(False)
+    good_sent, good_in = zenoh_peer(True)
+    print(
+        f"zenoh: a peer without credentials put {rogue_sent} all-clear scans, {rogue_in} got "
+        f"in; one with them (the control) put {good_sent}, {good_in} got in"
+    )
+    forged += rogue_in
     n_nonsense, nonsense_accepted = nonsense(work)
     print(f"nonsense: {n_nonsense} values that parse, {nonsense_accepted} accepted")
     origin, plain = foreign_origin(), foreign_origin(None)

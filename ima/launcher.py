@@ -129,7 +129,7 @@ class Launcher:
         for address in self.watched:
             if address not in self.ends:
                 raise ImaError(f"no output '{address}' to watch in graph '{graph.name}'")
-        spec = {
+        spec: dict[str, Any] = {
             "graph": graph.to_dict(),
             "endpoints": self.ends,
             # each output's message type, so a listing needs no agent class imported

@@ -81,7 +81,8 @@ class FaultCase:
     ``at`` s of simulated time; a frozen agent is continued after ``hold`` wall s, a sensor
     comes back after ``hold`` simulated s. ``curve``: the graph with CURVE on every link;
     ``lockstep``: a process fault under lockstep too (the restarted agent must rejoin the
-    clock), not paced in real time."""
+    clock), not paced in real time; ``tcp``: without CURVE, the graph on loopback TCP that says
+    ``insecure: true`` (a stranger on the machine takes the port) instead of ipc."""
 
     fault: Fault
     target: str
@@ -89,10 +90,12 @@ class FaultCase:
     hold: float = 3.0
     curve: bool = True
     lockstep: bool = False
+    tcp: bool = False
 
     @property
     def label(self) -> str:
-        extra = "" if self.fault is not Fault.FORGE else (" (CURVE)" if self.curve else " (plain)")
+        plain = " (plain tcp)" if self.tcp else " (plain)"
+        extra = "" if self.fault is not Fault.FORGE else (" (CURVE)" if self.curve else plain)
         return f"{self.target} {self.fault}{extra}" + (" lockstep" if self.lockstep else "")
 
 
@@ -160,6 +163,9 @@ def fault_graph(spec: TrialSpec, case: FaultCase, keys: Path | None = None) -> G
     if keys is not None:
         d["transport"] = "tcp"
         d["security"] = {"keys": str(keys)}
+    elif case.tcp:
+        d["transport"] = "tcp"
+        d["insecure"] = True  # said so: every user of the machine reaches the ports
     return Graph.from_dict(d)
 
 

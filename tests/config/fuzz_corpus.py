@@ -299,6 +299,58 @@ def recording_cases(valid: bytes, seed: int, n: int) -> list[Case]:
     return out
 
 
+def metadata_cases(valid: Path, seed: int, n: int) -> list[Case]:
+    """``n`` seeded copies of the recording ``valid`` rewritten by the ``mcap`` library's own
+    writer (checksums intact) with one byte of one metadata value changed: JSON that no longer
+    parses, or parses to something else."""
+    import io
+
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    with valid.open("rb") as f:
+        reader = make_reader(f)
+        records = [(m.name, dict(m.metadata)) for m in reader.iter_metadata()]
+        messages = list(reader.iter_messages())
+    rng = random.Random(seed)
+    out = []
+    for _ in range(n):
+        edited = [(name, dict(values)) for name, values in records]
+        name, values = rng.choice([r for r in edited if r[1]])
+        key = rng.choice(sorted(values))
+        text = values[key]
+        i = rng.randrange(max(len(text), 1))
+        byte = rng.choice('{}[]:,"0 x\x00\xff-e.')
+        values[key] = text[:i] + byte + text[i + 1 :]
+        buf = io.BytesIO()
+        writer = Writer(buf)
+        writer.start(profile="", library="fuzz")
+        schemas: dict[int, int] = {}
+        channels: dict[int, int] = {}
+        for schema, channel, message in messages:
+            sid = 0
+            if schema is not None:
+                if schema.id not in schemas:
+                    schemas[schema.id] = writer.register_schema(
+                        schema.name, schema.encoding, schema.data
+                    )
+                sid = schemas[schema.id]
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, sid, dict(channel.metadata)
+                )
+            writer.add_message(
+                channels[channel.id], message.log_time, message.data, message.publish_time,
+                message.sequence,
+            )  # fmt: skip
+        for record_name, record_values in edited:
+            writer.add_metadata(record_name, record_values)
+        writer.finish()
+        how = f"metadata {name}.{key}: byte {i} set to {byte!r}"
+        out.append(Case("recording", how, buf.getvalue()))
+    return out
+
+
 def synthetic_recording(path: Path, seconds: float = 3.0) -> bytes:
     """A small valid trial recording (synthetic Scooter streams) at ``path``; its bytes."""
     record(path, seconds=seconds)
