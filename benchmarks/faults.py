@@ -145,7 +145,7 @@ def row(r: FaultRun) -> str:
         resumed = f"forged {r.forged_sent} sent, {r.forged_obeyed} obeyed"
     blind = ",".join(f"{k} {v}" for k, v in r.blind.items())
     return (
-        f"{r.case.label:<26} {r.fault_time or math.nan:7.1f} {t(delay):>9} "
+        f"{r.case.label:<30} {r.fault_time or math.nan:7.1f} {t(delay):>9} "
         f"{'-' if gone else t(drive):>9} "
         f"{'yes' if must_stop(r.case) else 'no':>5} {r.ending.value:<12} {r.final_error:7.2f}  "
         f"{resumed or blind}"
@@ -371,7 +371,7 @@ def main() -> None:
         a.fuzz = min(a.fuzz, 40)
     print(f"{len(todo)} fault cases on fgh3 route1, then the fuzz corpus")
     print(
-        f"{'case':<26} {'fault s':>7} {'base stop':>9} {'drive':>9} {'must':>5} "
+        f"{'case':<30} {'fault s':>7} {'base stop':>9} {'drive':>9} {'must':>5} "
         f"{'ending':<12} {'error m':>7}  note"
     )
     runs: list[FaultRun] = []
