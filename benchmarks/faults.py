@@ -301,11 +301,11 @@ def zenoh_peer(credentials: bool) -> tuple[int, int]:
     import numpy as np
     import zenoh
 
-    from agents.resource.ros2_messages import codec
     from agents.resource.simulator import laser_scan
     from agents.resource.zenoh_link import ZenohLinkAgent
     from ima.graph import Graph
     from ima.inline import InlineRunner
+    from ima.recording.ros2_codec import codec
     from ima.robot import load_robot
 
     with socket.socket() as s:
