@@ -25,6 +25,11 @@ A turn that the drive refuses (its status says ``turn_blocked``: the body's corn
 onto an echo) is not crept along in silence: after a second of refusal the robot backs off and
 turns again (:mod:`behaviors.turn_recovery`); the heartbeat counts these vetoes.
 
+Given a ``network`` file and ``goals`` in place of ``fsm``, the same agent goes to each goal in
+turn over the network's taught routes (:class:`~sequencer.network.runtime.NetworkRuntime`): it
+locates the robot, plans, hands over between routes without stopping and replans; a goal no
+taught way reaches is said on ``status`` and the graph stopped before the robot moves.
+
 A straight state with a learned compass heading holds it: every tick the heading set point of
 ``move_forward`` is the learned heading seen from the live compass and yaw
 (:meth:`FsmRuntime.heading_setpoint`); walls on both sides still take precedence there.
