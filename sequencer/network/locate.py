@@ -132,20 +132,6 @@ class Locator:
             p_route={r: round(v, 4) for r, v in by_route.items()},
         )
 
-    def share(
-        self, features: Mapping[str, float], region: Mapping[str, tuple[float, float]]
-    ) -> float:
-        """The belief's share, from one look, on ``region``: joined state name -> the stretch
-        of it (from, to; in its unit) that counts."""
-        b = self.belief(features)
-        total = 0.0
-        for k, s in enumerate(self.spec.states):
-            if s.name in region:
-                lo, hi = region[s.name]
-                cells = self.legs[k].cells
-                total += float(b.mass[k][(cells >= lo) & (cells <= hi)].sum())
-        return total
-
 
 class NetworkBelief:
     """The belief over every route of the network, tracked: one

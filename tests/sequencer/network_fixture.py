@@ -5,14 +5,15 @@ end of one route looks like the start of the next); the way across runs outside 
 
 from __future__ import annotations
 
-import itertools
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from sequencer.fsm.spec import BehaviorRef, EndSpec, FsmSpec, ProfileSpec, StateSpec, TransitionSpec
+from sequencer.fsm.spec import BehaviorRef, FsmSpec, ProfileSpec, StateSpec
 from sequencer.network.network_file import Network, NetworkRoute
+from tests.sequencer.test_filter import chain
 
 AT = tuple(np.linspace(0.0, 1.0, 11))
 LOOP = {"A_to_B": (0.0, 6.0), "B_to_C": (6.0, 14.0), "C_to_A": (14.0, 19.0)}  # loop s, m
@@ -66,20 +67,7 @@ def _straights(route: str, length: float, parts: int) -> list[StateSpec]:
 
 
 def route_fsm(route: str, length: float, parts: int = 2) -> FsmSpec:
-    states = tuple(_straights(route, length, parts))
-    return FsmSpec(
-        world="test",
-        route=route,
-        tau=1 / 3,
-        initial=states[0].name,
-        accepting=(states[-1].name,),
-        states=states,
-        transitions=tuple(
-            TransitionSpec(a.name, b.name, i + 1, 0.5, ())
-            for i, (a, b) in enumerate(itertools.pairwise(states))
-        ),
-        end=EndSpec(states[-1].name, (), states[-1].distance["mean"], 0.3),
-    )
+    return replace(chain(*_straights(route, length, parts)), route=route)
 
 
 def network() -> Network:
