@@ -135,8 +135,9 @@ def test_a_frozen_lockstep_agent_holds_the_clock_and_the_graph_goes_on_in_step(
         stopped_at = time.monotonic()
         time.sleep(3.0)
         heard_frozen = read_json(counted)["count"]
-        os.killpg(proc.pid, signal.SIGCONT)
+        # read before the signal: the agents may step before this thread runs again
         continued_at = time.monotonic()
+        os.killpg(proc.pid, signal.SIGCONT)
         assert wait_for(lambda: read_json(counted)["count"] >= heard_frozen + 200, 20)
     finally:
         launcher.signalled = "SIGTERM"
