@@ -40,7 +40,10 @@ def test_two_workers_give_the_results_of_one_to_the_bit(model: Path) -> None:
     with TrialPool(2) as pool:
         seen: list[tuple[int, int]] = []
         parallel = pool.map(specs, progress=lambda done, total: seen.append((done, total)))
+        # no worker sampled its stack while the trials ran (Dask's profiler is off)
+        samples = pool._client.run(lambda dask_worker: dask_worker.profile_recent["count"])
     assert seen[-1] == (4, 4) and len(seen) == 4
+    assert len(samples) == 2 and set(samples.values()) == {0}, samples
     for a, b in zip(serial, parallel, strict=True):
         assert a.spec == b.spec and a.ending == b.ending and a.collisions == b.collisions
         assert np.array_equal(a.trajectory, b.trajectory)
