@@ -255,9 +255,10 @@ class ZenohLinkAgent(Agent):
         assert isinstance(msg, Dmu)
         values = msg.values.copy()
         yaw_i = DMU_COMPONENTS.index("yaw")
-        if self._dmu_yaw is not None:
-            values[yaw_i] = unwrap_next(self._dmu_yaw, float(values[yaw_i]))
-        self._dmu_yaw = float(values[yaw_i])
+        if math.isfinite(values[yaw_i]):  # an attitude the unit marks unknown stays NaN
+            if self._dmu_yaw is not None:
+                values[yaw_i] = unwrap_next(self._dmu_yaw, float(values[yaw_i]))
+            self._dmu_yaw = float(values[yaw_i])
         if self._dmu_needs_extra:
             extra = self._dmu_extra
             if extra is None:

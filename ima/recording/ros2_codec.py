@@ -39,7 +39,6 @@ from typing import Any
 import numpy as np
 
 from ima.errors import ImaError
-from ima.geometry import wrap_degrees
 from ima.messages import (
     DMU_COMPONENTS,
     Compass,
@@ -53,7 +52,13 @@ from ima.messages import (
     RangeArray,
     Twist,
 )
-from ima.recording.ros_messages import GRAVITY, sonar_cloud
+from ima.recording.ros_messages import (
+    FIELD_T,
+    GRAVITY,
+    SonarCloud,
+    reader_for,
+    rep145_unknown,
+)
 from ima.robot import ROS_TYPES, Robot
 
 TWIST = "geometry_msgs/msg/Twist"
@@ -61,7 +66,6 @@ TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
 POSE = "geometry_msgs/msg/PoseStamped"
 DMU_ODOMETRY = "nav_msgs/msg/Odometry"
 DMU_ODOMETRY_SUFFIX = "/odometry"
-INERTIAL = ("roll", "pitch", "yaw", "roll_rate", "pitch_rate", "yaw_rate", "ax", "ay", "az")
 TRANSLATIONAL = ("x", "y", "z", "vx", "vy", "vz")
 
 
@@ -106,10 +110,10 @@ def key_of(topic: str, prefix: str = "") -> str:
 
 
 def _stamp(t: float) -> Any:
-    T = typestore().types
-    sec = math.floor(t) if math.isfinite(t) else 0
-    nanosec = min(round((t - sec) * 1e9), 999_999_999) if math.isfinite(t) else 0
-    return T["builtin_interfaces/msg/Time"](sec=int(sec), nanosec=nanosec)
+    """A ``Time`` of ``t`` s, to the nanosecond the export's log times are (0 for no time)."""
+    ns = round(t * 1e9) if math.isfinite(t) and t > 0 else 0
+    sec, nanosec = divmod(ns, 1_000_000_000)
+    return typestore().types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
 
 
 def _header(t: float, frame_id: str) -> Any:
@@ -126,15 +130,6 @@ def _quaternion(roll: float, pitch: float, yaw: float) -> Any:
         z=cr * cp * sy - sr * sp * cy,
         w=cr * cp * cy + sr * sp * sy,
     )
-
-
-def _euler(q: Any) -> tuple[float, float, float]:
-    """Roll, pitch, yaw (rad) of a quaternion; yaw in (-pi, pi]."""
-    x, y, z, w = q.x, q.y, q.z, q.w
-    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return roll, pitch, yaw
 
 
 def _vector(x: float, y: float, z: float) -> Any:
@@ -178,6 +173,8 @@ class StreamCodec:
             return msg
         except BadPayload:
             raise
+        except ImaError as exc:  # the converter's refusal (an encoding it does not read, ...)
+            raise BadPayload(f"{self.stream}: {exc.what}", hint=exc.hint) from None
         except (ValueError, TypeError, AttributeError, IndexError) as exc:
             raise BadPayload(f"{self.stream}: malformed {self.ros_type} ({exc})") from None
 
@@ -269,9 +266,17 @@ def _enc_laser(c: StreamCodec, m: Any, t: float) -> Any:
         scan_time=1.0 / rate,
         range_min=float(m.range_min),
         range_max=float(m.range_max),
-        ranges=np.asarray(m.ranges, dtype=np.float32),
+        ranges=no_return_inf(m),
         intensities=np.zeros(0, dtype=np.float32),
     )
+
+
+def no_return_inf(m: LaserScan) -> np.ndarray:
+    """The ranges with every beam at or past ``range_max`` (nothing returned) as +inf (REP 117)."""
+    ranges = np.asarray(m.ranges, dtype=np.float32).copy()
+    if m.range_max > 0:
+        ranges[ranges >= np.float32(m.range_max)] = np.inf
+    return ranges
 
 
 def _enc_sonar(c: StreamCodec, m: Any, t: float) -> Any:
@@ -321,19 +326,37 @@ def _dmu_values(m: Dmu) -> dict[str, float]:
     return dict(zip(DMU_COMPONENTS, (float(v) for v in values), strict=True))
 
 
+def _rep145(d: dict[str, float], *names: str) -> tuple[list[float], np.ndarray]:
+    """A group's values and covariance: a group with a NaN component is unknown (REP 145: zero
+    values, covariance[0] = -1), as the import reads it back."""
+    cov = np.zeros(9, dtype=np.float64)
+    values = [d[n] for n in names]
+    if not all(math.isfinite(v) for v in values):
+        cov[0] = -1.0
+        values = [0.0] * len(names)
+    return values, cov
+
+
 def _enc_imu(c: StreamCodec, m: Any, t: float) -> Any:
     assert isinstance(m, Dmu)
     T = typestore().types
     d = _dmu_values(m)
-    cov = np.zeros(9, dtype=np.float64)
+    att, att_cov = _rep145(d, "roll", "pitch", "yaw")
+    rate, rate_cov = _rep145(d, "roll_rate", "pitch_rate", "yaw_rate")
+    acc, acc_cov = _rep145(d, "ax", "ay", "az")
+    if acc_cov[0] == 0.0:
+        acc[2] += GRAVITY  # a ROS IMU's z acceleration includes gravity (REP 145)
+    q = _quaternion(*att)
+    if att_cov[0] == -1.0:
+        q = T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=0.0)  # REP 145's unknown
     return T["sensor_msgs/msg/Imu"](
         header=_header(t, m.header.frame_id or c.frame_id),
-        orientation=_quaternion(d["roll"], d["pitch"], d["yaw"]),
-        orientation_covariance=cov,
-        angular_velocity=_vector(d["roll_rate"], d["pitch_rate"], d["yaw_rate"]),
-        angular_velocity_covariance=cov,
-        linear_acceleration=_vector(d["ax"], d["ay"], d["az"] + GRAVITY),  # REP 145, as exported
-        linear_acceleration_covariance=cov,
+        orientation=q,
+        orientation_covariance=att_cov,
+        angular_velocity=_vector(*rate),
+        angular_velocity_covariance=rate_cov,
+        linear_acceleration=_vector(*acc),
+        linear_acceleration_covariance=acc_cov,
     )
 
 
@@ -373,9 +396,9 @@ def decode_dmu_odometry(payload: bytes | memoryview) -> dict[str, float]:
 def _enc_magnetic(c: StreamCodec, m: Any, t: float) -> Any:
     assert isinstance(m, Compass)
     # North in the sensor frame (x forward, y left): heading h clockwise from north puts north
-    # h counter-clockwise from x. 20 uT, a typical horizontal field strength.
+    # h counter-clockwise from x; the field of the Earth's strength, as the export writes it.
     h = math.radians(float(m.heading_deg))
-    field = _vector(20e-6 * math.cos(h), 20e-6 * math.sin(h), 0.0)
+    field = _vector(FIELD_T * math.cos(h), FIELD_T * math.sin(h), 0.0)
     return typestore().types["sensor_msgs/msg/MagneticField"](
         header=_header(t, m.header.frame_id or c.frame_id),
         magnetic_field=field,
@@ -435,30 +458,28 @@ def _enc_pose(c: StreamCodec, m: Any, t: float) -> Any:
     return T[POSE](header=_header(t, m.header.frame_id or "world"), pose=pose)
 
 
-# --- decoders (ROS -> framework) ----------------------------------------------------------------
+# --- decoders (ROS -> framework): the import's converters, then the link's own checks ---------
+
+
+def _read(c: StreamCodec, r: Any) -> Any:
+    """The framework's message of ``r`` as the import reads it (stamped by its header; the
+    agent that publishes it stamps it again on the graph's clock)."""
+    return reader_for(c.stream, c.ros_type)(r, 0.0)
 
 
 def _dec_laser(c: StreamCodec, r: Any) -> Message:
-    ranges = np.asarray(r.ranges, dtype=np.float32)
+    msg: LaserScan = _read(c, r)
     spec = c.sensor
-    if spec is not None and len(ranges) != spec.beams:
-        raise BadPayload(f"laser: {len(ranges)} ranges, the description has {spec.beams} beams")
-    _finite("laser", r.angle_min, r.angle_max, r.angle_increment, r.range_min, r.range_max)
-    msg = LaserScan(
-        angle_min=float(r.angle_min),
-        angle_max=float(r.angle_max),
-        angle_increment=float(r.angle_increment),
-        range_min=float(r.range_min),
-        range_max=float(r.range_max),
-        ranges=ranges,
-    )
-    msg.header.frame_id = r.header.frame_id
+    if spec is not None and len(msg.ranges) != spec.beams:
+        raise BadPayload(f"laser: {len(msg.ranges)} ranges, the description has {spec.beams} beams")
+    _finite("laser", msg.angle_min, msg.angle_max, msg.angle_increment, msg.range_min,
+            msg.range_max)  # fmt: skip
     return msg
 
 
 def _dec_sonar(c: StreamCodec, r: Any) -> Message:
     spec = c.sensor
-    cloud = sonar_cloud(r)  # as the import reads it
+    cloud: SonarCloud = _read(c, r)
     n = len(spec.transducers) if spec is not None else len(cloud.points)
     if cloud.ranges is not None:
         ranges = cloud.ranges
@@ -470,36 +491,38 @@ def _dec_sonar(c: StreamCodec, r: Any) -> Message:
         raise BadPayload(f"sonar: {len(ranges)} ranges, the description has {n} transducers")
     angles = spec.angles if spec is not None else np.zeros(n)
     msg = RangeArray(
+        header=cloud.header,
         range_min=spec.range_min if spec is not None else 0.0,
         range_max=spec.range_max if spec is not None else float(np.nanmax(ranges, initial=0)),
         field_of_view=math.radians(spec.cone_deg) if spec is not None else 0.0,
         ranges=ranges,
         angles=np.asarray(angles, dtype=np.float32),
     )
-    msg.header.frame_id = spec.frame_id if spec is not None else r.header.frame_id
+    msg.header.frame_id = spec.frame_id if spec is not None else cloud.header.frame_id
     return msg
 
 
 def _dec_odom(c: StreamCodec, r: Any) -> Message:
-    p = r.pose.pose.position
-    _, _, yaw = _euler(r.pose.pose.orientation)
-    v, w = r.twist.twist.linear.x, r.twist.twist.angular.z
-    _finite("odom", p.x, p.y, yaw, v, w)
-    msg = Odometry(x=float(p.x), y=float(p.y), theta=yaw, v=float(v), omega=float(w))
-    msg.header.frame_id = r.header.frame_id
+    msg: Odometry = _read(c, r)
+    _finite("odom", msg.x, msg.y, msg.theta, msg.v, msg.omega)
     return msg
 
 
+#: an Imu's groups: REP 145's covariance of each, its fields, and the DMU components they give
+_IMU_GROUPS = (
+    ("orientation_covariance", "orientation", "xyzw"),
+    ("angular_velocity_covariance", "angular_velocity", "xyz"),
+    ("linear_acceleration_covariance", "linear_acceleration", "xyz"),
+)
+
+
 def _dec_imu(c: StreamCodec, r: Any) -> Message:
-    """A Dmu with the Imu's nine components; the other six NaN (the link fills them)."""
-    roll, pitch, yaw = _euler(r.orientation)
-    g, a = r.angular_velocity, r.linear_acceleration
-    d = dict.fromkeys(DMU_COMPONENTS, math.nan)
-    d.update(roll=roll, pitch=pitch, yaw=yaw, roll_rate=g.x, pitch_rate=g.y, yaw_rate=g.z)
-    d.update(ax=a.x, ay=a.y, az=a.z - GRAVITY)  # a ROS IMU's z includes gravity (REP 145)
-    _finite("dmu", *(d[k] for k in INERTIAL))
-    msg = Dmu(values=np.array([d[k] for k in DMU_COMPONENTS], dtype=np.float64))
-    msg.header.frame_id = r.header.frame_id
+    """A Dmu with the Imu's nine components, those it marks unknown (REP 145) NaN; the other
+    six NaN too (the link fills them). A known component must be finite."""
+    for cov, name, axes in _IMU_GROUPS:
+        if not rep145_unknown(r, cov):
+            _finite("dmu", *(float(getattr(getattr(r, name), k)) for k in axes))
+    msg: Dmu = _read(c, r)
     return msg
 
 
@@ -508,57 +531,44 @@ def _dec_magnetic(c: StreamCodec, r: Any) -> Message:
     _finite("compass", f.x, f.y)
     if f.x == 0.0 and f.y == 0.0:
         raise BadPayload("compass: a magnetic field with no horizontal component")
-    heading = float(wrap_degrees(math.degrees(math.atan2(f.y, f.x))))
-    msg = Compass(heading_deg=heading)
-    msg.header.frame_id = r.header.frame_id
+    msg: Compass = _read(c, r)
     return msg
 
 
 def _dec_heading(c: StreamCodec, r: Any) -> Message:
     _finite("compass", r.data)
-    return Compass(heading_deg=float(wrap_degrees(float(r.data))))
-
-
-def _dec_image(c: StreamCodec, r: Any) -> Message:
-    spec = c.sensor
-    if r.encoding != "rgb8":
-        raise BadPayload(f"camera: encoding '{r.encoding}', the link reads rgb8")
-    h, w = int(r.height), int(r.width)
-    if spec is not None and (h, w) != (spec.height, spec.width):
-        raise BadPayload(f"camera: a {w}x{h} frame, the description has {spec.width}x{spec.height}")
-    data = np.asarray(r.data, dtype=np.uint8)
-    if r.step != w * 3 or data.size != h * w * 3:
-        raise BadPayload(f"camera: {data.size} bytes for a {w}x{h} rgb8 frame")
-    msg = Image(encoding="rgb8", data=data.reshape(h, w, 3))
-    msg.header.frame_id = r.header.frame_id
+    msg: Compass = _read(c, r)
     return msg
 
 
-def _dec_compressed(c: StreamCodec, r: Any) -> Message:
-    fmt = str(r.format).split(";")[0].strip().lower()
-    if fmt not in ("jpeg", "png"):
-        raise BadPayload(f"camera: compressed format '{r.format}', the link reads jpeg or png")
-    msg = CompressedImage(format=fmt, data=np.asarray(r.data, dtype=np.uint8))
-    msg.header.frame_id = r.header.frame_id
+def _dec_image(c: StreamCodec, r: Any) -> Message:
+    """The frame as the import reads it, in rgb8: the graph's camera consumers take rgb8."""
+    from ima.recording.images import image_rgb
+
+    spec = c.sensor
+    h, w = int(r.height), int(r.width)
+    if spec is not None and (h, w) != (spec.height, spec.width):
+        raise BadPayload(f"camera: a {w}x{h} frame, the description has {spec.width}x{spec.height}")
+    msg: Image = _read(c, r)
+    if msg.encoding != "rgb8":
+        msg = Image(header=msg.header, encoding="rgb8", data=image_rgb(msg))
+    return msg
+
+
+def _dec_camera(c: StreamCodec, r: Any) -> Message:
+    msg: Message = _read(c, r)
     return msg
 
 
 def _dec_twist(c: StreamCodec, r: Any) -> Message:
-    v, w = r.linear.x, r.angular.z
-    _finite("twist", v, w)
-    return Twist(v=float(v), omega=float(w))
-
-
-def _dec_twist_stamped(c: StreamCodec, r: Any) -> Message:
-    return _dec_twist(c, r.twist)
+    msg: Twist = _read(c, r)
+    _finite("twist", msg.v, msg.omega)
+    return msg
 
 
 def _dec_pose(c: StreamCodec, r: Any) -> Message:
-    p = r.pose.position
-    _, _, yaw = _euler(r.pose.orientation)
-    _finite("pose", p.x, p.y, yaw)
-    msg = Pose2D(x=float(p.x), y=float(p.y), theta=yaw)
-    msg.header.frame_id = r.header.frame_id or "world"
+    msg: Pose2D = _read(c, r)
+    _finite("pose", msg.x, msg.y, msg.theta)
     return msg
 
 
@@ -583,8 +593,8 @@ _DECODERS: dict[tuple[str, str], Any] = {
     ("compass", "sensor_msgs/msg/MagneticField"): _dec_magnetic,
     ("compass", "std_msgs/msg/Float64"): _dec_heading,
     ("camera", "sensor_msgs/msg/Image"): _dec_image,
-    ("camera", "sensor_msgs/msg/CompressedImage"): _dec_compressed,
+    ("camera", "sensor_msgs/msg/CompressedImage"): _dec_camera,
     ("twist", TWIST): _dec_twist,
-    ("twist", TWIST_STAMPED): _dec_twist_stamped,
+    ("twist", TWIST_STAMPED): _dec_twist,
     ("pose", POSE): _dec_pose,
 }

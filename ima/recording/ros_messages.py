@@ -9,8 +9,12 @@ twist.
 * ``geometry_msgs/msg/Twist`` / ``TwistStamped`` -> :class:`~ima.messages.Twist`;
 * ``nav_msgs/msg/Odometry``, ``foxglove.Odometry`` -> :class:`~ima.messages.Odometry` (or the
   ground truth's :class:`~ima.messages.Pose2D`); ``geometry_msgs/msg/PoseStamped``,
-  ``PoseWithCovarianceStamped`` (nav2's ``/amcl_pose``) and ``foxglove.PoseInFrame`` -> a pose;
-* ``sensor_msgs/msg/LaserScan``, ``foxglove.LaserScan`` -> :class:`~ima.messages.LaserScan`;
+  ``PoseWithCovarianceStamped`` (nav2's ``/amcl_pose``) and ``foxglove.PoseInFrame`` -> a pose
+  (in ``world``, the ground truth's frame, when its header names none);
+* ``sensor_msgs/msg/LaserScan``, ``foxglove.LaserScan`` -> :class:`~ima.messages.LaserScan`
+  (REP 117: +inf, no return, and NaN, an erroneous reading, kept as they are, as the
+  consumers read them; -inf, an object too close, read as ``range_min``: as near as the sensor
+  tells);
 * ``sensor_msgs/msg/Imu`` -> :class:`~ima.messages.Dmu` (attitude, rates, acceleration; the
   components an IMU message has not, or marks unknown (REP 145), are NaN; gravity, which a ROS
   IMU's z acceleration includes, taken off, as ima's DMU has it);
@@ -19,7 +23,13 @@ twist.
 * ``sensor_msgs/msg/Range`` -> one transducer's reading (:class:`RangeReading`), grouped into
   sweeps by the importer;
 * ``sensor_msgs/msg/Image``, ``CompressedImage``, ``foxglove.RawImage``,
-  ``foxglove.CompressedImage`` -> :class:`~ima.messages.Image` / ``CompressedImage``.
+  ``foxglove.CompressedImage`` -> :class:`~ima.messages.Image` / ``CompressedImage`` (a raw
+  image in any encoding of :data:`~ima.recording.schemas.RAW_CHANNELS`; a compressed one whose
+  format names jpeg or png, as image_transport's ``"rgb8; jpeg compressed bgr8"`` does).
+
+The live link (:mod:`ima.recording.ros2_codec`) reads through these same functions and adds
+only its own checks against the robot description; the rosbag2 export and the live link write
+through its encoders, with :data:`FIELD_T` for a compass's field.
 """
 
 from __future__ import annotations
@@ -48,7 +58,7 @@ from ima.messages import (
 )
 from ima.recording.schemas import raw_pixels
 
-FIELD_T = 5e-5  # T: a magnetic field of the Earth's strength, for the compass written out
+FIELD_T = 5e-5  # T: a magnetic field of the Earth's strength, for every compass written out
 GRAVITY = 9.80665  # m/s^2: in a ROS IMU's z acceleration (REP 145), not in ima's DMU
 
 
@@ -223,8 +233,10 @@ def _pose_stamped(obj: Any, log_time: float) -> Pose2D:
     pose = getattr(obj, "pose", None)
     if pose is not None and hasattr(pose, "pose"):  # nav_msgs/Odometry: pose.pose
         pose = pose.pose
+    header = _header(obj, log_time)
+    header.frame_id = header.frame_id or "world"  # a ground truth names no frame: the world's
     return Pose2D(
-        header=_header(obj, log_time),
+        header=header,
         x=float(_get(pose, "position", "x", default=0.0)),
         y=float(_get(pose, "position", "y", default=0.0)),
         theta=yaw_of(_get(pose, "orientation")),
@@ -245,7 +257,7 @@ def _foxglove_odometry(obj: Any, log_time: float) -> Odometry:
 
 def _pose_as_odometry(obj: Any, log_time: float) -> Odometry:
     p = _pose_stamped(obj, log_time)
-    return Odometry(header=p.header, x=p.x, y=p.y, theta=p.theta)
+    return Odometry(header=_header(obj, log_time), x=p.x, y=p.y, theta=p.theta)
 
 
 def _odometry_as_pose(obj: Any, log_time: float) -> Pose2D:
@@ -257,16 +269,35 @@ def _ranges(value: Any) -> np.ndarray:
     return np.asarray(value if value is not None else [], dtype=np.float32).reshape(-1)
 
 
+def rep117(ranges: np.ndarray, range_min: float) -> np.ndarray:
+    """A scan's ranges as the framework holds them (REP 117): +inf (nothing returned) and NaN
+    (an erroneous reading) as they are; -inf (an object too close to measure) as ``range_min``.
+
+    Args:
+        ranges: the message's ranges.
+        range_min: the message's minimum range.
+
+    Returns:
+        The ranges, float32, -inf replaced.
+    """
+    out = np.asarray(ranges, dtype=np.float32).reshape(-1)
+    too_close = out == -np.inf
+    if too_close.any():
+        out = out.copy()
+        out[too_close] = np.float32(range_min if math.isfinite(range_min) else 0.0)
+    return out
+
+
 def _laser(obj: Any, log_time: float) -> LaserScan:
-    ranges = _ranges(getattr(obj, "ranges", None))
+    range_min = float(getattr(obj, "range_min", 0.0) or 0.0)
     return LaserScan(
         header=_header(obj, log_time),
         angle_min=float(obj.angle_min),
         angle_max=float(obj.angle_max),
         angle_increment=float(obj.angle_increment),
-        range_min=float(getattr(obj, "range_min", 0.0) or 0.0),
+        range_min=range_min,
         range_max=float(getattr(obj, "range_max", 0.0) or 0.0),
-        ranges=ranges,
+        ranges=rep117(_ranges(getattr(obj, "ranges", None)), range_min),
     )
 
 
@@ -282,14 +313,14 @@ def _foxglove_laser(obj: Any, log_time: float) -> LaserScan:
         angle_increment=step,
         range_min=0.0,
         range_max=float(finite.max()) if finite.size else 0.0,
-        ranges=ranges,
+        ranges=rep117(ranges, 0.0),
     )
 
 
 _IMU = {c: i for i, c in enumerate(DMU_COMPONENTS)}
 
 
-def _unknown(obj: Any, covariance: str) -> bool:
+def rep145_unknown(obj: Any, covariance: str) -> bool:
     """REP 145: a covariance whose first element is -1 marks the quantity not measured."""
     cov = getattr(obj, covariance, None)
     if cov is None:
@@ -307,13 +338,13 @@ def _imu(obj: Any, log_time: float) -> Dmu:
     got: dict[str, Any] = {}
     q = _get(obj, "orientation")
     no_rotation = q is None or all(float(getattr(q, k, 0.0) or 0.0) == 0.0 for k in "xyzw")
-    if not (_unknown(obj, "orientation_covariance") or no_rotation):
+    if not (rep145_unknown(obj, "orientation_covariance") or no_rotation):
         got["roll"], got["pitch"], got["yaw"] = euler_of(q)
-    if not _unknown(obj, "angular_velocity_covariance"):
+    if not rep145_unknown(obj, "angular_velocity_covariance"):
         got["roll_rate"] = _get(obj, "angular_velocity", "x", default=0.0)
         got["pitch_rate"] = _get(obj, "angular_velocity", "y", default=0.0)
         got["yaw_rate"] = _get(obj, "angular_velocity", "z", default=0.0)
-    if not _unknown(obj, "linear_acceleration_covariance"):
+    if not rep145_unknown(obj, "linear_acceleration_covariance"):
         got["ax"] = _get(obj, "linear_acceleration", "x", default=0.0)
         got["ay"] = _get(obj, "linear_acceleration", "y", default=0.0)
         got["az"] = float(_get(obj, "linear_acceleration", "z", default=0.0)) - GRAVITY

@@ -29,7 +29,6 @@ import numpy as np
 from ima.config import to_plain, validate
 from ima.errors import ImaError
 from ima.messages import (
-    DMU_COMPONENTS,
     Compass,
     CompressedImage,
     Dmu,
@@ -43,14 +42,12 @@ from ima.messages import (
 from ima.recording.images import decode_image
 from ima.recording.reader import read_recording
 from ima.recording.ros2_codec import StreamCodec, codec, default_type
-from ima.recording.ros_messages import FIELD_T, GRAVITY
 from ima.recording.schemas import FrameTransforms
 from ima.recording.transforms import TF_STATIC_TOPIC, TF_TOPIC, base_frame
 from ima.recording.writer import TRIAL_RECORD
 from ima.robot import Robot, load_robot
 
 STORAGES = ("mcap", "sqlite3")
-_I = {c: i for i, c in enumerate(DMU_COMPONENTS)}
 
 
 def export_rosbag2(
@@ -185,25 +182,10 @@ class _Maker:
                 )
                 return [(topic, "geometry_msgs/msg/TwistStamped", stamped)]
             return [(topic, "geometry_msgs/msg/Twist", twist)]
-        if isinstance(m, LaserScan):
-            spec = self.robot.sensors.laser
-            scan = t["sensor_msgs/msg/LaserScan"](
-                header=self.header(h.stamp, h.frame_id),
-                angle_min=m.angle_min,
-                angle_max=m.angle_max,
-                angle_increment=m.angle_increment,
-                time_increment=0.0,
-                scan_time=0.0 if spec is None else 1.0 / spec.rate,
-                range_min=m.range_min,
-                range_max=m.range_max,
-                ranges=_no_return_inf(m),
-                intensities=np.zeros(0, np.float32),
-            )
-            return [(topic, "sensor_msgs/msg/LaserScan", scan)]
+        if isinstance(m, LaserScan | Dmu | Compass) and name in ("laser", "dmu", "compass"):
+            return [(topic, self.chosen(name), self.mapped(name, m))]  # as the live link
         if isinstance(m, RangeArray) and self.chosen("sonar") != "sensor_msgs/msg/Range":
             return [(topic, self.chosen("sonar"), self.mapped("sonar", m))]  # one cloud a sweep
-        if isinstance(m, Compass) and self.chosen("compass") != "sensor_msgs/msg/MagneticField":
-            return [(topic, self.chosen("compass"), self.mapped("compass", m))]  # bare degrees
         if isinstance(m, RangeArray):
             sonar = self.robot.sensors.sonar
             out = []
@@ -240,29 +222,6 @@ class _Maker:
                 ),
             )
             return [(topic, "nav_msgs/msg/Odometry", odom)]
-        if isinstance(m, Dmu):
-            v = np.nan_to_num(np.asarray(m.values, dtype=float))
-            cov = np.zeros(9)
-            imu = t["sensor_msgs/msg/Imu"](
-                header=self.header(h.stamp, h.frame_id),
-                orientation=self.quat(v[_I["roll"]], v[_I["pitch"]], v[_I["yaw"]]),
-                orientation_covariance=cov,
-                angular_velocity=self.vec(
-                    v[_I["roll_rate"]], v[_I["pitch_rate"]], v[_I["yaw_rate"]]
-                ),
-                angular_velocity_covariance=cov,
-                linear_acceleration=self.vec(v[_I["ax"]], v[_I["ay"]], v[_I["az"]] + GRAVITY),
-                linear_acceleration_covariance=cov,
-            )
-            return [(topic, "sensor_msgs/msg/Imu", imu)]
-        if isinstance(m, Compass):
-            hd = math.radians(m.heading_deg)
-            field = t["sensor_msgs/msg/MagneticField"](
-                header=self.header(h.stamp, h.frame_id),
-                magnetic_field=self.vec(FIELD_T * math.cos(hd), FIELD_T * math.sin(hd)),
-                magnetic_field_covariance=np.zeros(9),
-            )
-            return [(topic, "sensor_msgs/msg/MagneticField", field)]
         if isinstance(m, CompressedImage):
             cam = self.robot.sensors.camera
             if cam is not None and cam.message_type.endswith("/Image"):
@@ -303,11 +262,3 @@ class _Maker:
             ]
             return [(topic, "tf2_msgs/msg/TFMessage", t["tf2_msgs/msg/TFMessage"](transforms=tfs))]
         return []  # contacts and the recorder's gap notes have no ROS message here
-
-
-def _no_return_inf(m: LaserScan) -> np.ndarray:
-    """The ranges with every beam at or past ``range_max`` (nothing returned) as +inf."""
-    ranges = np.asarray(m.ranges, dtype=np.float32).copy()
-    if m.range_max > 0:
-        ranges[ranges >= np.float32(m.range_max)] = np.inf
-    return ranges
