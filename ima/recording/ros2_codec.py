@@ -7,16 +7,31 @@ description's choice, one of the table :data:`ima.robot.ROS_TYPES` (a sensor's `
 the camera's by its encoding, the base's ``cmd_type`` for the command and the operator's
 twist); this module carries: a laser as ``sensor_msgs/LaserScan``, odometry as
 ``nav_msgs/Odometry``, the inertial unit as ``sensor_msgs/Imu`` (its z acceleration with
-gravity, REP 145, as the rosbag2 export writes it and the import reads it), the compass as
+gravity, REP 145), the compass as
 ``sensor_msgs/MagneticField`` or a bare heading in degrees (``std_msgs/Float64``), the camera
 as ``sensor_msgs/Image`` or ``CompressedImage``, the sonar ring as one
 ``sensor_msgs/PointCloud`` per sweep (ROSARIA's convention: one echo point per transducer, with
-the ranges themselves in the ``range`` channel; read as the import reads it,
-:func:`ima.recording.ros_messages.sonar_cloud`), the base's command and the operator's twist
+the ranges themselves in the ``range`` channel), the base's command and the operator's twist
 as ``geometry_msgs/Twist`` or ``TwistStamped``, a ground-truth pose as
 ``geometry_msgs/PoseStamped``. A type of the table it does not carry (a ring of ``Range``
 messages, one per transducer) is refused by name when the codec is made. The rosbag2 export
-writes the cloud and the bare heading through it (:meth:`StreamCodec.to_ros`).
+writes the scan, the IMU, the compass and the cloud through it (:meth:`StreamCodec.to_ros`).
+
+One mapping: a message is read by the import's converter of its type
+(:func:`ima.recording.ros_messages.reader_for`), and the link adds only its own checks. The
+rules both follow:
+
+* REP 117: a beam at or past ``range_max`` is written +inf (no return); read, +inf and NaN (an
+  erroneous reading) stay as they are, as perception and the features read them, and -inf (too
+  close) is ``range_min``.
+* A compass's field is written of :data:`~ima.recording.ros_messages.FIELD_T` (50 uT).
+* REP 145: an IMU group (attitude, rates, acceleration) with a NaN component is written unknown
+  (zeros, covariance[0] = -1); read, an unknown group and an all-zero quaternion are NaN.
+* Frames are the header's; a pose naming none is in ``world``, a sweep in the ring's frame.
+* A compressed frame is read if its format names jpeg or png anywhere (image_transport's
+  ``"rgb8; jpeg compressed bgr8"``); a raw one in any encoding the import reads, handed to the
+  graph as rgb8.
+* Stamps are the header's; the link agent publishes each message on the graph's clock.
 
 The thesis's DMU measures 15 components; ``sensor_msgs/Imu`` has room for nine (attitude, rates,
 acceleration). A DMU whose description lists displacement or velocity components also publishes
@@ -52,13 +67,7 @@ from ima.messages import (
     RangeArray,
     Twist,
 )
-from ima.recording.ros_messages import (
-    FIELD_T,
-    GRAVITY,
-    SonarCloud,
-    reader_for,
-    rep145_unknown,
-)
+from ima.recording.ros_messages import FIELD_T, GRAVITY, reader_for, rep145_unknown
 from ima.robot import ROS_TYPES, Robot
 
 TWIST = "geometry_msgs/msg/Twist"
@@ -168,8 +177,9 @@ class StreamCodec:
             ros = typestore().deserialize_cdr(bytes(payload), self.ros_type)
         except Exception as exc:  # rosbags raises SerdeError, struct.error, ValueError, ...
             raise BadPayload(f"{self.stream}: not a {self.ros_type} ({exc})") from None
-        try:
-            msg: Message = _DECODERS[(self.stream_kind, self.ros_type)](self, ros)
+        try:  # the import's reading (stamped by the header; publishing stamps it again)
+            read = reader_for(self.stream, self.ros_type)(ros, 0.0)
+            msg: Message = _CHECKS[(self.stream_kind, self.ros_type)](self, ros, read)
             return msg
         except BadPayload:
             raise
@@ -458,118 +468,81 @@ def _enc_pose(c: StreamCodec, m: Any, t: float) -> Any:
     return T[POSE](header=_header(t, m.header.frame_id or "world"), pose=pose)
 
 
-# --- decoders (ROS -> framework): the import's converters, then the link's own checks ---------
+# --- the live link's checks, on the import's reading (ROS -> framework) ------------------------
 
 
-def _read(c: StreamCodec, r: Any) -> Any:
-    """The framework's message of ``r`` as the import reads it (stamped by its header; the
-    agent that publishes it stamps it again on the graph's clock)."""
-    return reader_for(c.stream, c.ros_type)(r, 0.0)
-
-
-def _dec_laser(c: StreamCodec, r: Any) -> Message:
-    msg: LaserScan = _read(c, r)
+def _laser_ok(c: StreamCodec, r: Any, m: Any) -> Message:
     spec = c.sensor
-    if spec is not None and len(msg.ranges) != spec.beams:
-        raise BadPayload(f"laser: {len(msg.ranges)} ranges, the description has {spec.beams} beams")
-    _finite("laser", msg.angle_min, msg.angle_max, msg.angle_increment, msg.range_min,
-            msg.range_max)  # fmt: skip
-    return msg
+    if spec is not None and len(m.ranges) != spec.beams:
+        raise BadPayload(f"laser: {len(m.ranges)} ranges, the description has {spec.beams} beams")
+    _finite("laser", m.angle_min, m.angle_max, m.angle_increment, m.range_min, m.range_max)
+    return m  # type: ignore[no-any-return]
 
 
-def _dec_sonar(c: StreamCodec, r: Any) -> Message:
+def _sonar_ok(c: StreamCodec, r: Any, cloud: Any) -> Message:
+    """The ring's sweep: the cloud's ranges, else its echo points measured from each mount."""
     spec = c.sensor
-    cloud: SonarCloud = _read(c, r)
     n = len(spec.transducers) if spec is not None else len(cloud.points)
     if cloud.ranges is not None:
         ranges = cloud.ranges
-    elif spec is not None and len(cloud.points) == n:  # only the echo points: measured from each
+    elif spec is not None and len(cloud.points) == n:
         ranges = cloud.ranges_from(spec.origins)
     else:
         raise BadPayload("sonar: a point cloud with neither a 'range' channel nor one point each")
     if len(ranges) != n:
         raise BadPayload(f"sonar: {len(ranges)} ranges, the description has {n} transducers")
-    angles = spec.angles if spec is not None else np.zeros(n)
     msg = RangeArray(
         header=cloud.header,
         range_min=spec.range_min if spec is not None else 0.0,
         range_max=spec.range_max if spec is not None else float(np.nanmax(ranges, initial=0)),
         field_of_view=math.radians(spec.cone_deg) if spec is not None else 0.0,
         ranges=ranges,
-        angles=np.asarray(angles, dtype=np.float32),
+        angles=np.asarray(spec.angles if spec is not None else np.zeros(n), dtype=np.float32),
     )
     msg.header.frame_id = spec.frame_id if spec is not None else cloud.header.frame_id
     return msg
 
 
-def _dec_odom(c: StreamCodec, r: Any) -> Message:
-    msg: Odometry = _read(c, r)
-    _finite("odom", msg.x, msg.y, msg.theta, msg.v, msg.omega)
-    return msg
-
-
-#: an Imu's groups: REP 145's covariance of each, its fields, and the DMU components they give
-_IMU_GROUPS = (
-    ("orientation_covariance", "orientation", "xyzw"),
-    ("angular_velocity_covariance", "angular_velocity", "xyz"),
-    ("linear_acceleration_covariance", "linear_acceleration", "xyz"),
-)
-
-
-def _dec_imu(c: StreamCodec, r: Any) -> Message:
-    """A Dmu with the Imu's nine components, those it marks unknown (REP 145) NaN; the other
-    six NaN too (the link fills them). A known component must be finite."""
-    for cov, name, axes in _IMU_GROUPS:
+def _imu_ok(c: StreamCodec, r: Any, m: Any) -> Message:
+    """What the Imu gives must be finite; what it marks unknown (REP 145) is NaN already."""
+    for cov, name, axes in (
+        ("orientation_covariance", "orientation", "xyzw"),
+        ("angular_velocity_covariance", "angular_velocity", "xyz"),
+        ("linear_acceleration_covariance", "linear_acceleration", "xyz"),
+    ):
         if not rep145_unknown(r, cov):
             _finite("dmu", *(float(getattr(getattr(r, name), k)) for k in axes))
-    msg: Dmu = _read(c, r)
-    return msg
+    return m  # type: ignore[no-any-return]
 
 
-def _dec_magnetic(c: StreamCodec, r: Any) -> Message:
+def _magnetic_ok(c: StreamCodec, r: Any, m: Any) -> Message:
     f = r.magnetic_field
     _finite("compass", f.x, f.y)
     if f.x == 0.0 and f.y == 0.0:
         raise BadPayload("compass: a magnetic field with no horizontal component")
-    msg: Compass = _read(c, r)
-    return msg
+    return m  # type: ignore[no-any-return]
 
 
-def _dec_heading(c: StreamCodec, r: Any) -> Message:
-    _finite("compass", r.data)
-    msg: Compass = _read(c, r)
-    return msg
-
-
-def _dec_image(c: StreamCodec, r: Any) -> Message:
-    """The frame as the import reads it, in rgb8: the graph's camera consumers take rgb8."""
+def _image_ok(c: StreamCodec, r: Any, m: Any) -> Message:
+    """A frame of the description's size, in rgb8: the graph's camera consumers take rgb8."""
     from ima.recording.images import image_rgb
 
-    spec = c.sensor
-    h, w = int(r.height), int(r.width)
+    spec, (h, w) = c.sensor, m.data.shape[:2]
     if spec is not None and (h, w) != (spec.height, spec.width):
         raise BadPayload(f"camera: a {w}x{h} frame, the description has {spec.width}x{spec.height}")
-    msg: Image = _read(c, r)
-    if msg.encoding != "rgb8":
-        msg = Image(header=msg.header, encoding="rgb8", data=image_rgb(msg))
-    return msg
+    return m if m.encoding == "rgb8" else Image(header=m.header, data=image_rgb(m))
 
 
-def _dec_camera(c: StreamCodec, r: Any) -> Message:
-    msg: Message = _read(c, r)
-    return msg
+def _finite_ok(*fields: str) -> Any:
+    def check(c: StreamCodec, r: Any, m: Any) -> Message:
+        _finite(c.stream, *(getattr(m, f) for f in fields))
+        return m  # type: ignore[no-any-return]
+
+    return check
 
 
-def _dec_twist(c: StreamCodec, r: Any) -> Message:
-    msg: Twist = _read(c, r)
-    _finite("twist", msg.v, msg.omega)
-    return msg
-
-
-def _dec_pose(c: StreamCodec, r: Any) -> Message:
-    msg: Pose2D = _read(c, r)
-    _finite("pose", msg.x, msg.y, msg.theta)
-    return msg
+def _as_read(c: StreamCodec, r: Any, m: Any) -> Message:
+    return m  # type: ignore[no-any-return]
 
 
 _ENCODERS: dict[tuple[str, str], Any] = {
@@ -585,16 +558,17 @@ _ENCODERS: dict[tuple[str, str], Any] = {
     ("twist", TWIST_STAMPED): _enc_twist_stamped,
     ("pose", POSE): _enc_pose,
 }
-_DECODERS: dict[tuple[str, str], Any] = {
-    ("laser", "sensor_msgs/msg/LaserScan"): _dec_laser,
-    ("sonar", "sensor_msgs/msg/PointCloud"): _dec_sonar,
-    ("odom", "nav_msgs/msg/Odometry"): _dec_odom,
-    ("dmu", "sensor_msgs/msg/Imu"): _dec_imu,
-    ("compass", "sensor_msgs/msg/MagneticField"): _dec_magnetic,
-    ("compass", "std_msgs/msg/Float64"): _dec_heading,
-    ("camera", "sensor_msgs/msg/Image"): _dec_image,
-    ("camera", "sensor_msgs/msg/CompressedImage"): _dec_camera,
-    ("twist", TWIST): _dec_twist,
-    ("twist", TWIST_STAMPED): _dec_twist,
-    ("pose", POSE): _dec_pose,
+#: (stream kind, ROS type) -> the link's check of the import's reading: every carried type
+_CHECKS: dict[tuple[str, str], Any] = {
+    ("laser", "sensor_msgs/msg/LaserScan"): _laser_ok,
+    ("sonar", "sensor_msgs/msg/PointCloud"): _sonar_ok,
+    ("odom", "nav_msgs/msg/Odometry"): _finite_ok("x", "y", "theta", "v", "omega"),
+    ("dmu", "sensor_msgs/msg/Imu"): _imu_ok,
+    ("compass", "sensor_msgs/msg/MagneticField"): _magnetic_ok,
+    ("compass", "std_msgs/msg/Float64"): _finite_ok("heading_deg"),
+    ("camera", "sensor_msgs/msg/Image"): _image_ok,
+    ("camera", "sensor_msgs/msg/CompressedImage"): _as_read,
+    ("twist", TWIST): _finite_ok("v", "omega"),
+    ("twist", TWIST_STAMPED): _finite_ok("v", "omega"),
+    ("pose", POSE): _finite_ok("x", "y", "theta"),
 }

@@ -4,11 +4,12 @@ Each stream goes out under its topic as the ROS 2 message type the robot's descr
 it (the command as ``Twist`` or ``TwistStamped``, the scan as ``LaserScan``, the sonar ring as
 one ``Range`` per transducer in its own frame or one ``PointCloud`` per sweep, odometry as
 ``nav_msgs/Odometry``, the IMU as ``Imu``, the compass as the ``MagneticField`` whose heading
-it read or the bare degrees, the camera as ``Image`` or ``CompressedImage``; a cloud and the
-bare degrees as the live link carries them, :mod:`ima.recording.ros2_codec`), the ground truth
-as a ``PoseStamped`` on ``/pose``, and the transform tree on ``/tf`` and ``/tf_static``, the
-ROS conventions kept: a beam that saw nothing is +inf (REP 117), the IMU's linear acceleration
-includes gravity (REP 145; ima's DMU has it removed, and the import takes it off again),
+it read or the bare degrees, the camera as ``Image`` or ``CompressedImage``; the scan, the IMU,
+the compass and a cloud as the live link carries them, :mod:`ima.recording.ros2_codec`), the
+ground truth as a ``PoseStamped`` on ``/pose``, and the transform tree on ``/tf`` and
+``/tf_static``, the ROS conventions kept: a beam that saw nothing is +inf (REP 117), the IMU's
+linear acceleration includes gravity and a group it lacks is marked unknown (REP 145; ima's DMU
+has gravity removed, and the import takes it off again),
 ``/tf_static`` is offered transient-local so that ``ros2 bag play`` latches it, and odometry
 names its child frame. Stamps and log times are the trial's wall-clock times (its
 ``log_epoch`` plus each simulated stamp). The trial's metadata travels in the bag's
