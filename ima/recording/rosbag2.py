@@ -33,6 +33,7 @@ from ima.messages import (
     Compass,
     CompressedImage,
     Dmu,
+    Image,
     LaserScan,
     Message,
     Odometry,
@@ -44,11 +45,22 @@ from ima.recording.images import decode_image
 from ima.recording.reader import read_recording
 from ima.recording.ros2_codec import StreamCodec, codec, default_type
 from ima.recording.schemas import FrameTransforms
-from ima.recording.transforms import TF_STATIC_TOPIC, TF_TOPIC, base_frame
+from ima.recording.transforms import TF_STATIC_TOPIC, TF_TOPIC
 from ima.recording.writer import TRIAL_RECORD
 from ima.robot import Robot, load_robot
 
 STORAGES = ("mcap", "sqlite3")
+#: the stream whose mapping writes each kind of message
+_STREAM_OF: dict[type, str] = {
+    LaserScan: "laser",
+    RangeArray: "sonar",
+    Odometry: "odom",
+    Dmu: "dmu",
+    Compass: "compass",
+    Image: "camera",
+    CompressedImage: "camera",
+    Pose2D: "pose",
+}
 
 
 def export_rosbag2(
@@ -142,12 +154,13 @@ class _Maker:
         """The ROS type the description gives a stream (the one mapping's choice)."""
         return default_type(self.robot, stream)
 
-    def mapped(self, stream: str, m: Message) -> Any:
+    def mapped(self, stream: str, topic: str, m: Message) -> list[tuple[str, str, Any]]:
         """``m`` as the live link carries it (:mod:`ima.recording.ros2_codec`), on the trial's
         wall clock."""
         if stream not in self.codecs:
             self.codecs[stream] = codec(self.robot, stream)
-        return self.codecs[stream].to_ros(m, self.epoch + m.header.stamp)
+        c = self.codecs[stream]
+        return [(topic, c.ros_type, c.to_ros(m, self.epoch + m.header.stamp))]
 
     def header(self, stamp: float, frame: str) -> Any:
         ns = self.ns(stamp)
@@ -169,25 +182,13 @@ class _Maker:
             w=cr * cp * cy + sr * sp * sy,
         )
 
-    def pose(self, x: float, y: float, yaw: float) -> Any:
-        point = self.t["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=0.0)
-        return self.t["geometry_msgs/msg/Pose"](position=point, orientation=self.quat(yaw=yaw))
-
     def convert(self, name: str | None, topic: str, m: Message) -> list[tuple[str, str, Any]]:
+        """The ROS messages of ``m``: the live link's mapping, one ``Range`` per transducer
+        where the description says so, the transform tree as a ``TFMessage``."""
         t, h = self.t, m.header
-        if isinstance(m, Twist) and name in ("cmd", "teleop"):
-            twist = t["geometry_msgs/msg/Twist"](linear=self.vec(m.v), angular=self.vec(z=m.omega))
-            if self.robot.base.cmd_type.endswith("TwistStamped"):
-                stamped = t["geometry_msgs/msg/TwistStamped"](
-                    header=self.header(h.stamp, self.robot.base.frame_id), twist=twist
-                )
-                return [(topic, "geometry_msgs/msg/TwistStamped", stamped)]
-            return [(topic, "geometry_msgs/msg/Twist", twist)]
-        if isinstance(m, LaserScan | Dmu | Compass) and name in ("laser", "dmu", "compass"):
-            return [(topic, self.chosen(name), self.mapped(name, m))]  # as the live link
-        if isinstance(m, RangeArray) and self.chosen("sonar") != "sensor_msgs/msg/Range":
-            return [(topic, self.chosen("sonar"), self.mapped("sonar", m))]  # one cloud a sweep
-        if isinstance(m, RangeArray):
+        if isinstance(m, Twist):  # the command or the operator's: no other twist goes out
+            return self.mapped(name, topic, m) if name in ("cmd", "teleop") else []
+        if isinstance(m, RangeArray) and self.chosen("sonar") == "sensor_msgs/msg/Range":
             sonar = self.robot.sensors.sonar
             out = []
             for i, r in enumerate(np.asarray(m.ranges, dtype=float)):
@@ -207,48 +208,11 @@ class _Maker:
                     )
                 )
             return out
-        if isinstance(m, Odometry):
-            cov = np.zeros(36)
-            odom = t["nav_msgs/msg/Odometry"](
-                header=self.header(h.stamp, h.frame_id or "odom"),
-                child_frame_id=base_frame(self.robot),
-                pose=t["geometry_msgs/msg/PoseWithCovariance"](
-                    pose=self.pose(m.x, m.y, m.theta), covariance=cov
-                ),
-                twist=t["geometry_msgs/msg/TwistWithCovariance"](
-                    twist=t["geometry_msgs/msg/Twist"](
-                        linear=self.vec(m.v), angular=self.vec(z=m.omega)
-                    ),
-                    covariance=cov,
-                ),
-            )
-            return [(topic, "nav_msgs/msg/Odometry", odom)]
-        if isinstance(m, CompressedImage):
-            cam = self.robot.sensors.camera
-            if cam is not None and cam.message_type.endswith("/Image"):
-                rgb = decode_image(m)
-                img = t["sensor_msgs/msg/Image"](
-                    header=self.header(h.stamp, h.frame_id),
-                    height=rgb.shape[0],
-                    width=rgb.shape[1],
-                    encoding="rgb8",
-                    is_bigendian=0,
-                    step=rgb.shape[1] * 3,
-                    data=np.ascontiguousarray(rgb).reshape(-1),
-                )
-                return [(topic, "sensor_msgs/msg/Image", img)]
-            img = t["sensor_msgs/msg/CompressedImage"](
-                header=self.header(h.stamp, h.frame_id),
-                format=m.format,
-                data=np.asarray(m.data, dtype=np.uint8),
-            )
-            return [(topic, "sensor_msgs/msg/CompressedImage", img)]
-        if isinstance(m, Pose2D):
-            pose = t["geometry_msgs/msg/PoseStamped"](
-                header=self.header(h.stamp, h.frame_id or "world"),
-                pose=self.pose(m.x, m.y, m.theta),
-            )
-            return [(topic, "geometry_msgs/msg/PoseStamped", pose)]
+        if isinstance(m, CompressedImage) and self.chosen("camera").endswith("/Image"):
+            m = Image(header=h, data=decode_image(m))  # recorded as JPEG, described raw
+        stream = _STREAM_OF.get(type(m))
+        if stream is not None:
+            return self.mapped(stream, topic, m)
         if isinstance(m, FrameTransforms) and topic in (TF_TOPIC, TF_STATIC_TOPIC):
             tfs = [
                 t["geometry_msgs/msg/TransformStamped"](
