@@ -245,3 +245,33 @@ def test_a_listen_beyond_loopback_with_user_and_password_or_tls_is_accepted() ->
         {"agents": {"link": {"kind": "zenoh-link", "params": {
             "listen": ["tcp/0.0.0.0:7447"], "auth": {"user": "robot", "password": "s3cret"}}}}}
     )  # fmt: skip
+
+
+def test_an_imu_attitude_marked_unknown_is_nan_and_the_yaw_stays_continuous(bridge):
+    from ima.messages import DMU_COMPONENTS, Dmu
+    from ima.recording.ros2_codec import encode_dmu_odometry
+
+    imu = codec(ROBOT, "dmu")
+    yaw = DMU_COMPONENTS.index("yaw")
+
+    def reading(y: float) -> bytes:
+        values = np.zeros(len(DMU_COMPONENTS))
+        values[yaw] = y  # NaN: the attitude unknown (REP 145's covariance -1 on the wire)
+        return imu.encode(Dmu(values=values))
+
+    got: list[Message] = []
+    with InlineRunner(link_graph(bridge.endpoint, streams=["laser", "dmu"])) as runner:
+        runner.subscribe("link/dmu", got.append)
+        wait_connected(bridge, runner)
+
+        def robot() -> None:
+            bridge.put("dmu/odometry", encode_dmu_odometry(imu, Dmu(values=np.zeros(15)), 0.0))
+            time.sleep(0.2)
+            for y in (3.0, math.nan, -3.0):  # -3.0 is 3.28 turned on, past +pi
+                bridge.put("dmu", reading(y))
+                time.sleep(0.1)
+
+        run_while(runner, 2.0, robot)
+    yaws = [float(m.values[yaw]) for m in got if isinstance(m, Dmu)]
+    assert len(yaws) == 3 and yaws[0] == pytest.approx(3.0) and math.isnan(yaws[1])
+    assert yaws[2] == pytest.approx(2 * math.pi - 3.0)
