@@ -402,12 +402,14 @@ def parse_twist(data: bytes, encoding: str) -> Twist:
             raise ImaError(f"not a geometry_msgs/Twist in JSON ({exc!r})") from None
     elif encoding == "cdr":
         from ima.recording.ros2_codec import BadPayload, typestore
+        from ima.recording.ros_messages import reader_for
 
         try:
             ros = typestore().deserialize_cdr(bytes(data), "geometry_msgs/msg/Twist")
         except Exception as exc:
             raise BadPayload(f"not a geometry_msgs/Twist in CDR ({exc})") from None
-        v, omega = float(ros.linear.x), float(ros.angular.z)
+        read = reader_for("teleop", "geometry_msgs/msg/Twist")(ros, 0.0)  # the one mapping's
+        v, omega = read.v, read.omega
     else:
         raise ImaError(f"encoding '{encoding}' is not read (json or cdr)")
     if not (math.isfinite(v) and math.isfinite(omega)):

@@ -67,7 +67,7 @@ from ima.messages import (
     RangeArray,
     Twist,
 )
-from ima.recording.ros_messages import FIELD_T, GRAVITY, reader_for, rep145_unknown
+from ima.recording.ros_messages import FIELD_T, GRAVITY, SonarCloud, reader_for, rep145_unknown
 from ima.robot import ROS_TYPES, Robot
 
 TWIST = "geometry_msgs/msg/Twist"
@@ -471,15 +471,15 @@ def _enc_pose(c: StreamCodec, m: Any, t: float) -> Any:
 # --- the live link's checks, on the import's reading (ROS -> framework) ------------------------
 
 
-def _laser_ok(c: StreamCodec, r: Any, m: Any) -> Message:
+def _laser_ok(c: StreamCodec, r: Any, m: LaserScan) -> LaserScan:
     spec = c.sensor
     if spec is not None and len(m.ranges) != spec.beams:
         raise BadPayload(f"laser: {len(m.ranges)} ranges, the description has {spec.beams} beams")
     _finite("laser", m.angle_min, m.angle_max, m.angle_increment, m.range_min, m.range_max)
-    return m  # type: ignore[no-any-return]
+    return m
 
 
-def _sonar_ok(c: StreamCodec, r: Any, cloud: Any) -> Message:
+def _sonar_ok(c: StreamCodec, r: Any, cloud: SonarCloud) -> RangeArray:
     """The ring's sweep: the cloud's ranges, else its echo points measured from each mount."""
     spec = c.sensor
     n = len(spec.transducers) if spec is not None else len(cloud.points)
@@ -503,7 +503,7 @@ def _sonar_ok(c: StreamCodec, r: Any, cloud: Any) -> Message:
     return msg
 
 
-def _imu_ok(c: StreamCodec, r: Any, m: Any) -> Message:
+def _imu_ok(c: StreamCodec, r: Any, m: Dmu) -> Dmu:
     """What the Imu gives must be finite; what it marks unknown (REP 145) is NaN already."""
     for cov, name, axes in (
         ("orientation_covariance", "orientation", "xyzw"),
@@ -512,18 +512,18 @@ def _imu_ok(c: StreamCodec, r: Any, m: Any) -> Message:
     ):
         if not rep145_unknown(r, cov):
             _finite("dmu", *(float(getattr(getattr(r, name), k)) for k in axes))
-    return m  # type: ignore[no-any-return]
+    return m
 
 
-def _magnetic_ok(c: StreamCodec, r: Any, m: Any) -> Message:
+def _magnetic_ok(c: StreamCodec, r: Any, m: Compass) -> Compass:
     f = r.magnetic_field
     _finite("compass", f.x, f.y)
     if f.x == 0.0 and f.y == 0.0:
         raise BadPayload("compass: a magnetic field with no horizontal component")
-    return m  # type: ignore[no-any-return]
+    return m
 
 
-def _image_ok(c: StreamCodec, r: Any, m: Any) -> Message:
+def _image_ok(c: StreamCodec, r: Any, m: Image) -> Image:
     """A frame of the description's size, in rgb8: the graph's camera consumers take rgb8."""
     from ima.recording.images import image_rgb
 
@@ -534,15 +534,15 @@ def _image_ok(c: StreamCodec, r: Any, m: Any) -> Message:
 
 
 def _finite_ok(*fields: str) -> Any:
-    def check(c: StreamCodec, r: Any, m: Any) -> Message:
+    def check(c: StreamCodec, r: Any, m: Message) -> Message:
         _finite(c.stream, *(getattr(m, f) for f in fields))
-        return m  # type: ignore[no-any-return]
+        return m
 
     return check
 
 
-def _as_read(c: StreamCodec, r: Any, m: Any) -> Message:
-    return m  # type: ignore[no-any-return]
+def _as_read(c: StreamCodec, r: Any, m: Message) -> Message:
+    return m
 
 
 _ENCODERS: dict[tuple[str, str], Any] = {
