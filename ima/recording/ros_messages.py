@@ -29,7 +29,7 @@ twist.
 
 The live link (:mod:`ima.recording.ros2_codec`) reads through these same functions and adds
 only its own checks against the robot description; the rosbag2 export and the live link write
-through its encoders, with :data:`FIELD_T` for a compass's field.
+through that module's encoders, with :data:`FIELD_T` for a compass's field.
 """
 
 from __future__ import annotations
