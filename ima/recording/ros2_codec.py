@@ -7,16 +7,31 @@ description's choice, one of the table :data:`ima.robot.ROS_TYPES` (a sensor's `
 the camera's by its encoding, the base's ``cmd_type`` for the command and the operator's
 twist); this module carries: a laser as ``sensor_msgs/LaserScan``, odometry as
 ``nav_msgs/Odometry``, the inertial unit as ``sensor_msgs/Imu`` (its z acceleration with
-gravity, REP 145, as the rosbag2 export writes it and the import reads it), the compass as
+gravity, REP 145), the compass as
 ``sensor_msgs/MagneticField`` or a bare heading in degrees (``std_msgs/Float64``), the camera
 as ``sensor_msgs/Image`` or ``CompressedImage``, the sonar ring as one
 ``sensor_msgs/PointCloud`` per sweep (ROSARIA's convention: one echo point per transducer, with
-the ranges themselves in the ``range`` channel; read as the import reads it,
-:func:`ima.recording.ros_messages.sonar_cloud`), the base's command and the operator's twist
+the ranges themselves in the ``range`` channel), the base's command and the operator's twist
 as ``geometry_msgs/Twist`` or ``TwistStamped``, a ground-truth pose as
 ``geometry_msgs/PoseStamped``. A type of the table it does not carry (a ring of ``Range``
 messages, one per transducer) is refused by name when the codec is made. The rosbag2 export
-writes the cloud and the bare heading through it (:meth:`StreamCodec.to_ros`).
+writes the scan, the IMU, the compass and the cloud through it (:meth:`StreamCodec.to_ros`).
+
+One mapping: a message is read by the import's converter of its type
+(:func:`ima.recording.ros_messages.reader_for`), and the link adds only its own checks. The
+rules both follow:
+
+* REP 117: a beam at or past ``range_max`` is written +inf (no return); read, +inf and NaN (an
+  erroneous reading) stay as they are, as perception and the features read them, and -inf (too
+  close) is ``range_min``.
+* A compass's field is written of :data:`~ima.recording.ros_messages.FIELD_T` (50 uT).
+* REP 145: an IMU group (attitude, rates, acceleration) with a NaN component is written unknown
+  (zeros, covariance[0] = -1); read, an unknown group and an all-zero quaternion are NaN.
+* Frames are the header's; a pose naming none is in ``world``, a sweep in the ring's frame.
+* A compressed frame is read if its format names jpeg or png anywhere (image_transport's
+  ``"rgb8; jpeg compressed bgr8"``); a raw one in any encoding the import reads, handed to the
+  graph as rgb8.
+* Stamps are the header's; the link agent publishes each message on the graph's clock.
 
 The thesis's DMU measures 15 components; ``sensor_msgs/Imu`` has room for nine (attitude, rates,
 acceleration). A DMU whose description lists displacement or velocity components also publishes
@@ -39,7 +54,6 @@ from typing import Any
 import numpy as np
 
 from ima.errors import ImaError
-from ima.geometry import wrap_degrees
 from ima.messages import (
     DMU_COMPONENTS,
     Compass,
@@ -53,7 +67,7 @@ from ima.messages import (
     RangeArray,
     Twist,
 )
-from ima.recording.ros_messages import GRAVITY, sonar_cloud
+from ima.recording.ros_messages import FIELD_T, GRAVITY, SonarCloud, reader_for, rep145_unknown
 from ima.robot import ROS_TYPES, Robot
 
 TWIST = "geometry_msgs/msg/Twist"
@@ -61,7 +75,6 @@ TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
 POSE = "geometry_msgs/msg/PoseStamped"
 DMU_ODOMETRY = "nav_msgs/msg/Odometry"
 DMU_ODOMETRY_SUFFIX = "/odometry"
-INERTIAL = ("roll", "pitch", "yaw", "roll_rate", "pitch_rate", "yaw_rate", "ax", "ay", "az")
 TRANSLATIONAL = ("x", "y", "z", "vx", "vy", "vz")
 
 
@@ -106,10 +119,10 @@ def key_of(topic: str, prefix: str = "") -> str:
 
 
 def _stamp(t: float) -> Any:
-    T = typestore().types
-    sec = math.floor(t) if math.isfinite(t) else 0
-    nanosec = min(round((t - sec) * 1e9), 999_999_999) if math.isfinite(t) else 0
-    return T["builtin_interfaces/msg/Time"](sec=int(sec), nanosec=nanosec)
+    """A ``Time`` of ``t`` s, to the nanosecond the export's log times are (0 for no time)."""
+    ns = round(t * 1e9) if math.isfinite(t) and t > 0 else 0
+    sec, nanosec = divmod(ns, 1_000_000_000)
+    return typestore().types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
 
 
 def _header(t: float, frame_id: str) -> Any:
@@ -126,15 +139,6 @@ def _quaternion(roll: float, pitch: float, yaw: float) -> Any:
         z=cr * cp * sy - sr * sp * cy,
         w=cr * cp * cy + sr * sp * sy,
     )
-
-
-def _euler(q: Any) -> tuple[float, float, float]:
-    """Roll, pitch, yaw (rad) of a quaternion; yaw in (-pi, pi]."""
-    x, y, z, w = q.x, q.y, q.z, q.w
-    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return roll, pitch, yaw
 
 
 def _vector(x: float, y: float, z: float) -> Any:
@@ -173,11 +177,14 @@ class StreamCodec:
             ros = typestore().deserialize_cdr(bytes(payload), self.ros_type)
         except Exception as exc:  # rosbags raises SerdeError, struct.error, ValueError, ...
             raise BadPayload(f"{self.stream}: not a {self.ros_type} ({exc})") from None
-        try:
-            msg: Message = _DECODERS[(self.stream_kind, self.ros_type)](self, ros)
+        try:  # the import's reading (stamped by the header; publishing stamps it again)
+            read = reader_for(self.stream, self.ros_type)(ros, 0.0)
+            msg: Message = _CHECKS[(self.stream_kind, self.ros_type)](self, ros, read)
             return msg
         except BadPayload:
             raise
+        except ImaError as exc:  # the converter's refusal (an encoding it does not read, ...)
+            raise BadPayload(f"{self.stream}: {exc.what}", hint=exc.hint) from None
         except (ValueError, TypeError, AttributeError, IndexError) as exc:
             raise BadPayload(f"{self.stream}: malformed {self.ros_type} ({exc})") from None
 
@@ -269,9 +276,17 @@ def _enc_laser(c: StreamCodec, m: Any, t: float) -> Any:
         scan_time=1.0 / rate,
         range_min=float(m.range_min),
         range_max=float(m.range_max),
-        ranges=np.asarray(m.ranges, dtype=np.float32),
+        ranges=no_return_inf(m),
         intensities=np.zeros(0, dtype=np.float32),
     )
+
+
+def no_return_inf(m: LaserScan) -> np.ndarray:
+    """The ranges with every beam at or past ``range_max`` (nothing returned) as +inf (REP 117)."""
+    ranges = np.asarray(m.ranges, dtype=np.float32).copy()
+    if m.range_max > 0:
+        ranges[ranges >= np.float32(m.range_max)] = np.inf
+    return ranges
 
 
 def _enc_sonar(c: StreamCodec, m: Any, t: float) -> Any:
@@ -321,19 +336,37 @@ def _dmu_values(m: Dmu) -> dict[str, float]:
     return dict(zip(DMU_COMPONENTS, (float(v) for v in values), strict=True))
 
 
+def _rep145(d: dict[str, float], *names: str) -> tuple[list[float], np.ndarray]:
+    """A group's values and covariance: a group with a NaN component is unknown (REP 145: zero
+    values, covariance[0] = -1), as the import reads it back."""
+    cov = np.zeros(9, dtype=np.float64)
+    values = [d[n] for n in names]
+    if not all(math.isfinite(v) for v in values):
+        cov[0] = -1.0
+        values = [0.0] * len(names)
+    return values, cov
+
+
 def _enc_imu(c: StreamCodec, m: Any, t: float) -> Any:
     assert isinstance(m, Dmu)
     T = typestore().types
     d = _dmu_values(m)
-    cov = np.zeros(9, dtype=np.float64)
+    att, att_cov = _rep145(d, "roll", "pitch", "yaw")
+    rate, rate_cov = _rep145(d, "roll_rate", "pitch_rate", "yaw_rate")
+    acc, acc_cov = _rep145(d, "ax", "ay", "az")
+    if acc_cov[0] == 0.0:
+        acc[2] += GRAVITY  # a ROS IMU's z acceleration includes gravity (REP 145)
+    q = _quaternion(*att)
+    if att_cov[0] == -1.0:
+        q = T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=0.0)  # REP 145's unknown
     return T["sensor_msgs/msg/Imu"](
         header=_header(t, m.header.frame_id or c.frame_id),
-        orientation=_quaternion(d["roll"], d["pitch"], d["yaw"]),
-        orientation_covariance=cov,
-        angular_velocity=_vector(d["roll_rate"], d["pitch_rate"], d["yaw_rate"]),
-        angular_velocity_covariance=cov,
-        linear_acceleration=_vector(d["ax"], d["ay"], d["az"] + GRAVITY),  # REP 145, as exported
-        linear_acceleration_covariance=cov,
+        orientation=q,
+        orientation_covariance=att_cov,
+        angular_velocity=_vector(*rate),
+        angular_velocity_covariance=rate_cov,
+        linear_acceleration=_vector(*acc),
+        linear_acceleration_covariance=acc_cov,
     )
 
 
@@ -373,9 +406,9 @@ def decode_dmu_odometry(payload: bytes | memoryview) -> dict[str, float]:
 def _enc_magnetic(c: StreamCodec, m: Any, t: float) -> Any:
     assert isinstance(m, Compass)
     # North in the sensor frame (x forward, y left): heading h clockwise from north puts north
-    # h counter-clockwise from x. 20 uT, a typical horizontal field strength.
+    # h counter-clockwise from x; the field of the Earth's strength, as the export writes it.
     h = math.radians(float(m.heading_deg))
-    field = _vector(20e-6 * math.cos(h), 20e-6 * math.sin(h), 0.0)
+    field = _vector(FIELD_T * math.cos(h), FIELD_T * math.sin(h), 0.0)
     return typestore().types["sensor_msgs/msg/MagneticField"](
         header=_header(t, m.header.frame_id or c.frame_id),
         magnetic_field=field,
@@ -435,131 +468,81 @@ def _enc_pose(c: StreamCodec, m: Any, t: float) -> Any:
     return T[POSE](header=_header(t, m.header.frame_id or "world"), pose=pose)
 
 
-# --- decoders (ROS -> framework) ----------------------------------------------------------------
+# --- the live link's checks, on the import's reading (ROS -> framework) ------------------------
 
 
-def _dec_laser(c: StreamCodec, r: Any) -> Message:
-    ranges = np.asarray(r.ranges, dtype=np.float32)
+def _laser_ok(c: StreamCodec, r: Any, m: LaserScan) -> LaserScan:
     spec = c.sensor
-    if spec is not None and len(ranges) != spec.beams:
-        raise BadPayload(f"laser: {len(ranges)} ranges, the description has {spec.beams} beams")
-    _finite("laser", r.angle_min, r.angle_max, r.angle_increment, r.range_min, r.range_max)
-    msg = LaserScan(
-        angle_min=float(r.angle_min),
-        angle_max=float(r.angle_max),
-        angle_increment=float(r.angle_increment),
-        range_min=float(r.range_min),
-        range_max=float(r.range_max),
-        ranges=ranges,
-    )
-    msg.header.frame_id = r.header.frame_id
-    return msg
+    if spec is not None and len(m.ranges) != spec.beams:
+        raise BadPayload(f"laser: {len(m.ranges)} ranges, the description has {spec.beams} beams")
+    _finite("laser", m.angle_min, m.angle_max, m.angle_increment, m.range_min, m.range_max)
+    return m
 
 
-def _dec_sonar(c: StreamCodec, r: Any) -> Message:
+def _sonar_ok(c: StreamCodec, r: Any, cloud: SonarCloud) -> RangeArray:
+    """The ring's sweep: the cloud's ranges, else its echo points measured from each mount."""
     spec = c.sensor
-    cloud = sonar_cloud(r)  # as the import reads it
     n = len(spec.transducers) if spec is not None else len(cloud.points)
     if cloud.ranges is not None:
         ranges = cloud.ranges
-    elif spec is not None and len(cloud.points) == n:  # only the echo points: measured from each
+    elif spec is not None and len(cloud.points) == n:
         ranges = cloud.ranges_from(spec.origins)
     else:
         raise BadPayload("sonar: a point cloud with neither a 'range' channel nor one point each")
     if len(ranges) != n:
         raise BadPayload(f"sonar: {len(ranges)} ranges, the description has {n} transducers")
-    angles = spec.angles if spec is not None else np.zeros(n)
     msg = RangeArray(
+        header=cloud.header,
         range_min=spec.range_min if spec is not None else 0.0,
         range_max=spec.range_max if spec is not None else float(np.nanmax(ranges, initial=0)),
         field_of_view=math.radians(spec.cone_deg) if spec is not None else 0.0,
         ranges=ranges,
-        angles=np.asarray(angles, dtype=np.float32),
+        angles=np.asarray(spec.angles if spec is not None else np.zeros(n), dtype=np.float32),
     )
-    msg.header.frame_id = spec.frame_id if spec is not None else r.header.frame_id
+    msg.header.frame_id = spec.frame_id if spec is not None else cloud.header.frame_id
     return msg
 
 
-def _dec_odom(c: StreamCodec, r: Any) -> Message:
-    p = r.pose.pose.position
-    _, _, yaw = _euler(r.pose.pose.orientation)
-    v, w = r.twist.twist.linear.x, r.twist.twist.angular.z
-    _finite("odom", p.x, p.y, yaw, v, w)
-    msg = Odometry(x=float(p.x), y=float(p.y), theta=yaw, v=float(v), omega=float(w))
-    msg.header.frame_id = r.header.frame_id
-    return msg
+def _imu_ok(c: StreamCodec, r: Any, m: Dmu) -> Dmu:
+    """What the Imu gives must be finite; what it marks unknown (REP 145) is NaN already."""
+    for cov, name, axes in (
+        ("orientation_covariance", "orientation", "xyzw"),
+        ("angular_velocity_covariance", "angular_velocity", "xyz"),
+        ("linear_acceleration_covariance", "linear_acceleration", "xyz"),
+    ):
+        if not rep145_unknown(r, cov):
+            _finite("dmu", *(float(getattr(getattr(r, name), k)) for k in axes))
+    return m
 
 
-def _dec_imu(c: StreamCodec, r: Any) -> Message:
-    """A Dmu with the Imu's nine components; the other six NaN (the link fills them)."""
-    roll, pitch, yaw = _euler(r.orientation)
-    g, a = r.angular_velocity, r.linear_acceleration
-    d = dict.fromkeys(DMU_COMPONENTS, math.nan)
-    d.update(roll=roll, pitch=pitch, yaw=yaw, roll_rate=g.x, pitch_rate=g.y, yaw_rate=g.z)
-    d.update(ax=a.x, ay=a.y, az=a.z - GRAVITY)  # a ROS IMU's z includes gravity (REP 145)
-    _finite("dmu", *(d[k] for k in INERTIAL))
-    msg = Dmu(values=np.array([d[k] for k in DMU_COMPONENTS], dtype=np.float64))
-    msg.header.frame_id = r.header.frame_id
-    return msg
-
-
-def _dec_magnetic(c: StreamCodec, r: Any) -> Message:
+def _magnetic_ok(c: StreamCodec, r: Any, m: Compass) -> Compass:
     f = r.magnetic_field
     _finite("compass", f.x, f.y)
     if f.x == 0.0 and f.y == 0.0:
         raise BadPayload("compass: a magnetic field with no horizontal component")
-    heading = float(wrap_degrees(math.degrees(math.atan2(f.y, f.x))))
-    msg = Compass(heading_deg=heading)
-    msg.header.frame_id = r.header.frame_id
-    return msg
+    return m
 
 
-def _dec_heading(c: StreamCodec, r: Any) -> Message:
-    _finite("compass", r.data)
-    return Compass(heading_deg=float(wrap_degrees(float(r.data))))
+def _image_ok(c: StreamCodec, r: Any, m: Image) -> Image:
+    """A frame of the description's size, in rgb8: the graph's camera consumers take rgb8."""
+    from ima.recording.images import image_rgb
 
-
-def _dec_image(c: StreamCodec, r: Any) -> Message:
-    spec = c.sensor
-    if r.encoding != "rgb8":
-        raise BadPayload(f"camera: encoding '{r.encoding}', the link reads rgb8")
-    h, w = int(r.height), int(r.width)
+    spec, (h, w) = c.sensor, m.data.shape[:2]
     if spec is not None and (h, w) != (spec.height, spec.width):
         raise BadPayload(f"camera: a {w}x{h} frame, the description has {spec.width}x{spec.height}")
-    data = np.asarray(r.data, dtype=np.uint8)
-    if r.step != w * 3 or data.size != h * w * 3:
-        raise BadPayload(f"camera: {data.size} bytes for a {w}x{h} rgb8 frame")
-    msg = Image(encoding="rgb8", data=data.reshape(h, w, 3))
-    msg.header.frame_id = r.header.frame_id
-    return msg
+    return m if m.encoding == "rgb8" else Image(header=m.header, data=image_rgb(m))
 
 
-def _dec_compressed(c: StreamCodec, r: Any) -> Message:
-    fmt = str(r.format).split(";")[0].strip().lower()
-    if fmt not in ("jpeg", "png"):
-        raise BadPayload(f"camera: compressed format '{r.format}', the link reads jpeg or png")
-    msg = CompressedImage(format=fmt, data=np.asarray(r.data, dtype=np.uint8))
-    msg.header.frame_id = r.header.frame_id
-    return msg
+def _finite_ok(*fields: str) -> Any:
+    def check(c: StreamCodec, r: Any, m: Message) -> Message:
+        _finite(c.stream, *(getattr(m, f) for f in fields))
+        return m
+
+    return check
 
 
-def _dec_twist(c: StreamCodec, r: Any) -> Message:
-    v, w = r.linear.x, r.angular.z
-    _finite("twist", v, w)
-    return Twist(v=float(v), omega=float(w))
-
-
-def _dec_twist_stamped(c: StreamCodec, r: Any) -> Message:
-    return _dec_twist(c, r.twist)
-
-
-def _dec_pose(c: StreamCodec, r: Any) -> Message:
-    p = r.pose.position
-    _, _, yaw = _euler(r.pose.orientation)
-    _finite("pose", p.x, p.y, yaw)
-    msg = Pose2D(x=float(p.x), y=float(p.y), theta=yaw)
-    msg.header.frame_id = r.header.frame_id or "world"
-    return msg
+def _as_read(c: StreamCodec, r: Any, m: Message) -> Message:
+    return m
 
 
 _ENCODERS: dict[tuple[str, str], Any] = {
@@ -575,16 +558,17 @@ _ENCODERS: dict[tuple[str, str], Any] = {
     ("twist", TWIST_STAMPED): _enc_twist_stamped,
     ("pose", POSE): _enc_pose,
 }
-_DECODERS: dict[tuple[str, str], Any] = {
-    ("laser", "sensor_msgs/msg/LaserScan"): _dec_laser,
-    ("sonar", "sensor_msgs/msg/PointCloud"): _dec_sonar,
-    ("odom", "nav_msgs/msg/Odometry"): _dec_odom,
-    ("dmu", "sensor_msgs/msg/Imu"): _dec_imu,
-    ("compass", "sensor_msgs/msg/MagneticField"): _dec_magnetic,
-    ("compass", "std_msgs/msg/Float64"): _dec_heading,
-    ("camera", "sensor_msgs/msg/Image"): _dec_image,
-    ("camera", "sensor_msgs/msg/CompressedImage"): _dec_compressed,
-    ("twist", TWIST): _dec_twist,
-    ("twist", TWIST_STAMPED): _dec_twist_stamped,
-    ("pose", POSE): _dec_pose,
+#: (stream kind, ROS type) -> the link's check of the import's reading: every carried type
+_CHECKS: dict[tuple[str, str], Any] = {
+    ("laser", "sensor_msgs/msg/LaserScan"): _laser_ok,
+    ("sonar", "sensor_msgs/msg/PointCloud"): _sonar_ok,
+    ("odom", "nav_msgs/msg/Odometry"): _finite_ok("x", "y", "theta", "v", "omega"),
+    ("dmu", "sensor_msgs/msg/Imu"): _imu_ok,
+    ("compass", "sensor_msgs/msg/MagneticField"): _magnetic_ok,
+    ("compass", "std_msgs/msg/Float64"): _finite_ok("heading_deg"),
+    ("camera", "sensor_msgs/msg/Image"): _image_ok,
+    ("camera", "sensor_msgs/msg/CompressedImage"): _as_read,
+    ("twist", TWIST): _finite_ok("v", "omega"),
+    ("twist", TWIST_STAMPED): _finite_ok("v", "omega"),
+    ("pose", POSE): _finite_ok("x", "y", "theta"),
 }

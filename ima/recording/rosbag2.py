@@ -4,11 +4,12 @@ Each stream goes out under its topic as the ROS 2 message type the robot's descr
 it (the command as ``Twist`` or ``TwistStamped``, the scan as ``LaserScan``, the sonar ring as
 one ``Range`` per transducer in its own frame or one ``PointCloud`` per sweep, odometry as
 ``nav_msgs/Odometry``, the IMU as ``Imu``, the compass as the ``MagneticField`` whose heading
-it read or the bare degrees, the camera as ``Image`` or ``CompressedImage``; a cloud and the
-bare degrees as the live link carries them, :mod:`ima.recording.ros2_codec`), the ground truth
-as a ``PoseStamped`` on ``/pose``, and the transform tree on ``/tf`` and ``/tf_static``, the
-ROS conventions kept: a beam that saw nothing is +inf (REP 117), the IMU's linear acceleration
-includes gravity (REP 145; ima's DMU has it removed, and the import takes it off again),
+it read or the bare degrees, the camera as ``Image`` or ``CompressedImage``; the scan, the IMU,
+the compass and a cloud as the live link carries them, :mod:`ima.recording.ros2_codec`), the
+ground truth as a ``PoseStamped`` on ``/pose``, and the transform tree on ``/tf`` and
+``/tf_static``, the ROS conventions kept: a beam that saw nothing is +inf (REP 117), the IMU's
+linear acceleration includes gravity and a group it lacks is marked unknown (REP 145; ima's DMU
+has gravity removed, and the import takes it off again),
 ``/tf_static`` is offered transient-local so that ``ros2 bag play`` latches it, and odometry
 names its child frame. Stamps and log times are the trial's wall-clock times (its
 ``log_epoch`` plus each simulated stamp). The trial's metadata travels in the bag's
@@ -29,10 +30,10 @@ import numpy as np
 from ima.config import to_plain, validate
 from ima.errors import ImaError
 from ima.messages import (
-    DMU_COMPONENTS,
     Compass,
     CompressedImage,
     Dmu,
+    Image,
     LaserScan,
     Message,
     Odometry,
@@ -43,14 +44,23 @@ from ima.messages import (
 from ima.recording.images import decode_image
 from ima.recording.reader import read_recording
 from ima.recording.ros2_codec import StreamCodec, codec, default_type
-from ima.recording.ros_messages import FIELD_T, GRAVITY
 from ima.recording.schemas import FrameTransforms
-from ima.recording.transforms import TF_STATIC_TOPIC, TF_TOPIC, base_frame
+from ima.recording.transforms import TF_STATIC_TOPIC, TF_TOPIC
 from ima.recording.writer import TRIAL_RECORD
 from ima.robot import Robot, load_robot
 
 STORAGES = ("mcap", "sqlite3")
-_I = {c: i for i, c in enumerate(DMU_COMPONENTS)}
+#: the stream whose mapping writes each kind of message
+_STREAM_OF: dict[type, str] = {
+    LaserScan: "laser",
+    RangeArray: "sonar",
+    Odometry: "odom",
+    Dmu: "dmu",
+    Compass: "compass",
+    Image: "camera",
+    CompressedImage: "camera",
+    Pose2D: "pose",
+}
 
 
 def export_rosbag2(
@@ -144,12 +154,13 @@ class _Maker:
         """The ROS type the description gives a stream (the one mapping's choice)."""
         return default_type(self.robot, stream)
 
-    def mapped(self, stream: str, m: Message) -> Any:
+    def mapped(self, stream: str, topic: str, m: Message) -> list[tuple[str, str, Any]]:
         """``m`` as the live link carries it (:mod:`ima.recording.ros2_codec`), on the trial's
         wall clock."""
         if stream not in self.codecs:
             self.codecs[stream] = codec(self.robot, stream)
-        return self.codecs[stream].to_ros(m, self.epoch + m.header.stamp)
+        c = self.codecs[stream]
+        return [(topic, c.ros_type, c.to_ros(m, self.epoch + m.header.stamp))]
 
     def header(self, stamp: float, frame: str) -> Any:
         ns = self.ns(stamp)
@@ -171,40 +182,13 @@ class _Maker:
             w=cr * cp * cy + sr * sp * sy,
         )
 
-    def pose(self, x: float, y: float, yaw: float) -> Any:
-        point = self.t["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=0.0)
-        return self.t["geometry_msgs/msg/Pose"](position=point, orientation=self.quat(yaw=yaw))
-
     def convert(self, name: str | None, topic: str, m: Message) -> list[tuple[str, str, Any]]:
+        """The ROS messages of ``m``: the live link's mapping, one ``Range`` per transducer
+        where the description says so, the transform tree as a ``TFMessage``."""
         t, h = self.t, m.header
-        if isinstance(m, Twist) and name in ("cmd", "teleop"):
-            twist = t["geometry_msgs/msg/Twist"](linear=self.vec(m.v), angular=self.vec(z=m.omega))
-            if self.robot.base.cmd_type.endswith("TwistStamped"):
-                stamped = t["geometry_msgs/msg/TwistStamped"](
-                    header=self.header(h.stamp, self.robot.base.frame_id), twist=twist
-                )
-                return [(topic, "geometry_msgs/msg/TwistStamped", stamped)]
-            return [(topic, "geometry_msgs/msg/Twist", twist)]
-        if isinstance(m, LaserScan):
-            spec = self.robot.sensors.laser
-            scan = t["sensor_msgs/msg/LaserScan"](
-                header=self.header(h.stamp, h.frame_id),
-                angle_min=m.angle_min,
-                angle_max=m.angle_max,
-                angle_increment=m.angle_increment,
-                time_increment=0.0,
-                scan_time=0.0 if spec is None else 1.0 / spec.rate,
-                range_min=m.range_min,
-                range_max=m.range_max,
-                ranges=_no_return_inf(m),
-                intensities=np.zeros(0, np.float32),
-            )
-            return [(topic, "sensor_msgs/msg/LaserScan", scan)]
-        if isinstance(m, RangeArray) and self.chosen("sonar") != "sensor_msgs/msg/Range":
-            return [(topic, self.chosen("sonar"), self.mapped("sonar", m))]  # one cloud a sweep
-        if isinstance(m, Compass) and self.chosen("compass") != "sensor_msgs/msg/MagneticField":
-            return [(topic, self.chosen("compass"), self.mapped("compass", m))]  # bare degrees
-        if isinstance(m, RangeArray):
+        if isinstance(m, Twist):  # the command or the operator's: no other twist goes out
+            return self.mapped(name, topic, m) if name in ("cmd", "teleop") else []
+        if isinstance(m, RangeArray) and self.chosen("sonar") == "sensor_msgs/msg/Range":
             sonar = self.robot.sensors.sonar
             out = []
             for i, r in enumerate(np.asarray(m.ranges, dtype=float)):
@@ -224,71 +208,11 @@ class _Maker:
                     )
                 )
             return out
-        if isinstance(m, Odometry):
-            cov = np.zeros(36)
-            odom = t["nav_msgs/msg/Odometry"](
-                header=self.header(h.stamp, h.frame_id or "odom"),
-                child_frame_id=base_frame(self.robot),
-                pose=t["geometry_msgs/msg/PoseWithCovariance"](
-                    pose=self.pose(m.x, m.y, m.theta), covariance=cov
-                ),
-                twist=t["geometry_msgs/msg/TwistWithCovariance"](
-                    twist=t["geometry_msgs/msg/Twist"](
-                        linear=self.vec(m.v), angular=self.vec(z=m.omega)
-                    ),
-                    covariance=cov,
-                ),
-            )
-            return [(topic, "nav_msgs/msg/Odometry", odom)]
-        if isinstance(m, Dmu):
-            v = np.nan_to_num(np.asarray(m.values, dtype=float))
-            cov = np.zeros(9)
-            imu = t["sensor_msgs/msg/Imu"](
-                header=self.header(h.stamp, h.frame_id),
-                orientation=self.quat(v[_I["roll"]], v[_I["pitch"]], v[_I["yaw"]]),
-                orientation_covariance=cov,
-                angular_velocity=self.vec(
-                    v[_I["roll_rate"]], v[_I["pitch_rate"]], v[_I["yaw_rate"]]
-                ),
-                angular_velocity_covariance=cov,
-                linear_acceleration=self.vec(v[_I["ax"]], v[_I["ay"]], v[_I["az"]] + GRAVITY),
-                linear_acceleration_covariance=cov,
-            )
-            return [(topic, "sensor_msgs/msg/Imu", imu)]
-        if isinstance(m, Compass):
-            hd = math.radians(m.heading_deg)
-            field = t["sensor_msgs/msg/MagneticField"](
-                header=self.header(h.stamp, h.frame_id),
-                magnetic_field=self.vec(FIELD_T * math.cos(hd), FIELD_T * math.sin(hd)),
-                magnetic_field_covariance=np.zeros(9),
-            )
-            return [(topic, "sensor_msgs/msg/MagneticField", field)]
-        if isinstance(m, CompressedImage):
-            cam = self.robot.sensors.camera
-            if cam is not None and cam.message_type.endswith("/Image"):
-                rgb = decode_image(m)
-                img = t["sensor_msgs/msg/Image"](
-                    header=self.header(h.stamp, h.frame_id),
-                    height=rgb.shape[0],
-                    width=rgb.shape[1],
-                    encoding="rgb8",
-                    is_bigendian=0,
-                    step=rgb.shape[1] * 3,
-                    data=np.ascontiguousarray(rgb).reshape(-1),
-                )
-                return [(topic, "sensor_msgs/msg/Image", img)]
-            img = t["sensor_msgs/msg/CompressedImage"](
-                header=self.header(h.stamp, h.frame_id),
-                format=m.format,
-                data=np.asarray(m.data, dtype=np.uint8),
-            )
-            return [(topic, "sensor_msgs/msg/CompressedImage", img)]
-        if isinstance(m, Pose2D):
-            pose = t["geometry_msgs/msg/PoseStamped"](
-                header=self.header(h.stamp, h.frame_id or "world"),
-                pose=self.pose(m.x, m.y, m.theta),
-            )
-            return [(topic, "geometry_msgs/msg/PoseStamped", pose)]
+        if isinstance(m, CompressedImage) and self.chosen("camera").endswith("/Image"):
+            m = Image(header=h, data=decode_image(m))  # recorded as JPEG, described raw
+        stream = _STREAM_OF.get(type(m))
+        if stream is not None:
+            return self.mapped(stream, topic, m)
         if isinstance(m, FrameTransforms) and topic in (TF_TOPIC, TF_STATIC_TOPIC):
             tfs = [
                 t["geometry_msgs/msg/TransformStamped"](
@@ -303,11 +227,3 @@ class _Maker:
             ]
             return [(topic, "tf2_msgs/msg/TFMessage", t["tf2_msgs/msg/TFMessage"](transforms=tfs))]
         return []  # contacts and the recorder's gap notes have no ROS message here
-
-
-def _no_return_inf(m: LaserScan) -> np.ndarray:
-    """The ranges with every beam at or past ``range_max`` (nothing returned) as +inf."""
-    ranges = np.asarray(m.ranges, dtype=np.float32).copy()
-    if m.range_max > 0:
-        ranges[ranges >= np.float32(m.range_max)] = np.inf
-    return ranges
