@@ -107,6 +107,9 @@ def test_a_killed_lockstep_agent_stalls_nobody_and_rejoins(tmp_path: Path, trans
     assert widest > 0.1  # the relay really was gone for a while, and the counter heard no one
 
 
+GO_ON = 200  # steps the graph must make once a frozen agent goes on
+
+
 def steps_between(steps: np.ndarray, t0: float, t1: float) -> int:
     """How many steps the clock owner made between wall times ``t0`` and ``t1``."""
     return int(((steps[:, 2] > t0) & (steps[:, 2] < t1)).sum())
@@ -122,6 +125,7 @@ def test_a_frozen_lockstep_agent_holds_the_clock_and_the_graph_goes_on_in_step(
     behind), then after SIGCONT every agent goes on together, every step once."""
     data = lockstep_graph(tmp_path, "ipc").to_dict()
     data["lockstep_timeout"] = 1.0
+    data["agents"]["counter"]["params"]["every"] = 1  # its count exact when read
     launcher = Launcher(Graph.from_dict(data), io.StringIO())
     results: list[LaunchResult] = []
     thread = threading.Thread(target=lambda: results.append(launcher.run(timeout=60)))
@@ -138,7 +142,7 @@ def test_a_frozen_lockstep_agent_holds_the_clock_and_the_graph_goes_on_in_step(
         # read before the signal: the agents may step before this thread runs again
         continued_at = time.monotonic()
         os.killpg(proc.pid, signal.SIGCONT)
-        assert wait_for(lambda: read_json(counted)["count"] >= heard_frozen + 200, 20)
+        assert wait_for(lambda: read_json(counted)["count"] >= heard_frozen + GO_ON + 1, 20)
     finally:
         launcher.signalled = "SIGTERM"
         thread.join(15)
@@ -150,7 +154,9 @@ def test_a_frozen_lockstep_agent_holds_the_clock_and_the_graph_goes_on_in_step(
     # at most the steps already under way when the signal came; then nothing for 3 s
     held = steps_between(steps, stopped_at + 0.2, continued_at)
     assert held == 0, held
-    assert steps_between(steps, continued_at, continued_at + 60) >= 200
+    # the counter heard GO_ON + 1 twists after the continue; at most one of them answered a
+    # step made before it (the step a frozen relay had not yet passed on)
+    assert steps_between(steps, continued_at, continued_at + 60) >= GO_ON
     count = read_json(counted)
     # the counter heard every step's twist once: it did not fall behind the clock for good
     assert count["widest"] == 1.0, count
